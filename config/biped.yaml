@@ -1,0 +1,56 @@
+# Parameters of the biped stack, one section per node (ROS 2 params-file format).
+# The core runner (`biped walk --mode core`) reads this same file, so every value has one
+# source. Floats are written with a decimal point (rclpy parameters are typed).
+/**:
+  ros__parameters:
+    control_period_s: 0.001          # 1 kHz control (issue 2, item 6)
+
+sim_bridge:
+  ros__parameters:
+    physics:
+      substeps: 2                    # 0.5 ms physics step
+      integrator: implicitfast
+      solver_iterations: 50
+      solver_tolerance: 1.0e-10
+      cone: elliptic
+    contact:
+      friction: 1.0
+      torsional_friction_m: 0.02     # resists foot yaw (paper section II)
+      solref_timeconst_s: 0.005
+      solref_dampratio: 1.0
+    initial:
+      hip_roll_rad: 0.0
+      hip_pitch_rad: -0.35
+      knee_rad: 0.7
+
+wbos_controller:
+  ros__parameters:
+    task:
+      com_height_m: 0.9              # paper V.A
+      pitch_rad: 0.0
+      roll_rad: 0.0
+    gains:                           # r = [z_CoM, pitch, roll, x_foot, y_foot, z_foot]
+      kp: [400.0, 400.0, 400.0, 1600.0, 1600.0, 1600.0]
+      kd: [40.0, 40.0, 40.0, 80.0, 80.0, 80.0]
+    safety:
+      max_condition_number: 1.0e+6
+      min_normal_force_n: 30.0
+
+foot_placement_planner:
+  ros__parameters:
+    swing:
+      alpha_m: 0.2                   # paper V
+      omega_f_radps: 30.0            # paper V
+      velocity_feedforward: 0.0
+      landing_depth_m: 0.03
+      horizontal_time_s: 0.1
+    placement:
+      lambda_scale: 1.0              # lambda = 1 / omega (paper IV.C)
+      station_gain: 0.3
+      lateral_offset_m: 0.07
+      max_leg_length_m: 0.97         # l of eq. (10)
+      min_step_width_m: 0.1
+    gait:
+      touchdown_force_n: 20.0
+      min_swing_time_s: 0.05
+      first_swing: left

@@ -1,0 +1,31 @@
+"""The ``biped`` command."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from biped_core.errors import BipedError
+
+from . import walk
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog='biped', description='Passive-foot biped stack')
+    sub = parser.add_subparsers(dest='command', required=True)
+    walk.add_arguments(sub.add_parser('walk', help='run a walking scenario'))
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == 'walk':
+            return walk.run(args)
+    except BipedError as exc:
+        print(f'biped {args.command}: error: {exc}', file=sys.stderr)
+        return 2
+    return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,105 @@
+"""``biped walk``: run a scenario and write report.json, a trace and figures."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from biped_core.config import load_stack_config
+from biped_core.params import flatten
+from biped_core.report import summarize
+from biped_core.resources import default_config, default_urdf, scenario_path
+from biped_core.runner import CoreLoop
+from biped_core.scenario import load_scenario, split_overrides
+
+from .overrides import parse_overrides
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument('--mode', choices=('core',), default='core',
+                        help='core: simulator, planner and controller in one process')
+    parser.add_argument('--scenario', default='flat',
+                        help='scenario name (config/scenarios/NAME.yaml) or a YAML path')
+    parser.add_argument('--duration', type=float, default=None,
+                        help='simulated seconds (overrides the scenario duration_s)')
+    parser.add_argument('--out', type=Path, default=None,
+                        help='output directory (default bags/<scenario>_<mode>)')
+    parser.add_argument('--set', dest='overrides', action='append', default=[],
+                        metavar='KEY=VALUE', help='override a scenario or parameter value')
+    parser.add_argument('--config', type=Path, default=None,
+                        help='parameter file (default config/biped.yaml)')
+    parser.add_argument('--no-progress', action='store_true', help='no progress bar')
+    parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
+
+
+def run(args: argparse.Namespace) -> int:
+    overrides = parse_overrides(args.overrides)
+    if args.duration is not None:
+        overrides['duration_s'] = args.duration
+    scenario_over, stack_over = split_overrides(overrides)
+    scen_file = load_scenario(scenario_path(args.scenario), scenario_over)
+    stack = load_stack_config(args.config or default_config(),
+                              {**scen_file.parameter_overrides, **stack_over})
+    scenario = scen_file.scenario
+    out = args.out or Path('bags') / f'{scenario.name}_{args.mode}'
+    out.mkdir(parents=True, exist_ok=True)
+    loop = CoreLoop(default_urdf(), stack, scenario)
+    wall_start = time.perf_counter()
+    progress = Progress(scenario.duration_s, enabled=not args.no_progress)
+    result = loop.run(on_progress=progress.update)
+    wall = time.perf_counter() - wall_start
+    progress.close()
+    report: dict[str, Any] = {'mode': args.mode, **summarize(result)}
+    report['wall_time_s'] = wall
+    report['real_time_factor'] = result.sim_time_s / wall if wall > 0 else None
+    report['bag'] = None
+    report['overrides'] = overrides
+    report['parameters'] = {'sim_bridge': flatten(stack.sim),
+                            'wbos_controller': flatten(stack.controller),
+                            'foot_placement_planner': flatten(stack.planner)}
+    np.savez_compressed(out / 'trace.npz', **result.trace.arrays(),
+                        touchdown_time_s=[td.time_s for td in result.touchdowns],
+                        touchdown_swing_s=[td.swing_duration_s for td in result.touchdowns])
+    if not args.no_figures:
+        from .figures import write_figures
+        report['figures'] = [str(p) for p in write_figures(result, out)]
+    (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
+    print(_summary_line(report, out / 'report.json'))
+    return 1 if result.fell else 0
+
+
+def _summary_line(report: dict[str, Any], path: Path) -> str:
+    band = report['com_height_m']['band']
+    swing = report['swing_time_s']['mean']
+    return (f'{report["scenario"]}: {"FELL at %.3f s" % report["fall_time_s"] if report["fell"] else "no fall"}, '
+            f'{report["sim_time_s"]:.1f} s sim in {report["wall_time_s"]:.1f} s wall '
+            f'(x{report["real_time_factor"]:.1f}), {report["steps"]} steps, mean swing '
+            f'{swing if swing is None else round(swing, 4)} s, CoM band '
+            f'{band if band is None else round(band * 1000, 2)} mm -> {path}')
+
+
+class Progress:
+    """A tqdm bar in simulated seconds on stderr."""
+
+    def __init__(self, total_s: float, enabled: bool) -> None:
+        self._bar = None
+        self._shown = 0
+        if enabled:
+            from tqdm import tqdm
+            self._bar = tqdm(total=round(total_s), unit='sim s', file=sys.stderr,
+                             dynamic_ncols=True)
+
+    def update(self, time_s: float) -> None:
+        whole = int(time_s)
+        if self._bar is not None and whole > self._shown:
+            self._bar.update(whole - self._shown)
+            self._shown = whole
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()

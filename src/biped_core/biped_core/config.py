@@ -1,0 +1,223 @@
+"""Frozen, validated configuration of every component.
+
+The YAML file ``config/biped.yaml`` has one ``ros__parameters`` section per node (and ``/**``
+for values shared by all, above all ``control_period_s``). The core reads the same file through
+:func:`load_stack_config`, so a value has exactly one source whether the stack runs in one
+process or as ROS 2 nodes. Every parameter cites where its value comes from.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from .errors import ConfigError
+from .params import build, flatten_yaml, param, schema
+
+
+# --- simulator -----------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    substeps: int = param(2, 'MuJoCo steps per control tick (timestep = period / substeps)',
+                          1, 20)
+    integrator: str = param('implicitfast', 'MuJoCo integrator',
+                            choices=('Euler', 'implicit', 'implicitfast', 'RK4'))
+    solver_iterations: int = param(50, 'MuJoCo constraint solver iterations', 1, 1000)
+    solver_tolerance: float = param(1e-10, 'MuJoCo solver tolerance', 0.0, 1e-2)
+    cone: str = param('elliptic', 'friction cone', choices=('pyramidal', 'elliptic'))
+
+
+@dataclass(frozen=True)
+class ContactConfig:
+    friction: float = param(1.0, 'sliding friction coefficient foot-ground', 0.05, 5.0)
+    torsional_friction_m: float = param(
+        0.02, 'torsional friction (MuJoCo condim 4): resists foot yaw (paper section II)',
+        0.0, 0.2)
+    solref_timeconst_s: float = param(0.005, 'contact stiffness time constant (solref[0])',
+                                      0.0005, 0.1)
+    solref_dampratio: float = param(1.0, 'contact damping ratio (solref[1])', 0.1, 10.0)
+
+
+@dataclass(frozen=True)
+class InitialPoseConfig:
+    hip_roll_rad: float = param(0.0, 'initial hip roll, both legs (standing pose)', -0.5, 0.5)
+    hip_pitch_rad: float = param(-0.35, 'initial hip pitch, both legs', -1.5, 0.9)
+    knee_rad: float = param(0.7, 'initial knee, both legs', 0.05, 2.3)
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    control_period_s: float = param(0.001, 'control period, shared by all nodes [s]',
+                                    0.0002, 0.01)
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    contact: ContactConfig = field(default_factory=ContactConfig)
+    initial: InitialPoseConfig = field(default_factory=InitialPoseConfig)
+
+    @property
+    def physics_timestep_s(self) -> float:
+        return self.control_period_s / self.physics.substeps
+
+
+# --- WBOS controller -----------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class TaskConfig:
+    com_height_m: float = param(0.9, 'desired CoM height z_CoM (paper V.A: 0.9 m)', 0.5, 1.05)
+    pitch_rad: float = param(0.0, 'desired torso pitch (paper IV.A: constant)', -0.5, 0.5)
+    roll_rad: float = param(0.0, 'desired torso roll (paper IV.A: constant)', -0.5, 0.5)
+
+
+@dataclass(frozen=True)
+class GainsConfig:
+    kp: tuple[float, ...] = param(
+        [400.0, 400.0, 400.0, 1600.0, 1600.0, 1600.0],
+        'k_p* of eq. (6) for r = [z_CoM, pitch, roll, x_foot, y_foot, z_foot] [1/s^2]',
+        0.0, 1e5)
+    kd: tuple[float, ...] = param(
+        [40.0, 40.0, 40.0, 80.0, 80.0, 80.0],
+        'k_d* of eq. (6) for the same task order [1/s]', 0.0, 1e4)
+
+
+@dataclass(frozen=True)
+class SafetyConfig:
+    max_condition_number: float = param(
+        1e6, 'largest accepted condition number of the 6x6 task-space matrix', 10.0, 1e12)
+    min_normal_force_n: float = param(
+        30.0, 'least stance normal force the z_CoM command may ask for (unilateral contact)',
+        0.0, 300.0)
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    task: TaskConfig = field(default_factory=TaskConfig)
+    gains: GainsConfig = field(default_factory=GainsConfig)
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+
+
+# --- foot placement planner ----------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SwingConfig:
+    alpha_m: float = param(0.2, 'peak swing height alpha of z = alpha sin(w_f t) (IV.C, V)',
+                           0.0, 0.5)
+    omega_f_radps: float = param(30.0, 'swing angular frequency w_f (paper V: 30)', 5.0, 100.0)
+    velocity_feedforward: float = param(
+        0.0, 'fraction of the sine velocity fed forward as rdot_des (see docs/swing.md)',
+        0.0, 1.0)
+    landing_depth_m: float = param(
+        0.2, 'how far below lift-off height the descending reference may go (d <= alpha)',
+        0.0, 0.5)
+    horizontal_time_s: float = param(
+        0.1, 'time over which the swing foot blends from lift-off to the moving target', 0.01,
+        1.0)
+
+
+@dataclass(frozen=True)
+class PlacementConfig:
+    lambda_scale: float = param(1.0, 'lambda = lambda_scale / omega in eq. (9)', 0.0, 3.0)
+    station_gain: float = param(
+        0.3, 'k_s of the station-keeping term k_s (xi - xi_home); 0 = the paper\'s eq. (9)',
+        0.0, 2.0)
+    lateral_offset_m: float = param(
+        0.07, 'step offset to the swing side, heading frame, added to eq. (9)', 0.0, 0.3)
+    max_leg_length_m: float = param(0.97, 'l of eq. (10): max torso-origin-to-ankle distance',
+                                    0.5, 1.0)
+    min_step_width_m: float = param(
+        0.1, 'least lateral distance swing target to stance foot (legs must not cross)',
+        0.0, 0.4)
+
+
+@dataclass(frozen=True)
+class GaitConfig:
+    touchdown_force_n: float = param(20.0, 'normal force that counts as a contact event [N]',
+                                     1.0, 500.0)
+    min_swing_time_s: float = param(0.05, 'touchdowns earlier than this are ignored [s]',
+                                    0.0, 0.5)
+    first_swing: str = param('left', 'leg that swings first', choices=('left', 'right'))
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    swing: SwingConfig = field(default_factory=SwingConfig)
+    placement: PlacementConfig = field(default_factory=PlacementConfig)
+    gait: GaitConfig = field(default_factory=GaitConfig)
+
+
+# --- the whole stack -----------------------------------------------------------------------
+
+NODE_SECTIONS: dict[str, type] = {
+    'sim_bridge': SimConfig,
+    'wbos_controller': ControllerConfig,
+    'foot_placement_planner': PlannerConfig,
+}
+
+
+@dataclass(frozen=True)
+class StackConfig:
+    sim: SimConfig
+    controller: ControllerConfig
+    planner: PlannerConfig
+
+
+def read_yaml(path: Path) -> Any:
+    try:
+        with open(path, encoding='utf-8') as f:
+            return yaml.safe_load(f) or {}
+    except FileNotFoundError as exc:
+        raise ConfigError(f'configuration file {path} does not exist') from exc
+    except yaml.YAMLError as exc:
+        raise ConfigError(f'configuration file {path} is not valid YAML: {exc}') from exc
+
+
+def node_parameters(tree: Mapping[str, Any], node: str) -> dict[str, Any]:
+    """Flat parameters a ROS 2 node ``node`` would receive from a params file tree.
+
+    ``/**`` applies to every node, then the node's own section; only names the node declares
+    are taken from ``/**`` (as rclpy does), every name of the node's own section must exist.
+    """
+    cls = NODE_SECTIONS[node]
+    names = {i.name for i in schema(cls)}
+    flat: dict[str, Any] = {}
+    for section in ('/**', node):
+        body = tree.get(section, {}) or {}
+        if not isinstance(body, Mapping) or not isinstance(body.get('ros__parameters', {}),
+                                                         Mapping):
+            raise ConfigError(f'section {section!r} must be a mapping with ros__parameters')
+        params = flatten_yaml(body.get('ros__parameters', {}) or {})
+        for key, value in params.items():
+            if section == '/**' and key not in names:
+                continue
+            flat[key] = value
+    return flat
+
+
+def load_stack_config(path: Path, overrides: Mapping[str, Any] | None = None) -> StackConfig:
+    """Read ``config/biped.yaml`` and apply ``overrides`` (flat dotted names, see README).
+
+    An override key must name exactly one node's parameter; unknown keys raise ConfigError
+    with the list of valid keys.
+    """
+    tree = read_yaml(path)
+    unknown_sections = sorted(set(tree) - set(NODE_SECTIONS) - {'/**'})
+    if unknown_sections:
+        raise ConfigError(f'{path}: unknown section(s) {unknown_sections}; valid: '
+                          f'{["/**", *NODE_SECTIONS]}')
+    flat = {node: node_parameters(tree, node) for node in NODE_SECTIONS}
+    for key, value in (overrides or {}).items():
+        owners = [n for n, cls in NODE_SECTIONS.items()
+                  if key in {i.name for i in schema(cls)}]
+        if not owners:
+            raise ConfigError(f'unknown parameter {key!r}; valid: {", ".join(stack_keys())}')
+        for node in owners:
+            flat[node][key] = value
+    return StackConfig(sim=build(SimConfig, flat['sim_bridge']),
+                       controller=build(ControllerConfig, flat['wbos_controller']),
+                       planner=build(PlannerConfig, flat['foot_placement_planner']))
+
+
+def stack_keys() -> list[str]:
+    """Every parameter name ``--set`` accepts for the stack (scenario keys aside)."""
+    return sorted({i.name for cls in NODE_SECTIONS.values() for i in schema(cls)})

@@ -1,0 +1,97 @@
+"""WBOS walking controller: PD task law (6) into the WBOS torque (5), saturated to limits.
+
+Inputs: measured RobotState and the planner's PlannerOutput (stance leg, swing reference).
+Output: ControlOutput with the actuated torques (actuated_joint_names() order) and the
+internals a user needs to see (task errors, CoM state, condition number, predicted GRF).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import ControllerConfig
+from .dynamics import compute_terms
+from .model import RobotModel
+from .planner import PlannerOutput
+from .side import Side
+from .state import RobotState
+from .tasks import walking_task_space
+from .wbos import WbosSolution, contact_force, contact_force_per_torque, wbos_torque
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    time_s: float
+    torque_nm: np.ndarray            # (6,) saturated, actuated_joint_names() order
+    torque_unsaturated_nm: np.ndarray  # (6,)
+    saturated: bool
+    stance_side: Side
+    task_reference: np.ndarray       # (6,) r_des
+    task_error: np.ndarray           # (6,) e = r_des - r_act, eq. (7)
+    task_acceleration: np.ndarray    # (6,) u of eq. (6)
+    condition_number: float
+    predicted_grf_world: np.ndarray  # (3,) stance force predicted by eq. (11) [N]
+    com_position_world: np.ndarray   # (3,)
+    com_velocity_world: np.ndarray   # (3,)
+
+
+class WbosController:
+    def __init__(self, model: RobotModel, config: ControllerConfig) -> None:
+        self._model = model
+        self._config = config
+        self._kp = np.array(config.gains.kp)
+        self._kd = np.array(config.gains.kd)
+        self._effort = model.limits.effort_nm
+
+    @property
+    def config(self) -> ControllerConfig:
+        return self._config
+
+    def compute(self, state: RobotState, reference: PlannerOutput) -> ControlOutput:
+        """One control tick: eq. (6) then eq. (5), saturated to the URDF effort limits."""
+        task = self._config.task
+        q, v = self._model.configuration(state)
+        terms = compute_terms(self._model, q, v)
+        stance = reference.stance_side
+        ts = walking_task_space(terms, stance.other)
+        r_des = np.concatenate([[task.com_height_m, task.pitch_rad, task.roll_rad],
+                                reference.swing_position_world])
+        rd_des = np.concatenate([np.zeros(3), reference.swing_velocity_world])
+        error = r_des - ts.r                                               # eq. (7)
+        u = self._kp * error + self._kd * (rd_des - ts.r_dot)              # eq. (6)
+        contact = terms.feet[stance]
+        sol = wbos_torque(terms.A_inv, terms.h, contact.jacobian, contact.drift, ts.jacobian,
+                          ts.drift, u, self._config.safety.max_condition_number)
+        tau_wbos, u = self._keep_contact_unilateral(sol, terms.h, contact.drift, u)
+        tau = np.clip(tau_wbos, -self._effort, self._effort)
+        grf = contact_force(sol.projection, terms.h, contact.drift, tau)
+        return ControlOutput(
+            time_s=state.time_s, torque_nm=tau, torque_unsaturated_nm=tau_wbos,
+            saturated=bool(np.any(tau != tau_wbos)), stance_side=stance, task_reference=r_des,
+            task_error=error, task_acceleration=u, condition_number=sol.condition_number,
+            predicted_grf_world=grf, com_position_world=terms.com.position_world,
+            com_velocity_world=terms.com.velocity_world)
+
+    def _keep_contact_unilateral(self, sol: WbosSolution, h: np.ndarray, dJc_v: np.ndarray,
+                                 u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Raise the CoM-height acceleration command until the stance normal force >= f_min.
+
+        Eq. (1) treats the contact as bilateral; the ground can only push. When the tasks ask
+        for a pull (e.g. braking the upward CoM velocity an impact left), the stance foot
+        would lift and the model would no longer hold. The GRF is affine in u
+        (d tau / d u = G^-1), so the smallest change of u[0] (z_CoM) that restores
+        F_z = f_min is exact. The other tasks keep their commanded accelerations.
+        """
+        f_min = self._config.safety.min_normal_force_n
+        grf = contact_force(sol.projection, h, dJc_v, sol.tau)
+        if grf[2] >= f_min:
+            return sol.tau, u
+        dtau_du0 = sol.G_inv[:, 0]
+        slope = float(contact_force_per_torque(sol.projection)[2] @ dtau_du0)  # [kg]
+        if slope <= 0.0:
+            return sol.tau, u
+        delta = (f_min - grf[2]) / slope
+        u_new = u.copy()
+        u_new[0] += delta
+        return sol.tau + delta * dtau_du0, u_new

@@ -1,0 +1,102 @@
+"""Robot model for control: the URDF in Pinocchio with the passive ankles locked.
+
+Why lock the ankles: the paper counts 12 DoF (6 floating-base + 6 actuated). The passive ankle
+pitch joint carries no torque, so in stance the ground constrains the *ankle point* of the
+stance shank (the foot lies flat and the shank pivots about the ankle axis): a 3-D point
+contact, the paper's J_c in R^{3x12}. The feet (0.1 kg each, 0.3 % of the mass) are merged
+into the shanks at ankle angle 0 by ``pinocchio.buildReducedModel``; the error this makes is
+the foot's inertia about the ankle, which the WBOS controller treats as a disturbance.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import ModelError
+from .quaternion import rotation_matrix_xyzw
+from .side import Side
+from .state import RobotState
+
+ACTUATED_SUFFIXES = ('hip_roll', 'hip_pitch', 'knee')
+PASSIVE_SUFFIXES = ('ankle',)
+BASE_FRAME = 'base_link'
+GRAVITY_MPS2 = 9.81
+
+
+def actuated_joint_names() -> tuple[str, ...]:
+    """Actuated joints in controller order: left leg then right leg, hip roll to knee."""
+    return tuple(side.prefix + s for side in Side for s in ACTUATED_SUFFIXES)
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    effort_nm: np.ndarray      # (6,)
+    velocity_radps: np.ndarray  # (6,)
+    lower_rad: np.ndarray       # (6,)
+    upper_rad: np.ndarray       # (6,)
+
+
+class RobotModel:
+    """Pinocchio model (full and ankle-locked) with names, frames and limits resolved once."""
+
+    def __init__(self, urdf_path: Path) -> None:
+        urdf_path = Path(urdf_path)
+        if not urdf_path.is_file():
+            raise ModelError(f'URDF {urdf_path} does not exist')
+        self.urdf_path = urdf_path
+        self.full = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelFreeFlyer())
+        self.joint_names: tuple[str, ...] = tuple(self.full.names[i]
+                                                  for i in range(2, self.full.njoints))
+        self.actuated_names = actuated_joint_names()
+        self.passive_names = tuple(side.prefix + s for side in Side for s in PASSIVE_SUFFIXES)
+        missing = [n for n in self.actuated_names + self.passive_names
+                   if n not in self.joint_names]
+        if missing:
+            raise ModelError(f'URDF {urdf_path} lacks joint(s) {missing}; it has '
+                             f'{list(self.joint_names)}')
+        locked = [self.full.getJointId(n) for n in self.passive_names]
+        self.model = pin.buildReducedModel(self.full, locked, pin.neutral(self.full))
+        self.data = self.model.createData()
+        reduced_names = tuple(self.model.names[i] for i in range(2, self.model.njoints))
+        if reduced_names != self.actuated_names:
+            raise ModelError(f'actuated joints {reduced_names} are not in the expected order '
+                             f'{self.actuated_names}')
+        self.nv = self.model.nv                         # 12
+        self.zero_velocity = np.zeros(self.nv)
+        self.n_actuated = len(self.actuated_names)      # 6
+        self.actuated_index = np.array([self.joint_names.index(n)
+                                        for n in self.actuated_names])
+        self.base_frame_id = self._frame_id(BASE_FRAME)
+        self.contact_frame_id = {s: self._frame_id(s.prefix + 'ankle') for s in Side}
+        self.sole_frame_name = {s: s.prefix + 'sole' for s in Side}
+        self.total_mass_kg = float(sum(i.mass for i in self.full.inertias))
+        self.limits = JointLimits(
+            effort_nm=np.array(self.model.effortLimit[6:]),
+            velocity_radps=np.array(self.model.velocityLimit[6:]),
+            lower_rad=np.array(self.model.lowerPositionLimit[7:]),
+            upper_rad=np.array(self.model.upperPositionLimit[7:]))
+        if np.any(self.limits.effort_nm <= 0.0):
+            raise ModelError(f'actuated joints need positive effort limits, URDF gives '
+                             f'{dict(zip(self.actuated_names, self.limits.effort_nm))}')
+
+    def _frame_id(self, name: str) -> int:
+        if not self.model.existFrame(name):
+            valid = sorted(f.name for f in self.model.frames)
+            raise ModelError(f'unknown frame {name!r}; valid frames: {valid}')
+        return self.model.getFrameId(name)
+
+    def configuration(self, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
+        """Pinocchio (q, v) of the ankle-locked model from a measured state.
+
+        q = [p_world, quat_xyzw, joints] (13,), v = [R^T v_world, omega_body, joint rates] (12,).
+        """
+        rotation = rotation_matrix_xyzw(state.base_quat_xyzw)
+        q = np.concatenate([state.base_position_world, state.base_quat_xyzw,
+                            state.joint_position_rad[self.actuated_index]])
+        v = np.concatenate([rotation.T @ state.base_linear_velocity_world,
+                            state.base_angular_velocity_body,
+                            state.joint_velocity_radps[self.actuated_index]])
+        return q, v

@@ -1,0 +1,144 @@
+"""Foot placement planner, eqs. (9)-(10) and section IV.C.
+
+Every control tick, until touchdown:
+    rho = xi + lambda xi_dot,  lambda = lambda_scale / omega,  omega = sqrt(g / z_CoM)   (9)
+plus (beyond the paper, docs/planner.md) a weak station-keeping term
+k_s (xi - xi_home) that bounds the drift the bare eq. (9) leaves (our robot otherwise settles
+into a steady walk at about 0.15 m/s), a lateral offset toward the swing side in the heading frame (so the feet do not land
+on the same spot when stepping in place), a least step width (legs must not cross), and the
+reachable space of eq. (10): ||r_foot - r_torso|| <= l.
+
+Swing reference (docs/swing.md):
+    z(t) = max(z_0 + alpha sin(omega_f t), z_0 - d) for omega_f t <= 3 pi / 2, then z_0 - d,
+with the landing depth d <= alpha: after the apex the reference keeps pushing the foot down
+until the contact event ends the swing, d bounding how hard (d = alpha is the plain sine); the vertical velocity fed forward is ``velocity_feedforward`` times the sine's, because
+the full 6 m/s initial velocity would pull the stance foot off the unilateral ground.
+Horizontally the foot blends from its lift-off point p_0 to the moving target:
+    p(t) = p_0 + s(t) (rho(t) - p_0),  s = (1 - cos(pi min(t / T_h, 1))) / 2.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import PlannerConfig
+from .dynamics import com_and_feet
+from .gait import GaitStateMachine
+from .model import GRAVITY_MPS2, RobotModel
+from .quaternion import yaw_pitch_roll
+from .side import Side
+from .state import RobotState
+
+
+@dataclass(frozen=True)
+class PlannerOutput:
+    """The walking reference for the controller, and what a user wants to see of it."""
+
+    time_s: float
+    stance_side: Side
+    step_index: int
+    touchdown: bool
+    last_swing_duration_s: float | None
+    swing_time_s: float                    # time since the swing started [s]
+    foot_target_world: np.ndarray          # (3,) rho of eq. (9) at ground height z_0
+    swing_position_world: np.ndarray       # (3,) reference of the swing ankle
+    swing_velocity_world: np.ndarray       # (3,)
+    com_position_world: np.ndarray         # (3,)
+    com_velocity_world: np.ndarray         # (3,)
+    target_clipped: bool                   # eq. (10) or the step-width limit was active
+
+    @property
+    def swing_side(self) -> Side:
+        return self.stance_side.other
+
+
+class FootPlacementPlanner:
+    def __init__(self, model: RobotModel, config: PlannerConfig) -> None:
+        self._model = model
+        self._config = config
+        self._gait: GaitStateMachine | None = None
+        self._liftoff_world = np.zeros(3)
+        self._ground_z_m = 0.0
+        self._home_world = np.zeros(2)
+
+    def update(self, state: RobotState) -> PlannerOutput:
+        """Plan for the state at ``state.time_s`` (the only clock the planner uses)."""
+        cfg = self._config
+        t = state.time_s
+        q, v = self._model.configuration(state)
+        com, com_vel, feet, base_rotation = com_and_feet(self._model, q, v)
+        if self._gait is None:
+            self._gait = GaitStateMachine(cfg.gait, t)
+            self._home_world = com[:2].copy()
+            self._start_swing(feet[self._gait.phase.stance_side.other], feet)
+        swing_side = self._gait.phase.stance_side.other
+        phase = self._gait.update(t, float(state.foot_force_world[swing_side][2]))
+        if phase.touchdown:
+            self._start_swing(feet[phase.stance_side.other], feet)
+        swing_side = phase.stance_side.other
+        stance_foot = feet[phase.stance_side]
+        yaw, _, _ = yaw_pitch_roll(base_rotation)
+        target, clipped = self._target(com, com_vel, stance_foot, q[:3], swing_side, yaw)
+        swing_t = t - phase.swing_start_s
+        pos, vel = self._swing_reference(swing_t, target)
+        return PlannerOutput(
+            time_s=t, stance_side=phase.stance_side, step_index=phase.step_index,
+            touchdown=phase.touchdown, last_swing_duration_s=phase.last_swing_duration_s,
+            swing_time_s=swing_t, foot_target_world=target, swing_position_world=pos,
+            swing_velocity_world=vel, com_position_world=com, com_velocity_world=com_vel,
+            target_clipped=clipped)
+
+    def _start_swing(self, swing_foot_world: np.ndarray,
+                     feet: dict[Side, np.ndarray]) -> None:
+        self._liftoff_world = swing_foot_world.copy()
+        # Ground height estimate: the lower ankle at lift-off (the planner knows no terrain).
+        self._ground_z_m = float(min(f[2] for f in feet.values()))
+
+    def _target(self, com: np.ndarray, com_vel: np.ndarray, stance_foot: np.ndarray,
+                torso_world: np.ndarray, swing_side: Side,
+                yaw: float) -> tuple[np.ndarray, bool]:
+        cfg = self._config.placement
+        omega = math.sqrt(GRAVITY_MPS2 / max(com[2] - self._ground_z_m, 0.1))
+        lam = cfg.lambda_scale / omega
+        rho = com[:2] + lam * com_vel[:2]                                   # eq. (9)
+        rho = rho + cfg.station_gain * (com[:2] - self._home_world)
+        lateral_world = np.array([-math.sin(yaw), math.cos(yaw)])          # heading y axis
+        rho = rho + swing_side.sign * cfg.lateral_offset_m * lateral_world
+        clipped = False
+        width = float(lateral_world @ (rho - stance_foot[:2])) * swing_side.sign
+        if width < cfg.min_step_width_m:
+            rho = rho + (cfg.min_step_width_m - width) * swing_side.sign * lateral_world
+            clipped = True
+        rho, reach_clipped = self._reachable(rho, torso_world)             # eq. (10)
+        return np.array([rho[0], rho[1], self._ground_z_m]), clipped or reach_clipped
+
+    def _reachable(self, rho: np.ndarray, torso_world: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Project rho into Omega of eq. (10): ||r_foot - r_torso|| <= l at ground height."""
+        length = self._config.placement.max_leg_length_m
+        dz = torso_world[2] - self._ground_z_m
+        max_horizontal = math.sqrt(max(length ** 2 - dz ** 2, 0.0))
+        offset = rho - torso_world[:2]
+        dist = float(np.linalg.norm(offset))
+        if dist <= max_horizontal:
+            return rho, False
+        return torso_world[:2] + offset * (max_horizontal / dist), True
+
+    def _swing_reference(self, t: float, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        sw = self._config.swing
+        phase = sw.omega_f_radps * t
+        depth = sw.landing_depth_m
+        if phase <= 1.5 * math.pi and sw.alpha_m * math.sin(phase) > -depth:
+            z = self._ground_z_m + sw.alpha_m * math.sin(phase)
+            z_dot = sw.velocity_feedforward * sw.alpha_m * sw.omega_f_radps * math.cos(phase)
+        else:
+            z, z_dot = self._ground_z_m - min(depth, sw.alpha_m), 0.0
+        blend = min(t / sw.horizontal_time_s, 1.0)
+        s = 0.5 * (1.0 - math.cos(math.pi * blend))
+        s_dot = (0.5 * math.pi / sw.horizontal_time_s * math.sin(math.pi * blend)
+                 if blend < 1.0 else 0.0)
+        delta = target[:2] - self._liftoff_world[:2]
+        xy = self._liftoff_world[:2] + s * delta
+        xy_dot = s_dot * delta
+        return np.array([xy[0], xy[1], z]), np.array([xy_dot[0], xy_dot[1], z_dot])

@@ -1,0 +1,67 @@
+"""Summary figures of a run, as written to ``report.json`` (pure: no files, no clocks)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .runner import RunResult
+
+
+@dataclass(frozen=True)
+class Stats:
+    mean: float | None
+    min: float | None
+    max: float | None
+    count: int
+
+    @staticmethod
+    def of(values: np.ndarray) -> 'Stats':
+        if values.size == 0:
+            return Stats(None, None, None, 0)
+        return Stats(float(values.mean()), float(values.min()), float(values.max()),
+                     int(values.size))
+
+    def as_dict(self) -> dict[str, Any]:
+        return {'mean': self.mean, 'min': self.min, 'max': self.max, 'count': self.count}
+
+
+def summarize(result: RunResult) -> dict[str, Any]:
+    """Report fields of issue 2 (timing fields are added by the caller, who owns the clock).
+
+    Steps are touchdowns: every contact event that switches the stance leg counts one step
+    (a stride is two steps). Statistics of the CoM height and the swing times start after
+    ``settle_time_s`` so the start-up transient does not enter them.
+    """
+    scen = result.scenario
+    arrays = result.trace.arrays()
+    t = arrays['time_s']
+    settled = t >= scen.settle_time_s
+    com_z = arrays['com_world'][settled, 2] if t.size else np.zeros(0)
+    swings = np.array([td.swing_duration_s for td in result.touchdowns
+                       if td.time_s >= scen.settle_time_s])
+    steps = len(result.touchdowns)
+    sim_time = result.sim_time_s
+    height = Stats.of(com_z).as_dict()
+    height['band'] = (height['max'] - height['min']) if com_z.size else None
+    errors = np.abs(arrays['task_error'][settled]) if t.size else np.zeros((0, 6))
+    return {
+        'scenario': scen.name,
+        'seed': scen.seed,
+        'sim_time_s': sim_time,
+        'fell': result.fell,
+        'fall_time_s': result.fall_time_s,
+        'steps': steps,
+        'strides': steps // 2,
+        'cadence_steps_per_s': steps / sim_time if sim_time > 0 else None,
+        'settle_time_s': scen.settle_time_s,
+        'swing_time_s': Stats.of(swings).as_dict(),
+        'com_height_m': height,
+        'max_abs_task_error': (errors.max(axis=0).tolist() if errors.size else None),
+        'saturated_tick_fraction': float(np.mean(arrays['saturated'])) if t.size else None,
+        'max_condition_number': (float(np.max(arrays['condition_number']))
+                                 if t.size else None),
+        'pushes': [{'time_s': p.time_s, 'impulse_Ns': p.impulse_Ns,
+                    'direction_deg': p.direction_deg} for p in result.pushes],
+    }

@@ -1,0 +1,174 @@
+"""Core closed loop: simulator + planner + controller in one process, no ROS.
+
+Tick k (period T from SimConfig.control_period_s):
+    state_k     = sensors(sim)                     measured state, noise added if enabled
+    plan_k      = planner.update(state_k)
+    command_k   = controller.compute(state_k, plan_{k-1})
+    sim.step(command_k)
+The controller uses the planner output of the previous tick, exactly as the DDS graph does,
+where the planner and controller run in parallel on the same state (so the planner is off the
+sensor-to-command path). Time comes from the simulator only.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .config import StackConfig
+from .controller import WbosController
+from .model import RobotModel
+from .planner import FootPlacementPlanner, PlannerOutput
+from .quaternion import rotation_matrix_xyzw
+from .scenario import ScenarioConfig
+from .side import Side
+from .sim import MujocoSim
+from .state import RobotState
+
+
+@dataclass(frozen=True)
+class Touchdown:
+    time_s: float
+    side: Side                   # the foot that landed
+    swing_duration_s: float
+    position_world: np.ndarray   # (3,) ankle point of the landed foot
+
+
+@dataclass(frozen=True)
+class Push:
+    time_s: float
+    impulse_Ns: float            # applied: force x ticks x period
+    direction_deg: float
+
+
+@dataclass
+class Trace:
+    """Per-tick record (ground truth from the simulator unless named otherwise)."""
+
+    time_s: list[float] = field(default_factory=list)
+    com_world: list[np.ndarray] = field(default_factory=list)
+    com_velocity_world: list[np.ndarray] = field(default_factory=list)
+    stance_is_left: list[bool] = field(default_factory=list)
+    task_error: list[np.ndarray] = field(default_factory=list)
+    torque_nm: list[np.ndarray] = field(default_factory=list)
+    saturated: list[bool] = field(default_factory=list)
+    condition_number: list[float] = field(default_factory=list)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {k: np.asarray(v) for k, v in self.__dict__.items()}
+
+
+@dataclass(frozen=True)
+class RunResult:
+    scenario: ScenarioConfig
+    sim_time_s: float
+    ticks: int
+    fell: bool
+    fall_time_s: float | None
+    touchdowns: list[Touchdown]
+    pushes: list[Push]
+    trace: Trace
+
+
+def base_tilt_rad(state: RobotState) -> float:
+    """Angle between the torso z axis and the world z axis."""
+    z_axis = rotation_matrix_xyzw(state.base_quat_xyzw)[:, 2]
+    return float(math.acos(max(-1.0, min(1.0, z_axis[2]))))
+
+
+class CoreLoop:
+    def __init__(self, urdf_path: Path, stack: StackConfig, scenario: ScenarioConfig) -> None:
+        self.stack = stack
+        self.scenario = scenario
+        self.model = RobotModel(urdf_path)
+        self.sim = MujocoSim(urdf_path, stack.sim)
+        self.planner = FootPlacementPlanner(self.model, stack.planner)
+        self.controller = WbosController(self.model, stack.controller)
+        self._rng = np.random.default_rng(scenario.seed)
+        self._period_s = stack.sim.control_period_s
+
+    def measure(self, state: RobotState) -> RobotState:
+        """Sensor model: joint noise of the scenario (paper V.A), nothing else."""
+        noise = self.scenario.noise
+        if not noise.enabled:
+            return state
+        n = state.joint_position_rad.shape[0]
+        pos = state.joint_position_rad + self._rng.normal(
+            0.0, noise.scale * noise.position_std_rad, n)
+        vel = state.joint_velocity_radps + self._rng.normal(
+            0.0, noise.scale * noise.velocity_std_radps, n)
+        return RobotState(state.time_s, state.base_position_world, state.base_quat_xyzw,
+                          state.base_linear_velocity_world, state.base_angular_velocity_body,
+                          pos, vel, state.foot_force_world)
+
+    def _push_force(self, time_s: float) -> np.ndarray | None:
+        push = self.scenario.push
+        if not push.enabled:
+            return None
+        ticks = max(1, round(push.duration_s / self._period_s))
+        start = round(push.time_s / self._period_s)
+        k = round(time_s / self._period_s)
+        if not start <= k < start + ticks:
+            return None
+        magnitude = push.impulse_Ns / (ticks * self._period_s)
+        angle = math.radians(push.direction_deg)
+        return magnitude * np.array([math.cos(angle), math.sin(angle), 0.0])
+
+    def run(self, on_progress: Callable[[float], None] | None = None) -> RunResult:
+        scen = self.scenario
+        n_ticks = round(scen.duration_s / self._period_s)
+        trace = Trace()
+        touchdowns: list[Touchdown] = []
+        pushes: list[Push] = []
+        fell, fall_time = False, None
+        plan_prev: PlannerOutput | None = None
+        pushed_ticks = 0
+        for k in range(n_ticks):
+            truth = self.sim.observe()
+            state = self.measure(truth)
+            plan = self.planner.update(state)
+            command = self.controller.compute(state, plan_prev or plan)
+            if plan.touchdown and plan.last_swing_duration_s is not None:
+                touchdowns.append(Touchdown(truth.time_s, plan.stance_side,
+                                            plan.last_swing_duration_s,
+                                            self._ankle_world(plan.stance_side)))
+            force = self._push_force(truth.time_s)
+            if force is not None:
+                self.sim.set_external_wrench(force, self.sim.data.xipos[1])
+                pushed_ticks += 1
+            self.sim.step(command.torque_nm)
+            if force is not None:
+                self.sim.clear_external_wrench()
+            plan_prev = plan
+            self._record(trace, truth, plan, command)
+            if truth.base_position_world[2] < scen.fall_base_height_m or \
+                    base_tilt_rad(truth) > scen.fall_tilt_rad:
+                fell, fall_time = True, truth.time_s
+                break
+            if on_progress is not None and k % 1000 == 0:
+                on_progress(truth.time_s)
+        if pushed_ticks:
+            pushes.append(Push(scen.push.time_s,
+                               scen.push.impulse_Ns / (max(1, round(scen.push.duration_s /
+                                                                    self._period_s)))
+                               * pushed_ticks, scen.push.direction_deg))
+        return RunResult(scen, self.sim.time_s, len(trace.time_s), fell, fall_time, touchdowns,
+                         pushes, trace)
+
+    def _ankle_world(self, side: Side) -> np.ndarray:
+        body = self.sim.model.body(side.prefix + 'foot').id
+        return self.sim.data.xpos[body].copy()
+
+    def _record(self, trace: Trace, truth: RobotState, plan: PlannerOutput, command) -> None:
+        data = self.sim.data
+        trace.time_s.append(truth.time_s)
+        trace.com_world.append(data.subtree_com[1].copy())
+        trace.com_velocity_world.append(command.com_velocity_world)
+        trace.stance_is_left.append(command.stance_side is Side.LEFT)
+        trace.task_error.append(command.task_error)
+        trace.torque_nm.append(command.torque_nm)
+        trace.saturated.append(command.saturated)
+        trace.condition_number.append(command.condition_number)

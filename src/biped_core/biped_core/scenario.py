@@ -1,0 +1,74 @@
+"""Scenarios: what happens to the robot (duration, seed, noise, pushes), apart from how it is
+controlled. Files live in ``config/scenarios/NAME.yaml``; ``--set`` overrides any key.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+from .config import read_yaml
+from .errors import ConfigError
+from .params import build, flatten_yaml, param, schema
+
+
+@dataclass(frozen=True)
+class NoiseConfig:
+    enabled: bool = param(False, 'white noise on measured joint positions and velocities')
+    scale: float = param(1.0, 'multiplier of both standard deviations', 0.0, 10.0)
+    position_std_rad: float = param(0.003, 'joint position noise standard deviation [rad]',
+                                    0.0, 0.5)
+    velocity_std_radps: float = param(0.1, 'joint velocity noise standard deviation [rad/s]',
+                                      0.0, 10.0)
+
+
+@dataclass(frozen=True)
+class PushConfig:
+    enabled: bool = param(False, 'apply one push to the torso')
+    time_s: float = param(20.0, 'push start time (paper V.B: 20 s)', 0.0, 1e5)
+    impulse_Ns: float = param(4.2, 'push impulse (paper V.B: 2100 N x 0.002 s)', 0.0, 100.0)
+    duration_s: float = param(0.002, 'push duration (paper V.B: 0.002 s)', 0.001, 1.0)
+    direction_deg: float = param(90.0, 'push direction in the world xy plane: 0 = +x, 90 = +y',
+                                 -360.0, 360.0)
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    name: str = param('flat', 'scenario name')
+    duration_s: float = param(300.0, 'simulated time [s]', 0.001, 1e5)
+    seed: int = param(0, 'seed of every random draw of the run', 0, 2 ** 31 - 1)
+    settle_time_s: float = param(5.0, 'statistics (CoM band, swing times) start after this',
+                                 0.0, 1e5)
+    fall_base_height_m: float = param(0.5, 'torso origin below this height = fall', 0.0, 1.0)
+    fall_tilt_rad: float = param(1.0, 'torso tilt beyond this angle = fall', 0.1, 3.2)
+    noise: NoiseConfig = field(default_factory=NoiseConfig)
+    push: PushConfig = field(default_factory=PushConfig)
+
+
+SCENARIO_KEYS = tuple(sorted(i.name for i in schema(ScenarioConfig)))
+
+
+@dataclass(frozen=True)
+class ScenarioFile:
+    scenario: ScenarioConfig
+    parameter_overrides: dict[str, Any]   # stack parameters the scenario sets
+
+
+def load_scenario(path: Path, overrides: Mapping[str, Any] | None = None) -> ScenarioFile:
+    """Read a scenario file; ``overrides`` holds only scenario keys (see split_overrides)."""
+    tree = read_yaml(path)
+    if not isinstance(tree, Mapping):
+        raise ConfigError(f'scenario file {path} must be a mapping')
+    params = tree.get('parameters', {}) or {}
+    body = {k: v for k, v in tree.items() if k != 'parameters'}
+    flat = flatten_yaml(body)
+    flat.setdefault('name', path.stem)
+    flat.update(overrides or {})
+    return ScenarioFile(build(ScenarioConfig, flat), flatten_yaml(params))
+
+
+def split_overrides(overrides: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Split ``--set`` pairs into (scenario keys, stack parameter keys)."""
+    scenario = {k: v for k, v in overrides.items() if k in SCENARIO_KEYS}
+    stack = {k: v for k, v in overrides.items() if k not in SCENARIO_KEYS}
+    return scenario, stack

@@ -1,0 +1,21 @@
+"""Left and right as data: one enum, used as a key everywhere instead of copied methods."""
+from enum import Enum
+
+
+class Side(Enum):
+    LEFT = 'left'
+    RIGHT = 'right'
+
+    @property
+    def other(self) -> 'Side':
+        return Side.RIGHT if self is Side.LEFT else Side.LEFT
+
+    @property
+    def sign(self) -> float:
+        """+1 for left (+y, REP 103), -1 for right."""
+        return 1.0 if self is Side.LEFT else -1.0
+
+    @property
+    def prefix(self) -> str:
+        """Joint and link name prefix in the URDF (``l_`` / ``r_``)."""
+        return 'l_' if self is Side.LEFT else 'r_'

@@ -1,0 +1,125 @@
+"""Headless MuJoCo simulator: ``sim.step(torque)`` advances one control period.
+
+The simulator knows the terrain; nothing it knows reaches the controller or planner except
+through :meth:`observe` (the measured state, as a robot's sensors and estimator give it).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .config import SimConfig
+from .errors import StateError
+from .model import actuated_joint_names
+from .quaternion import wxyz_to_xyzw
+from .side import Side
+from .sim_model import FLOOR_NAME, Box, build_spec, foot_geom_name
+from .state import RobotState
+
+
+class MujocoSim:
+    def __init__(self, urdf_path: Path, config: SimConfig,
+                 obstacles: tuple[Box, ...] = ()) -> None:
+        self.config = config
+        self.spec = build_spec(urdf_path, config, obstacles)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.joint_names = tuple(m.joint(i).name for i in range(1, m.njnt))
+        self._qpos_adr = np.array([m.jnt_qposadr[m.joint(n).id] for n in self.joint_names])
+        self._dof_adr = np.array([m.jnt_dofadr[m.joint(n).id] for n in self.joint_names])
+        self.actuated_names = actuated_joint_names()
+        self._actuator_ids = np.array([m.actuator(n).id for n in self.actuated_names])
+        self._foot_geom = {s: m.geom(foot_geom_name(s)).id for s in Side}
+        self._foot_body = {s: m.body(s.prefix + 'foot').id for s in Side}
+        self._base_body = m.body('base_link').id
+        self._floor = m.geom(FLOOR_NAME).id
+        self._wrench = np.zeros(6)
+        self.reset()
+
+    @property
+    def time_s(self) -> float:
+        return float(self.data.time)
+
+    def reset(self) -> RobotState:
+        """Standing pose of SimConfig.initial with both soles on the ground, at rest."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        init = self.config.initial
+        for side in Side:
+            d.qpos[m.jnt_qposadr[m.joint(side.prefix + 'hip_roll').id]] = init.hip_roll_rad
+            d.qpos[m.jnt_qposadr[m.joint(side.prefix + 'hip_pitch').id]] = init.hip_pitch_rad
+            d.qpos[m.jnt_qposadr[m.joint(side.prefix + 'knee').id]] = init.knee_rad
+            # Foot flat: the passive ankle cancels the leg's pitch.
+            d.qpos[m.jnt_qposadr[m.joint(side.prefix + 'ankle').id]] = -(init.hip_pitch_rad
+                                                                         + init.knee_rad)
+        d.qpos[0:3] = [0.0, 0.0, 1.0]
+        d.qpos[3:7] = [1.0, 0.0, 0.0, 0.0]
+        mujoco.mj_kinematics(m, d)
+        lowest = min(self._lowest_point(s) for s in Side)
+        d.qpos[2] -= lowest
+        mujoco.mj_forward(m, d)
+        return self.observe()
+
+    def _lowest_point(self, side: Side) -> float:
+        gid = self._foot_geom[side]
+        radius = self.model.geom_size[gid][0]
+        half = self.model.geom_size[gid][1]
+        axis = self.data.geom_xmat[gid].reshape(3, 3)[:, 2]
+        center = self.data.geom_xpos[gid]
+        return float(center[2] - abs(axis[2]) * half - radius)
+
+    def step(self, torque_nm: np.ndarray) -> None:
+        """Apply actuated torques (actuated_joint_names() order) for one control period."""
+        torque_nm = np.asarray(torque_nm, dtype=float)
+        if torque_nm.shape != (len(self._actuator_ids),) or not np.all(np.isfinite(torque_nm)):
+            raise StateError(f'torque must be {len(self._actuator_ids)} finite values, got '
+                             f'{torque_nm}')
+        self.data.ctrl[self._actuator_ids] = torque_nm
+        for _ in range(self.config.physics.substeps):
+            mujoco.mj_step(self.model, self.data)
+
+    def set_external_wrench(self, force_world: np.ndarray, point_world: np.ndarray) -> None:
+        """Apply a force at a world point of the torso until cleared (xfrc_applied)."""
+        com = self.data.xipos[self._base_body]
+        torque = np.cross(np.asarray(point_world) - com, force_world)
+        self.data.xfrc_applied[self._base_body] = np.concatenate([force_world, torque])
+
+    def clear_external_wrench(self) -> None:
+        self.data.xfrc_applied[self._base_body] = 0.0
+
+    def foot_forces_world(self) -> dict[Side, np.ndarray]:
+        """Total contact force of the environment on each foot, world frame [N]."""
+        m, d = self.model, self.data
+        out = {s: np.zeros(3) for s in Side}
+        wrench = self._wrench
+        for i in range(d.ncon):
+            con = d.contact[i]
+            for side, gid in self._foot_geom.items():
+                if gid not in (con.geom1, con.geom2):
+                    continue
+                mujoco.mj_contactForce(m, d, i, wrench)
+                # Contact frame rows are the normal and tangents; the force acts on geom2
+                # along +normal (normal points from geom1 to geom2).
+                force = con.frame.reshape(3, 3).T @ wrench[:3]
+                out[side] += force if con.geom2 == gid else -force
+        return out
+
+    def observe(self) -> RobotState:
+        """Ground-truth state (MuJoCo conventions converted in biped_core.quaternion)."""
+        d = self.data
+        return RobotState(
+            time_s=float(d.time),
+            base_position_world=d.qpos[0:3].copy(),
+            base_quat_xyzw=wxyz_to_xyzw(d.qpos[3:7]),
+            base_linear_velocity_world=d.qvel[0:3].copy(),
+            base_angular_velocity_body=d.qvel[3:6].copy(),
+            joint_position_rad=d.qpos[self._qpos_adr].copy(),
+            joint_velocity_radps=d.qvel[self._dof_adr].copy(),
+            foot_force_world=self.foot_forces_world())
+
+    def com_world(self) -> np.ndarray:
+        """Whole-body CoM from MuJoCo (ground truth, for reports) [m]."""
+        return self.data.subtree_com[self._base_body].copy()

@@ -1,0 +1,75 @@
+"""The MuJoCo model, generated from the URDF with MjSpec (the URDF is the one source).
+
+Added on top of the URDF: a free joint on ``base_link``, a ground plane, a torque motor per
+actuated joint (control range = URDF effort limit), the foot contact geoms turned into
+capsules with torsional friction (condim 4, paper section II), and options from SimConfig.
+The ankles stay passive joints with the URDF damping.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+
+from .config import SimConfig
+from .model import actuated_joint_names
+from .side import Side
+
+FLOOR_NAME = 'floor'
+ROOT_JOINT = 'root'
+
+
+@dataclass(frozen=True)
+class Box:
+    """A static box obstacle [m] (terrain the controller knows nothing about)."""
+
+    center_world: tuple[float, float, float]
+    half_size: tuple[float, float, float]
+
+
+def foot_geom_name(side: Side) -> str:
+    return side.prefix + 'foot_contact'
+
+
+def build_spec(urdf_path: Path, config: SimConfig, obstacles: tuple[Box, ...] = ()
+               ) -> mujoco.MjSpec:
+    spec = mujoco.MjSpec.from_file(str(urdf_path))
+    spec.option.timestep = config.physics_timestep_s
+    spec.option.integrator = getattr(mujoco.mjtIntegrator,
+                                     'mjINT_' + config.physics.integrator.upper())
+    spec.option.cone = getattr(mujoco.mjtCone, 'mjCONE_' + config.physics.cone.upper())
+    spec.option.iterations = config.physics.solver_iterations
+    spec.option.tolerance = config.physics.solver_tolerance
+    spec.body('base_link').add_freejoint(name=ROOT_JOINT)
+    contact = config.contact
+    friction = [contact.friction, contact.torsional_friction_m, 0.0]
+    solref = [contact.solref_timeconst_s, contact.solref_dampratio]
+    world = spec.worldbody
+    world.add_geom(name=FLOOR_NAME, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
+                   friction=friction, condim=4, solref=solref, rgba=[0.8, 0.8, 0.8, 1])
+    for i, box in enumerate(obstacles):
+        world.add_geom(name=f'obstacle_{i}', type=mujoco.mjtGeom.mjGEOM_BOX,
+                       pos=list(box.center_world), size=list(box.half_size),
+                       friction=friction, condim=4, solref=solref, rgba=[0.1, 0.1, 0.1, 1])
+    for side in Side:
+        foot = spec.body(side.prefix + 'foot')
+        collision = [g for g in foot.geoms if g.contype != 0]
+        if len(collision) != 1:
+            raise ValueError(f'{side.prefix}foot needs exactly one collision geom in the URDF')
+        geom = collision[0]
+        geom.name = foot_geom_name(side)
+        geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE   # URDF has no capsule; same radius/length
+        geom.condim = 4
+        geom.friction = friction
+        geom.solref = solref
+    for name in actuated_joint_names():
+        joint = spec.joint(name)
+        limit = float(joint.actfrcrange[1])      # URDF <limit effort=...>
+        act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        act.set_to_motor()
+        act.ctrllimited = True
+        act.ctrlrange = [-limit, limit]
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 720
+    return spec

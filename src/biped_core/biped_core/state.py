@@ -1,0 +1,54 @@
+"""Measured robot state: what a simulator or a real robot's estimator provides each tick.
+
+Quaternions here are (x, y, z, w), the order of geometry_msgs and Pinocchio. MuJoCo's
+(w, x, y, z) is converted in exactly one place, :mod:`biped_core.quaternion`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import StateError
+from .side import Side
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """State at ``time_s``: floating base, joints in ``joint_names`` order, foot contacts.
+
+    ``base_linear_velocity_world`` is the velocity of the base origin in the world frame;
+    ``base_angular_velocity_body`` is expressed in the base frame (as an IMU gives it).
+    ``foot_force_world`` is the ground reaction force on each foot, world frame [N].
+    """
+
+    time_s: float
+    base_position_world: np.ndarray          # (3,) [m]
+    base_quat_xyzw: np.ndarray               # (4,)
+    base_linear_velocity_world: np.ndarray   # (3,) [m/s]
+    base_angular_velocity_body: np.ndarray   # (3,) [rad/s]
+    joint_position_rad: np.ndarray           # (n_joints,)
+    joint_velocity_radps: np.ndarray         # (n_joints,)
+    foot_force_world: dict[Side, np.ndarray]  # (3,) each [N]
+
+    def validate(self, n_joints: int) -> None:
+        """Raise StateError naming the first unusable field."""
+        fields = {
+            'base_position_world': (self.base_position_world, 3),
+            'base_quat_xyzw': (self.base_quat_xyzw, 4),
+            'base_linear_velocity_world': (self.base_linear_velocity_world, 3),
+            'base_angular_velocity_body': (self.base_angular_velocity_body, 3),
+            'joint_position_rad': (self.joint_position_rad, n_joints),
+            'joint_velocity_radps': (self.joint_velocity_radps, n_joints),
+        }
+        for name, (value, size) in fields.items():
+            if np.shape(value) != (size,):
+                raise StateError(f'{name} has shape {np.shape(value)}, expected ({size},)')
+            if not np.all(np.isfinite(value)):
+                raise StateError(f'{name} is not finite: {value}')
+        norm = float(np.linalg.norm(self.base_quat_xyzw))
+        if abs(norm - 1.0) > 1e-3:
+            raise StateError(f'base_quat_xyzw has norm {norm:.6f}; a unit quaternion is '
+                             'required (|norm - 1| <= 1e-3)')
+        if not np.isfinite(self.time_s):
+            raise StateError(f'time_s is not finite: {self.time_s}')

@@ -1,0 +1,167 @@
+"""Whole-body operational space (WBOS) control with a point contact, eqs. (1)-(5) and (11).
+
+Constrained dynamics (eq. 1), S = [0 I] selecting the n = 6 actuated joints:
+    A qdd + N_c^T (b + g) + J_c^T Lambda_c Jdot_c qd = (S N_c)^T tau
+    Lambda_c = (J_c A^-1 J_c^T)^-1,  Jbar_c = A^-1 J_c^T Lambda_c,  N_c = I - Jbar_c J_c.
+
+Task dynamics. From eq. (1), qdd = A^-1 N_c^T (S^T tau - h) - Jbar_c Jdot_c qd, so a task
+with r_dd = J_t qdd + Jdot_t qd obeys r_dd = J_t A^-1 N_c^T S^T tau - J_t A^-1 N_c^T h
+- J_t Jbar_c Jdot_c qd + Jdot_t qd. With Phi = (S N_c) A^-1 (S N_c)^T, the support-consistent
+inverse SNbar = A^-1 (S N_c)^T Phi^+ and J* = J_t SNbar (eq. 3), J_t A^-1 N_c^T S^T = J* Phi,
+and tau = J*^T F with F = Lambda* u + mu* + p* (eq. 2) gives r_dd = u when
+    Lambda* = (J* Phi J*^T)^-1
+    mu*     = Lambda* J_t A^-1 N_c^T b - Lambda* Jdot_t qd + Lambda* J_t Jbar_c Jdot_c qd
+    p*      = Lambda* J_t A^-1 N_c^T g.
+The printed eq. (3) writes J* Phi b (dimensionally 6x6 times 12) and drops the contact term
+Lambda* J_t Jbar_c Jdot_c qd that eq. (1) contributes; the form above is the one derived
+from eq. (1) and is checked by tests (task accelerations equal u to 1e-8).
+
+Fast path. Here n_task = n = 6, so J* and Phi are square and invertible away from
+singularities; then tau = J*^T Lambda* (...) = (J_t A^-1 N_c^T S^T)^-1 (u + mu*/Lambda* ...),
+one 6x6 solve. Both forms are implemented; tests prove they agree.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ControlError
+
+N_BASE = 6
+
+
+@dataclass(frozen=True)
+class ContactProjection:
+    """Support-consistent quantities of eq. (1) for one stance contact."""
+
+    A_inv: np.ndarray        # (12, 12)
+    Lambda_c: np.ndarray     # (3, 3)
+    Jc_bar: np.ndarray       # (12, 3)
+    A_inv_NcT: np.ndarray    # (12, 12)  A^-1 N_c^T  (= N_c A^-1)
+
+
+@dataclass(frozen=True)
+class WbosSolution:
+    tau: np.ndarray              # (6,) [N m], unsaturated
+    condition_number: float      # 1-norm condition number of G = J_t A^-1 N_c^T S^T (6x6)
+    G_inv: np.ndarray            # (6, 6) d tau / d u
+    projection: ContactProjection
+
+
+@dataclass(frozen=True)
+class WbosTerms:
+    """The explicit operational-space terms of eqs. (2)-(3) (reference implementation)."""
+
+    tau: np.ndarray        # (6,)
+    Lambda: np.ndarray     # (6, 6) Lambda*
+    mu: np.ndarray         # (6,) mu*
+    p: np.ndarray          # (6,) p*
+    J_star: np.ndarray     # (6, 6) J*
+    Phi: np.ndarray        # (6, 6)
+
+
+def inverse_3x3(M: np.ndarray) -> np.ndarray:
+    """Closed-form inverse (adjugate / determinant); numpy's inv costs more for 3x3."""
+    a, b, c = M[0]
+    d, e, f = M[1]
+    g, h, i = M[2]
+    co = np.array([[e * i - f * h, c * h - b * i, b * f - c * e],
+                   [f * g - d * i, a * i - c * g, c * d - a * f],
+                   [d * h - e * g, b * g - a * h, a * e - b * d]])
+    det = a * co[0, 0] + b * co[1, 0] + c * co[2, 0]
+    if det == 0.0 or not np.isfinite(det):
+        raise ControlError('contact space inertia is singular')
+    return co / det
+
+
+def contact_projection(A_inv: np.ndarray, Jc: np.ndarray) -> ContactProjection:
+    """Lambda_c, Jbar_c and A^-1 N_c^T of eq. (1), given A^-1."""
+    Jc_A_inv = Jc @ A_inv                                     # (3, 12)
+    Lambda_c = inverse_3x3(Jc_A_inv @ Jc.T)                   # (3, 3)
+    Jc_bar = Jc_A_inv.T @ Lambda_c                            # (12, 3)
+    A_inv_NcT = A_inv - Jc_bar @ Jc_A_inv                     # (12, 12)
+    return ContactProjection(A_inv, Lambda_c, Jc_bar, A_inv_NcT)
+
+
+def wbos_torque(A_inv: np.ndarray, h: np.ndarray, Jc: np.ndarray, dJc_v: np.ndarray,
+                Jt: np.ndarray, dJt_v: np.ndarray, u: np.ndarray,
+                max_condition_number: float = 1e8) -> WbosSolution:
+    """tau such that task accelerations equal u under the stance constraint (eqs. 1-5).
+
+    A_inv (12,12) inverse mass matrix, h = b + g (12,), Jc (3,12), dJc_v = Jdot_c v (3,),
+    Jt (6,12), dJt_v (6,), u (6,) task accelerations. Raises ControlError if the 6x6 task-space matrix is
+    ill-conditioned beyond ``max_condition_number``.
+    """
+    proj = contact_projection(A_inv, Jc)
+    Jt_AiNcT = Jt @ proj.A_inv_NcT                            # (6, 12)
+    G = Jt_AiNcT[:, N_BASE:]                                   # (6, 6) = J* Phi
+    try:
+        G_inv = np.linalg.inv(G)
+    except np.linalg.LinAlgError as exc:
+        raise ControlError('task space is singular (near a kinematic singularity?)') from exc
+    cond = float(np.abs(G).sum(axis=0).max() * np.abs(G_inv).sum(axis=0).max())
+    if not np.isfinite(cond) or cond > max_condition_number:
+        raise ControlError(f'task space is ill-conditioned: cond = {cond:.3g} > '
+                           f'{max_condition_number:.3g} (near a kinematic singularity?)')
+    rhs = u - dJt_v + Jt @ (proj.Jc_bar @ dJc_v) + Jt_AiNcT @ h
+    return WbosSolution(tau=G_inv @ rhs, condition_number=cond, G_inv=G_inv, projection=proj)
+
+
+def contact_force(proj: ContactProjection, h: np.ndarray, dJc_v: np.ndarray,
+                  tau: np.ndarray) -> np.ndarray:
+    """Eq. (11) with a precomputed projection; force of the ground on the robot [N]."""
+    generalized = -h.copy()
+    generalized[N_BASE:] += tau
+    return -(proj.Jc_bar.T @ generalized + proj.Lambda_c @ dJc_v)
+
+
+def contact_force_per_torque(proj: ContactProjection) -> np.ndarray:
+    """d F_c / d tau (3, 6) of :func:`contact_force`."""
+    return -proj.Jc_bar[N_BASE:].T
+
+
+def wbos_terms_reference(A: np.ndarray, b: np.ndarray, g: np.ndarray, Jc: np.ndarray,
+                         dJc_v: np.ndarray, Jt: np.ndarray, dJt_v: np.ndarray,
+                         u: np.ndarray) -> WbosTerms:
+    """Eqs. (2)-(5) term by term, as in Sentis (2007). Slow; for tests and inspection."""
+    n = A.shape[0]
+    S = np.hstack([np.zeros((n - N_BASE, N_BASE)), np.eye(n - N_BASE)])   # (6, 12)
+    A_inv = np.linalg.inv(A)
+    Lambda_c = np.linalg.inv(Jc @ A_inv @ Jc.T)
+    Jc_bar = A_inv @ Jc.T @ Lambda_c
+    Nc = np.eye(n) - Jc_bar @ Jc
+    SNc = S @ Nc                                                          # (6, 12)
+    Phi = SNc @ A_inv @ SNc.T                                             # (6, 6)
+    SNc_bar = A_inv @ SNc.T @ np.linalg.pinv(Phi)                         # (12, 6)
+    J_star = Jt @ SNc_bar                                                 # (6, 6)
+    Lambda = np.linalg.inv(J_star @ Phi @ J_star.T)
+    Jt_AiNcT = Jt @ A_inv @ Nc.T
+    mu = Lambda @ (Jt_AiNcT @ b) - Lambda @ dJt_v + Lambda @ (Jt @ Jc_bar @ dJc_v)
+    p = Lambda @ (Jt_AiNcT @ g)
+    tau = J_star.T @ (Lambda @ u + mu + p)                                # eq. (5)
+    return WbosTerms(tau=tau, Lambda=Lambda, mu=mu, p=p, J_star=J_star, Phi=Phi)
+
+
+def constrained_dynamics(A: np.ndarray, h: np.ndarray, Jc: np.ndarray, dJc_v: np.ndarray,
+                         tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(v_dot, F_c) of A v_dot + h = S^T tau + J_c^T F_c with J_c v_dot + Jdot_c v = 0.
+
+    Solved as one KKT system, independently of the projections above; F_c is the force of
+    the ground on the robot, world frame [N].
+    """
+    n, k = A.shape[0], Jc.shape[0]
+    kkt = np.block([[A, -Jc.T], [Jc, np.zeros((k, k))]])
+    generalized = np.concatenate([np.zeros(N_BASE), tau]) - h
+    sol = np.linalg.solve(kkt, np.concatenate([generalized, -dJc_v]))
+    return sol[:n], sol[n:]
+
+
+def ground_reaction_force(A: np.ndarray, h: np.ndarray, Jc: np.ndarray, dJc_v: np.ndarray,
+                          tau: np.ndarray) -> np.ndarray:
+    """Eq. (11): F_c = Jbar_c^T [S^T tau - b - g] + Lambda_c Jdot_c qd, sign-corrected.
+
+    As printed, eq. (11) is the force the robot exerts on the ground; eq. (12) uses the force
+    on the robot. This returns the force on the robot (world frame) = minus eq. (11).
+    """
+    return contact_force(contact_projection(np.linalg.inv(A), Jc), h, dJc_v, tau)
