@@ -8,7 +8,7 @@
 sim_bridge:
   ros__parameters:
     physics:
-      substeps: 2                    # 0.5 ms physics step
+      substeps: 1                    # 1 ms physics step (<= 1 ms, issue 2)
       integrator: implicitfast
       solver_iterations: 50
       solver_tolerance: 1.0e-10
@@ -30,8 +30,8 @@ wbos_controller:
       pitch_rad: 0.0
       roll_rad: 0.0
     gains:                           # r = [z_CoM, pitch, roll, x_foot, y_foot, z_foot]
-      kp: [400.0, 400.0, 400.0, 1600.0, 1600.0, 1600.0]
-      kd: [40.0, 40.0, 40.0, 80.0, 80.0, 80.0]
+      kp: [400.0, 400.0, 400.0, 900.0, 900.0, 900.0]
+      kd: [40.0, 40.0, 40.0, 60.0, 60.0, 60.0]
     safety:
       max_condition_number: 1.0e+6
       min_normal_force_n: 30.0

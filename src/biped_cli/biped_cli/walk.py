@@ -70,7 +70,9 @@ def run(args: argparse.Namespace) -> int:
         report['figures'] = [str(p) for p in write_figures(result, out)]
     (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
     print(_summary_line(report, out / 'report.json'))
-    return 1 if result.fell else 0
+    if result.fault is not None:
+        print(f'biped walk: controller fault: {result.fault}', file=sys.stderr)
+    return 1 if result.fell or result.fault is not None else 0
 
 
 def _summary_line(report: dict[str, Any], path: Path) -> str:

@@ -21,7 +21,7 @@ from .params import build, flatten_yaml, param, schema
 
 @dataclass(frozen=True)
 class PhysicsConfig:
-    substeps: int = param(2, 'MuJoCo steps per control tick (timestep = period / substeps)',
+    substeps: int = param(1, 'MuJoCo steps per control tick (timestep = period / substeps)',
                           1, 20)
     integrator: str = param('implicitfast', 'MuJoCo integrator',
                             choices=('Euler', 'implicit', 'implicitfast', 'RK4'))
@@ -73,11 +73,11 @@ class TaskConfig:
 @dataclass(frozen=True)
 class GainsConfig:
     kp: tuple[float, ...] = param(
-        [400.0, 400.0, 400.0, 1600.0, 1600.0, 1600.0],
+        [400.0, 400.0, 400.0, 900.0, 900.0, 900.0],
         'k_p* of eq. (6) for r = [z_CoM, pitch, roll, x_foot, y_foot, z_foot] [1/s^2]',
         0.0, 1e5)
     kd: tuple[float, ...] = param(
-        [40.0, 40.0, 40.0, 80.0, 80.0, 80.0],
+        [40.0, 40.0, 40.0, 60.0, 60.0, 60.0],
         'k_d* of eq. (6) for the same task order [1/s]', 0.0, 1e4)
 
 

@@ -20,7 +20,7 @@ from .tasks import walking_task_space
 from .wbos import WbosSolution, contact_force, contact_force_per_torque, wbos_torque
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ControlOutput:
     time_s: float
     torque_nm: np.ndarray            # (6,) saturated, actuated_joint_names() order
@@ -64,7 +64,7 @@ class WbosController:
         sol = wbos_torque(terms.A_inv, terms.h, contact.jacobian, contact.drift, ts.jacobian,
                           ts.drift, u, self._config.safety.max_condition_number)
         tau_wbos, u = self._keep_contact_unilateral(sol, terms.h, contact.drift, u)
-        tau = np.clip(tau_wbos, -self._effort, self._effort)
+        tau = np.minimum(np.maximum(tau_wbos, -self._effort), self._effort)
         grf = contact_force(sol.projection, terms.h, contact.drift, tau)
         return ControlOutput(
             time_s=state.time_s, torque_nm=tau, torque_unsaturated_nm=tau_wbos,

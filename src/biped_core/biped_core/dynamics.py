@@ -17,7 +17,7 @@ from .side import Side
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class PointKinematics:
     """A point on the robot: position, velocity, Jacobian and drift, all in world frame."""
 
@@ -27,7 +27,7 @@ class PointKinematics:
     drift: np.ndarray           # (3,) J-dot v [m/s^2]
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class WholeBodyTerms:
     q: np.ndarray                          # (13,)
     v: np.ndarray                          # (12,)
@@ -37,38 +37,31 @@ class WholeBodyTerms:
     com: PointKinematics
     base_rotation_world: np.ndarray        # (3, 3)
     base_angular_velocity_world: np.ndarray  # (3,)
-    base_angular_jacobian: np.ndarray      # (3, 12) world angular velocity
-    base_angular_drift: np.ndarray         # (3,)
-    base_position_world: np.ndarray        # (3,)
     feet: dict[Side, PointKinematics]      # ankle points, the contact points of the model
 
 
 def compute_terms(model: RobotModel, q: np.ndarray, v: np.ndarray) -> WholeBodyTerms:
-    """Everything the WBOS controller needs at (q, v), in few Pinocchio passes."""
+    """Everything the WBOS controller needs at (q, v), in few Pinocchio passes.
+
+    The torso is the free-flyer body, so its world angular velocity is R v[3:6], its angular
+    Jacobian is [0, R, 0] and its angular drift is zero (d/dt (R w) = R w_dot, w x w = 0):
+    no frame queries are needed for it.
+    """
     m, d = model.model, model.data
     pin.computeAllTerms(m, d, q, v)                 # M, nle, joint Jacobians, CoM, J_com
-    A = d.M.copy()
-    A = 0.5 * (A + A.T)
+    A = d.M.copy()                                  # symmetric (checked by a test)
     h = d.nle.copy()
     J_com = d.Jcom.copy()
     A_inv = pin.computeMinverse(m, d, q).copy()
-    A_inv = 0.5 * (A_inv + A_inv.T)
     pin.forwardKinematics(m, d, q, v, model.zero_velocity)   # accelerations with v_dot = 0
     pin.updateFramePlacements(m, d)
-    pin.centerOfMass(m, d, pin.KinematicLevel.ACCELERATION, True)
+    pin.centerOfMass(m, d, pin.KinematicLevel.ACCELERATION, False)
     com = PointKinematics(d.com[0].copy(), d.vcom[0].copy(), J_com, d.acom[0].copy())
-    feet = {side: _point(model, model.contact_frame_id[side]) for side in Side}
-    base_id = model.base_frame_id
-    J_base = pin.getFrameJacobian(m, d, base_id, _LWA)
-    return WholeBodyTerms(
-        q=q, v=v, A=A, A_inv=A_inv, h=h, com=com,
-        base_rotation_world=d.oMf[base_id].rotation.copy(),
-        base_angular_velocity_world=pin.getFrameVelocity(m, d, base_id, _LWA).angular.copy(),
-        base_angular_jacobian=J_base[3:].copy(),
-        base_angular_drift=pin.getFrameClassicalAcceleration(m, d, base_id,
-                                                             _LWA).angular.copy(),
-        base_position_world=d.oMf[base_id].translation.copy(),
-        feet=feet)
+    feet = {side: _point(model, model.contact_frame_id[side], v) for side in Side}
+    rotation = d.oMi[1].rotation.copy()
+    return WholeBodyTerms(q=q, v=v, A=A, A_inv=A_inv, h=h, com=com,
+                          base_rotation_world=rotation,
+                          base_angular_velocity_world=rotation @ v[3:6], feet=feet)
 
 
 def gravity_vector(model: RobotModel, q: np.ndarray) -> np.ndarray:
@@ -76,26 +69,22 @@ def gravity_vector(model: RobotModel, q: np.ndarray) -> np.ndarray:
     return pin.computeGeneralizedGravity(model.model, model.data, q).copy()
 
 
-def _point(model: RobotModel, frame_id: int) -> PointKinematics:
+def _point(model: RobotModel, frame_id: int, v: np.ndarray) -> PointKinematics:
     m, d = model.model, model.data
+    jacobian = pin.getFrameJacobian(m, d, frame_id, _LWA)[:3]    # a fresh matrix
     return PointKinematics(
-        position_world=d.oMf[frame_id].translation.copy(),
-        velocity_world=pin.getFrameVelocity(m, d, frame_id, _LWA).linear.copy(),
-        jacobian=pin.getFrameJacobian(m, d, frame_id, _LWA)[:3].copy(),
+        position_world=d.oMf[frame_id].translation.copy(),   # a view into data otherwise
+        velocity_world=jacobian @ v,
+        jacobian=jacobian,
         drift=pin.getFrameClassicalAcceleration(m, d, frame_id, _LWA).linear.copy())
 
 
 def com_and_feet(model: RobotModel, q: np.ndarray,
-                 v: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[Side, np.ndarray],
-                                         np.ndarray]:
-    """Light kinematics for the planner: CoM position and velocity, ankle points, base pose.
-
-    Returns (com_world (3,), com_velocity_world (3,), {side: ankle_world (3,)},
-    base_rotation_world (3, 3)).
-    """
+                 v: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[Side, np.ndarray]]:
+    """Light kinematics for the planner: (com_world (3,), com_velocity_world (3,),
+    {side: ankle_world (3,)})."""
     m, d = model.model, model.data
-    pin.centerOfMass(m, d, q, v)
+    pin.centerOfMass(m, d, q, v, False)
     pin.updateFramePlacements(m, d)
     feet = {side: d.oMf[model.contact_frame_id[side]].translation.copy() for side in Side}
-    return (d.com[0].copy(), d.vcom[0].copy(), feet,
-            d.oMf[model.base_frame_id].rotation.copy())
+    return d.com[0].copy(), d.vcom[0].copy(), feet

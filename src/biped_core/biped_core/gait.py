@@ -12,7 +12,7 @@ from .config import GaitConfig
 from .side import Side
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class GaitPhase:
     stance_side: Side
     swing_start_s: float

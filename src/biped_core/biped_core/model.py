@@ -70,6 +70,9 @@ class RobotModel:
         self.actuated_index = np.array([self.joint_names.index(n)
                                         for n in self.actuated_names])
         self.base_frame_id = self._frame_id(BASE_FRAME)
+        base = self.model.frames[self.base_frame_id]
+        if base.parentJoint != 1 or not base.placement.isIdentity():
+            raise ModelError(f'{BASE_FRAME} must be the free-flyer body (the URDF root link)')
         self.contact_frame_id = {s: self._frame_id(s.prefix + 'ankle') for s in Side}
         self.sole_frame_name = {s: s.prefix + 'sole' for s in Side}
         self.total_mass_kg = float(sum(i.mass for i in self.full.inertias))

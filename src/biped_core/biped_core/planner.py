@@ -27,12 +27,12 @@ from .config import PlannerConfig
 from .dynamics import com_and_feet
 from .gait import GaitStateMachine
 from .model import GRAVITY_MPS2, RobotModel
-from .quaternion import yaw_pitch_roll
+from .quaternion import yaw_of_xyzw
 from .side import Side
 from .state import RobotState
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class PlannerOutput:
     """The walking reference for the controller, and what a user wants to see of it."""
 
@@ -68,7 +68,7 @@ class FootPlacementPlanner:
         cfg = self._config
         t = state.time_s
         q, v = self._model.configuration(state)
-        com, com_vel, feet, base_rotation = com_and_feet(self._model, q, v)
+        com, com_vel, feet = com_and_feet(self._model, q, v)
         if self._gait is None:
             self._gait = GaitStateMachine(cfg.gait, t)
             self._home_world = com[:2].copy()
@@ -79,7 +79,7 @@ class FootPlacementPlanner:
             self._start_swing(feet[phase.stance_side.other], feet)
         swing_side = phase.stance_side.other
         stance_foot = feet[phase.stance_side]
-        yaw, _, _ = yaw_pitch_roll(base_rotation)
+        yaw = yaw_of_xyzw(state.base_quat_xyzw)
         target, clipped = self._target(com, com_vel, stance_foot, q[:3], swing_side, yaw)
         swing_t = t - phase.swing_start_s
         pos, vel = self._swing_reference(swing_t, target)
@@ -99,31 +99,40 @@ class FootPlacementPlanner:
     def _target(self, com: np.ndarray, com_vel: np.ndarray, stance_foot: np.ndarray,
                 torso_world: np.ndarray, swing_side: Side,
                 yaw: float) -> tuple[np.ndarray, bool]:
+        """rho of eq. (9) with offset, step-width limit and eq. (10). Scalar math: this runs
+        every tick and 2-vectors are cheaper as floats than as numpy arrays."""
         cfg = self._config.placement
-        omega = math.sqrt(GRAVITY_MPS2 / max(com[2] - self._ground_z_m, 0.1))
+        cx, cy, cz = float(com[0]), float(com[1]), float(com[2])
+        omega = math.sqrt(GRAVITY_MPS2 / max(cz - self._ground_z_m, 0.1))
         lam = cfg.lambda_scale / omega
-        rho = com[:2] + lam * com_vel[:2]                                   # eq. (9)
-        rho = rho + cfg.station_gain * (com[:2] - self._home_world)
-        lateral_world = np.array([-math.sin(yaw), math.cos(yaw)])          # heading y axis
-        rho = rho + swing_side.sign * cfg.lateral_offset_m * lateral_world
-        clipped = False
-        width = float(lateral_world @ (rho - stance_foot[:2])) * swing_side.sign
-        if width < cfg.min_step_width_m:
-            rho = rho + (cfg.min_step_width_m - width) * swing_side.sign * lateral_world
-            clipped = True
-        rho, reach_clipped = self._reachable(rho, torso_world)             # eq. (10)
-        return np.array([rho[0], rho[1], self._ground_z_m]), clipped or reach_clipped
+        hx, hy = self._home_world
+        rx = cx + lam * float(com_vel[0]) + cfg.station_gain * (cx - hx)     # eq. (9) + k_s
+        ry = cy + lam * float(com_vel[1]) + cfg.station_gain * (cy - hy)
+        lx, ly = -math.sin(yaw), math.cos(yaw)                               # heading y axis
+        sign = swing_side.sign
+        rx += sign * cfg.lateral_offset_m * lx
+        ry += sign * cfg.lateral_offset_m * ly
+        width = (lx * (rx - float(stance_foot[0])) + ly * (ry - float(stance_foot[1]))) * sign
+        clipped = width < cfg.min_step_width_m
+        if clipped:
+            rx += (cfg.min_step_width_m - width) * sign * lx
+            ry += (cfg.min_step_width_m - width) * sign * ly
+        rx, ry, reach_clipped = self._reachable(rx, ry, torso_world)       # eq. (10)
+        return np.array([rx, ry, self._ground_z_m]), clipped or reach_clipped
 
-    def _reachable(self, rho: np.ndarray, torso_world: np.ndarray) -> tuple[np.ndarray, bool]:
+    def _reachable(self, rx: float, ry: float,
+                   torso_world: np.ndarray) -> tuple[float, float, bool]:
         """Project rho into Omega of eq. (10): ||r_foot - r_torso|| <= l at ground height."""
         length = self._config.placement.max_leg_length_m
-        dz = torso_world[2] - self._ground_z_m
+        tx, ty, tz = float(torso_world[0]), float(torso_world[1]), float(torso_world[2])
+        dz = tz - self._ground_z_m
         max_horizontal = math.sqrt(max(length ** 2 - dz ** 2, 0.0))
-        offset = rho - torso_world[:2]
-        dist = float(np.linalg.norm(offset))
+        ox, oy = rx - tx, ry - ty
+        dist = math.hypot(ox, oy)
         if dist <= max_horizontal:
-            return rho, False
-        return torso_world[:2] + offset * (max_horizontal / dist), True
+            return rx, ry, False
+        scale = max_horizontal / dist
+        return tx + ox * scale, ty + oy * scale, True
 
     def _swing_reference(self, t: float, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         sw = self._config.swing
@@ -138,7 +147,7 @@ class FootPlacementPlanner:
         s = 0.5 * (1.0 - math.cos(math.pi * blend))
         s_dot = (0.5 * math.pi / sw.horizontal_time_s * math.sin(math.pi * blend)
                  if blend < 1.0 else 0.0)
-        delta = target[:2] - self._liftoff_world[:2]
-        xy = self._liftoff_world[:2] + s * delta
-        xy_dot = s_dot * delta
-        return np.array([xy[0], xy[1], z]), np.array([xy_dot[0], xy_dot[1], z_dot])
+        px, py = float(self._liftoff_world[0]), float(self._liftoff_world[1])
+        dx, dy = float(target[0]) - px, float(target[1]) - py
+        return (np.array([px + s * dx, py + s * dy, z]),
+                np.array([s_dot * dx, s_dot * dy, z_dot]))

@@ -6,7 +6,10 @@ ROS geometry_msgs: (x, y, z, w).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
+import pinocchio as pin
 
 
 def wxyz_to_xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
@@ -19,18 +22,26 @@ def xyzw_to_wxyz(quat_xyzw: np.ndarray) -> np.ndarray:
 
 def rotation_matrix_xyzw(quat_xyzw: np.ndarray) -> np.ndarray:
     """Rotation matrix (body to world) of a unit quaternion (x, y, z, w)."""
-    x, y, z, w = quat_xyzw
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    x, y, z, w = quat_xyzw.tolist()
+    return pin.Quaternion(w, x, y, z).toRotationMatrix()
 
 
 def yaw_pitch_roll(rotation_world_body: np.ndarray) -> tuple[float, float, float]:
     """ZYX Euler angles (yaw, pitch, roll) [rad] of a body-to-world rotation."""
-    r = rotation_world_body
-    pitch = float(np.arcsin(np.clip(-r[2, 0], -1.0, 1.0)))
-    roll = float(np.arctan2(r[2, 1], r[2, 2]))
-    yaw = float(np.arctan2(r[1, 0], r[0, 0]))
+    r20 = float(rotation_world_body[2, 0])
+    pitch = math.asin(min(1.0, max(-1.0, -r20)))
+    roll = math.atan2(float(rotation_world_body[2, 1]), float(rotation_world_body[2, 2]))
+    yaw = math.atan2(float(rotation_world_body[1, 0]), float(rotation_world_body[0, 0]))
     return yaw, pitch, roll
+
+
+def yaw_of_xyzw(quat_xyzw: np.ndarray) -> float:
+    """ZYX yaw [rad] of a unit quaternion (x, y, z, w), equal to yaw_pitch_roll's."""
+    x, y, z, w = quat_xyzw.tolist()
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def tilt_of_xyzw(quat_xyzw: np.ndarray) -> float:
+    """Angle [rad] between the body z axis and the world z axis."""
+    x, y, _, _ = quat_xyzw.tolist()
+    return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))

@@ -52,6 +52,7 @@ def summarize(result: RunResult) -> dict[str, Any]:
         'sim_time_s': sim_time,
         'fell': result.fell,
         'fall_time_s': result.fall_time_s,
+        'fault': result.fault,
         'steps': steps,
         'strides': steps // 2,
         'cadence_steps_per_s': steps / sim_time if sim_time > 0 else None,

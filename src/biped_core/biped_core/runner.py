@@ -20,9 +20,10 @@ import numpy as np
 
 from .config import StackConfig
 from .controller import WbosController
+from .errors import BipedError
 from .model import RobotModel
 from .planner import FootPlacementPlanner, PlannerOutput
-from .quaternion import rotation_matrix_xyzw
+from .quaternion import tilt_of_xyzw
 from .scenario import ScenarioConfig
 from .side import Side
 from .sim import MujocoSim
@@ -71,12 +72,7 @@ class RunResult:
     touchdowns: list[Touchdown]
     pushes: list[Push]
     trace: Trace
-
-
-def base_tilt_rad(state: RobotState) -> float:
-    """Angle between the torso z axis and the world z axis."""
-    z_axis = rotation_matrix_xyzw(state.base_quat_xyzw)[:, 2]
-    return float(math.acos(max(-1.0, min(1.0, z_axis[2]))))
+    fault: str | None = None     # a controller/planner error that ended the run early
 
 
 class CoreLoop:
@@ -126,11 +122,16 @@ class CoreLoop:
         fell, fall_time = False, None
         plan_prev: PlannerOutput | None = None
         pushed_ticks = 0
+        fault = None
         for k in range(n_ticks):
             truth = self.sim.observe()
             state = self.measure(truth)
-            plan = self.planner.update(state)
-            command = self.controller.compute(state, plan_prev or plan)
+            try:
+                plan = self.planner.update(state)
+                command = self.controller.compute(state, plan_prev or plan)
+            except BipedError as exc:
+                fault = f't = {truth.time_s:.3f} s: {exc}'
+                break
             if plan.touchdown and plan.last_swing_duration_s is not None:
                 touchdowns.append(Touchdown(truth.time_s, plan.stance_side,
                                             plan.last_swing_duration_s,
@@ -145,7 +146,7 @@ class CoreLoop:
             plan_prev = plan
             self._record(trace, truth, plan, command)
             if truth.base_position_world[2] < scen.fall_base_height_m or \
-                    base_tilt_rad(truth) > scen.fall_tilt_rad:
+                    tilt_of_xyzw(truth.base_quat_xyzw) > scen.fall_tilt_rad:
                 fell, fall_time = True, truth.time_s
                 break
             if on_progress is not None and k % 1000 == 0:
@@ -156,7 +157,7 @@ class CoreLoop:
                                                                     self._period_s)))
                                * pushed_ticks, scen.push.direction_deg))
         return RunResult(scen, self.sim.time_s, len(trace.time_s), fell, fall_time, touchdowns,
-                         pushes, trace)
+                         pushes, trace, fault)
 
     def _ankle_world(self, side: Side) -> np.ndarray:
         body = self.sim.model.body(side.prefix + 'foot').id

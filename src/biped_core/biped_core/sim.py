@@ -91,21 +91,15 @@ class MujocoSim:
         self.data.xfrc_applied[self._base_body] = 0.0
 
     def foot_forces_world(self) -> dict[Side, np.ndarray]:
-        """Total contact force of the environment on each foot, world frame [N]."""
-        m, d = self.model, self.data
-        out = {s: np.zeros(3) for s in Side}
-        wrench = self._wrench
-        for i in range(d.ncon):
-            con = d.contact[i]
-            for side, gid in self._foot_geom.items():
-                if gid not in (con.geom1, con.geom2):
-                    continue
-                mujoco.mj_contactForce(m, d, i, wrench)
-                # Contact frame rows are the normal and tangents; the force acts on geom2
-                # along +normal (normal points from geom1 to geom2).
-                force = con.frame.reshape(3, 3).T @ wrench[:3]
-                out[side] += force if con.geom2 == gid else -force
-        return out
+        """Total contact force of the environment on each foot, world frame [N].
+
+        ``cfrc_ext`` (filled by mj_rnePostConstraint) is the external wrench on each body,
+        [torque, force] about the body's subtree CoM in world orientation; the force part is
+        what we need, and the feet touch nothing but the environment.
+        """
+        mujoco.mj_rnePostConstraint(self.model, self.data)
+        ext = self.data.cfrc_ext
+        return {side: ext[body, 3:6].copy() for side, body in self._foot_body.items()}
 
     def observe(self) -> RobotState:
         """Ground-truth state (MuJoCo conventions converted in biped_core.quaternion)."""

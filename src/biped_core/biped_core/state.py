@@ -13,9 +13,12 @@ from .errors import StateError
 from .side import Side
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class RobotState:
     """State at ``time_s``: floating base, joints in ``joint_names`` order, foot contacts.
+
+    Per-tick value types in the core are slotted dataclasses (cheap to build) and are never
+    mutated after construction.
 
     ``base_linear_velocity_world`` is the velocity of the base origin in the world frame;
     ``base_angular_velocity_body`` is expressed in the base frame (as an IMU gives it).

@@ -8,18 +8,18 @@ actuators, section IV.A) and drifts, so pitch and roll are measured in the headi
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .dynamics import WholeBodyTerms
-from .quaternion import yaw_pitch_roll
 from .side import Side
 
 TASK_NAMES = ('com_z', 'pitch', 'roll', 'foot_x', 'foot_y', 'foot_z')
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class TaskSpace:
     """Task values and their first-order kinematics: r_ddot = J v_dot + drift."""
 
@@ -29,29 +29,35 @@ class TaskSpace:
     drift: np.ndarray     # (6,)
 
 
-def heading_rotation(yaw: float) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 def posture_task(terms: WholeBodyTerms) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                   np.ndarray]:
-    """(r, r_dot, J (2, 12), drift (2,)) for [pitch, roll] in the heading frame."""
-    yaw, pitch, roll = yaw_pitch_roll(terms.base_rotation_world)
-    rz_t = heading_rotation(yaw).T
-    omega_h = rz_t @ terms.base_angular_velocity_world
-    alpha_h = rz_t @ terms.base_angular_drift
-    J_h = rz_t @ terms.base_angular_jacobian                      # (3, 12)
-    cos_p, sin_p = np.cos(pitch), np.sin(pitch)
-    pitch_dot = omega_h[1]
-    roll_dot = omega_h[0] / cos_p
-    yaw_dot = omega_h[2] + roll_dot * sin_p
-    J = np.vstack([J_h[1], J_h[0] / cos_p])
-    drift = np.array([
-        alpha_h[1] - yaw_dot * omega_h[0],
-        (alpha_h[0] + yaw_dot * omega_h[1]) / cos_p
-        + omega_h[0] * sin_p * pitch_dot / cos_p ** 2,
-    ])
+    """(r, r_dot, J (2, 12), drift (2,)) for [pitch, roll] in the heading frame.
+
+    The torso's angular Jacobian is [0, R, 0] and its angular drift is zero (free-flyer
+    body), so J_h = R_z^T [0, R, 0] and the drift comes only from the heading rotation:
+    d/dt omega_h = R_z^T omega_dot - yaw_dot e_z x omega_h.
+    """
+    R = terms.base_rotation_world
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    pitch = math.asin(min(1.0, max(-1.0, -r20)))
+    roll = math.atan2(r21, r22)
+    yaw = math.atan2(r10, r00)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    wxw, wyw, wzw = terms.base_angular_velocity_world.tolist()
+    wx = cy * wxw + sy * wyw                                   # omega_h = R_z^T omega_world
+    wy = -sy * wxw + cy * wyw
+    wz = wzw
+    cos_p, sin_p = math.cos(pitch), math.sin(pitch)
+    pitch_dot = wy
+    roll_dot = wx / cos_p
+    yaw_dot = wz + roll_dot * sin_p
+    J = np.zeros((2, terms.v.shape[0]))
+    # rows of R_z^T R: heading x row and heading y row
+    J[0, 3:6] = (-sy * r00 + cy * r10, -sy * r01 + cy * r11, -sy * r02 + cy * r12)
+    J[1, 3:6] = ((cy * r00 + sy * r10) / cos_p, (cy * r01 + sy * r11) / cos_p,
+                 (cy * r02 + sy * r12) / cos_p)
+    drift = np.array([-yaw_dot * wx,
+                      yaw_dot * wy / cos_p + wx * sin_p * pitch_dot / cos_p ** 2])
     return np.array([pitch, roll]), np.array([pitch_dot, roll_dot]), J, drift
 
 
@@ -60,8 +66,10 @@ def walking_task_space(terms: WholeBodyTerms, swing_side: Side) -> TaskSpace:
     r_post, rd_post, J_post, dr_post = posture_task(terms)
     foot = terms.feet[swing_side]
     com = terms.com
-    return TaskSpace(
-        r=np.concatenate([[com.position_world[2]], r_post, foot.position_world]),
-        r_dot=np.concatenate([[com.velocity_world[2]], rd_post, foot.velocity_world]),
-        jacobian=np.vstack([com.jacobian[2:3], J_post, foot.jacobian]),
-        drift=np.concatenate([[com.drift[2]], dr_post, foot.drift]))
+    r, r_dot, drift = np.empty(6), np.empty(6), np.empty(6)
+    jacobian = np.empty((6, terms.v.shape[0]))
+    r[0], r[1:3], r[3:] = com.position_world[2], r_post, foot.position_world
+    r_dot[0], r_dot[1:3], r_dot[3:] = com.velocity_world[2], rd_post, foot.velocity_world
+    drift[0], drift[1:3], drift[3:] = com.drift[2], dr_post, foot.drift
+    jacobian[0], jacobian[1:3], jacobian[3:] = com.jacobian[2], J_post, foot.jacobian
+    return TaskSpace(r=r, r_dot=r_dot, jacobian=jacobian, drift=drift)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import eigenpy
 import numpy as np
 
 from .errors import ControlError
@@ -31,7 +32,7 @@ from .errors import ControlError
 N_BASE = 6
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ContactProjection:
     """Support-consistent quantities of eq. (1) for one stance contact."""
 
@@ -41,10 +42,11 @@ class ContactProjection:
     A_inv_NcT: np.ndarray    # (12, 12)  A^-1 N_c^T  (= N_c A^-1)
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class WbosSolution:
     tau: np.ndarray              # (6,) [N m], unsaturated
-    condition_number: float      # 1-norm condition number of G = J_t A^-1 N_c^T S^T (6x6)
+    condition_number: float      # 1-norm condition number (LAPACK-style estimate) of
+    #                              G = J_t A^-1 N_c^T S^T (6x6)
     G_inv: np.ndarray            # (6, 6) d tau / d u
     projection: ContactProjection
 
@@ -61,24 +63,19 @@ class WbosTerms:
     Phi: np.ndarray        # (6, 6)
 
 
-def inverse_3x3(M: np.ndarray) -> np.ndarray:
-    """Closed-form inverse (adjugate / determinant); numpy's inv costs more for 3x3."""
-    a, b, c = M[0]
-    d, e, f = M[1]
-    g, h, i = M[2]
-    co = np.array([[e * i - f * h, c * h - b * i, b * f - c * e],
-                   [f * g - d * i, a * i - c * g, c * d - a * f],
-                   [d * h - e * g, b * g - a * h, a * e - b * d]])
-    det = a * co[0, 0] + b * co[1, 0] + c * co[2, 0]
-    if det == 0.0 or not np.isfinite(det):
-        raise ControlError('contact space inertia is singular')
-    return co / det
+def _lu(M: np.ndarray, what: str) -> eigenpy.PartialPivLU:
+    """LU factorisation (Eigen, via eigenpy: a fraction of numpy.linalg's call overhead)."""
+    lu = eigenpy.PartialPivLU(M)
+    det = lu.determinant()
+    if det == 0.0 or not np.isfinite(det) or not lu.rcond() > 0.0:
+        raise ControlError(f'{what} matrix is singular or not finite (det = {det:.3g})')
+    return lu
 
 
 def contact_projection(A_inv: np.ndarray, Jc: np.ndarray) -> ContactProjection:
     """Lambda_c, Jbar_c and A^-1 N_c^T of eq. (1), given A^-1."""
     Jc_A_inv = Jc @ A_inv                                     # (3, 12)
-    Lambda_c = inverse_3x3(Jc_A_inv @ Jc.T)                   # (3, 3)
+    Lambda_c = _lu(Jc_A_inv @ Jc.T, 'contact space inertia').inverse()   # (3, 3)
     Jc_bar = Jc_A_inv.T @ Lambda_c                            # (12, 3)
     A_inv_NcT = A_inv - Jc_bar @ Jc_A_inv                     # (12, 12)
     return ContactProjection(A_inv, Lambda_c, Jc_bar, A_inv_NcT)
@@ -96,15 +93,14 @@ def wbos_torque(A_inv: np.ndarray, h: np.ndarray, Jc: np.ndarray, dJc_v: np.ndar
     proj = contact_projection(A_inv, Jc)
     Jt_AiNcT = Jt @ proj.A_inv_NcT                            # (6, 12)
     G = Jt_AiNcT[:, N_BASE:]                                   # (6, 6) = J* Phi
-    try:
-        G_inv = np.linalg.inv(G)
-    except np.linalg.LinAlgError as exc:
-        raise ControlError('task space is singular (near a kinematic singularity?)') from exc
-    cond = float(np.abs(G).sum(axis=0).max() * np.abs(G_inv).sum(axis=0).max())
+    lu = _lu(G, 'task space')
+    rcond = lu.rcond()                                         # 1 / cond_1(G), estimated
+    cond = 1.0 / rcond if rcond > 0.0 else float('inf')
     if not np.isfinite(cond) or cond > max_condition_number:
         raise ControlError(f'task space is ill-conditioned: cond = {cond:.3g} > '
                            f'{max_condition_number:.3g} (near a kinematic singularity?)')
     rhs = u - dJt_v + Jt @ (proj.Jc_bar @ dJc_v) + Jt_AiNcT @ h
+    G_inv = lu.inverse()
     return WbosSolution(tau=G_inv @ rhs, condition_number=cond, G_inv=G_inv, projection=proj)
 
 

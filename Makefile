@@ -1,0 +1,41 @@
+# The two commands of the README: `make walk` and `make test`.
+# `make setup` creates .venv with the pinned dependencies (idempotent). With a sourced ROS 2
+# Jazzy (ROS_DISTRO=jazzy) the venv sees the system rclpy and no second ROS is installed.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.setup-stamp
+ROS_SOURCED := $(if $(filter jazzy,$(ROS_DISTRO)),yes,)
+OUT ?= bags/walk
+
+.PHONY: setup walk test bench colcon clean
+
+setup: $(STAMP)
+
+$(STAMP): requirements.txt requirements-ros.txt src/biped_core/setup.py src/biped_cli/setup.py
+	@test -x $(PY) || $(PYTHON) -m venv $(if $(ROS_SOURCED),--system-site-packages,) $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -r requirements.txt
+	@if [ -n "$(ROS_SOURCED)" ]; then \
+	  echo "ROS 2 $(ROS_DISTRO) is sourced: using its rclpy, not installing ROS wheels"; \
+	else \
+	  $(PY) -m pip install --quiet -r requirements-ros.txt; \
+	fi
+	$(PY) -m pip install --quiet --no-deps -e src/biped_core -e src/biped_cli
+	@touch $(STAMP)
+
+walk: setup
+	$(VENV)/bin/biped walk --mode core --scenario flat --out $(OUT)
+
+test: setup
+	$(PY) -m pytest -q
+
+bench: setup
+	$(PY) bench/core_rtf.py
+
+colcon: setup
+	source $(VENV)/bin/activate && colcon build --base-paths src --build-base /tmp/biped_colcon/build --install-base /tmp/biped_colcon/install
+
+clean:
+	rm -rf $(VENV) build install log

@@ -1,0 +1,102 @@
+"""Benchmark: real-time factor of the core closed loop (simulator + planner + controller).
+
+Runs the flat scenario ``--repeats`` times for ``--duration`` simulated seconds and prints the
+median and best real-time factor and per-component tick times, with machine information.
+Writes ``bench/results/core_rtf.json``. Not a test: it asserts nothing.
+
+    .venv/bin/python bench/core_rtf.py [--duration 30] [--repeats 3]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from biped_core.config import load_stack_config
+from biped_core.params import build
+from biped_core.resources import default_config, default_urdf
+from biped_core.runner import CoreLoop
+from biped_core.scenario import ScenarioConfig
+
+
+def machine() -> dict[str, object]:
+    cpu = 'unknown'
+    try:
+        for line in Path('/proc/cpuinfo').read_text().splitlines():
+            if line.startswith('model name'):
+                cpu = line.split(':', 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {'cpu': cpu, 'cores': os.cpu_count(), 'python': platform.python_version(),
+            'platform': platform.platform()}
+
+
+def component_times(duration_s: float) -> dict[str, float]:
+    """Median tick time of each component inside the closed loop [us]."""
+    loop = CoreLoop(default_urdf(), load_stack_config(default_config()),
+                    build(ScenarioConfig, {'duration_s': duration_s}))
+    sim, planner, ctrl = loop.sim, loop.planner, loop.controller
+    samples = np.zeros((round(duration_s / 0.001), 4))
+    prev = None
+    clock = time.perf_counter
+    for k in range(samples.shape[0]):
+        t0 = clock()
+        state = sim.observe()
+        t1 = clock()
+        plan = planner.update(state)
+        t2 = clock()
+        command = ctrl.compute(state, prev or plan)
+        t3 = clock()
+        sim.step(command.torque_nm)
+        t4 = clock()
+        prev = plan
+        samples[k] = (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
+    med = np.median(samples, axis=0) * 1e6
+    p99 = np.percentile(samples, 99, axis=0) * 1e6
+    names = ('observe', 'planner', 'controller', 'physics_step')
+    return {**{f'{n}_median_us': float(m) for n, m in zip(names, med)},
+            **{f'{n}_p99_us': float(p) for n, p in zip(names, p99)}}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--duration', type=float, default=30.0)
+    parser.add_argument('--repeats', type=int, default=3)
+    parser.add_argument('--out', type=Path, default=Path('bench/results/core_rtf.json'))
+    args = parser.parse_args()
+    stack = load_stack_config(default_config())
+    rtfs = []
+    for _ in range(args.repeats):
+        loop = CoreLoop(default_urdf(), stack, build(ScenarioConfig,
+                                                    {'duration_s': args.duration}))
+        start = time.perf_counter()
+        result = loop.run()
+        wall = time.perf_counter() - start
+        rtfs.append(result.sim_time_s / wall)
+    result = {'machine': machine(), 'duration_s': args.duration, 'repeats': args.repeats,
+              'real_time_factor': {'median': statistics.median(rtfs), 'best': max(rtfs),
+                                   'worst': min(rtfs), 'all': rtfs},
+              'components': component_times(min(args.duration, 10.0))}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(result, indent=2) + '\n')
+    m = result['machine']
+    print(f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}")
+    rtf = result['real_time_factor']
+    print(f"core closed loop real-time factor over {args.repeats} x {args.duration:.0f} s: "
+          f"median {rtf['median']:.2f}x, best {rtf['best']:.2f}x, worst {rtf['worst']:.2f}x")
+    for name in ('observe', 'planner', 'controller', 'physics_step'):
+        c = result['components']
+        print(f"  {name:13s} median {c[name + '_median_us']:7.1f} us   "
+              f"p99 {c[name + '_p99_us']:7.1f} us")
+    print(f'-> {args.out}')
+
+
+if __name__ == '__main__':
+    main()

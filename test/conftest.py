@@ -1,0 +1,64 @@
+"""Shared fixtures: the robot model and configs, built once per session."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from biped_core.config import StackConfig, load_stack_config
+from biped_core.model import RobotModel
+from biped_core.resources import default_config, default_urdf
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope='session')
+def urdf_path() -> Path:
+    return default_urdf()
+
+
+@pytest.fixture(scope='session')
+def stack_config() -> StackConfig:
+    return load_stack_config(default_config())
+
+
+@pytest.fixture(scope='session')
+def robot(urdf_path: Path) -> RobotModel:
+    return RobotModel(urdf_path)
+
+
+def random_configuration(model: RobotModel, rng: np.random.Generator,
+                         tilt: float = 0.3) -> np.ndarray:
+    """A random q of the ankle-locked model: joints within limits, moderate torso tilt."""
+    lower, upper = model.limits.lower_rad, model.limits.upper_rad
+    joints = lower + (upper - lower) * rng.uniform(0.1, 0.9, lower.shape)
+    rpy = rng.uniform(-tilt, tilt, 3) * np.array([1.0, 1.0, 10.0])
+    quat = pin.Quaternion(pin.rpy.rpyToMatrix(rpy)).coeffs()          # (x, y, z, w)
+    base = rng.uniform(-0.5, 0.5, 3) + np.array([0.0, 0.0, 0.9])
+    return np.concatenate([base, quat, joints])
+
+
+def mirror_q(model: RobotModel, q: np.ndarray) -> np.ndarray:
+    """Reflect a configuration in the world x-z plane (y -> -y), left <-> right."""
+    x, y, z, w = q[3:7]
+    joints = mirror_joints(model, q[7:])
+    return np.concatenate([[q[0], -q[1], q[2]], [-x, y, -z, w], joints])
+
+
+def mirror_v(model: RobotModel, v: np.ndarray) -> np.ndarray:
+    """Reflected velocity: local linear (vx, -vy, vz), local angular (-wx, wy, -wz)."""
+    return np.concatenate([v[0:3] * [1, -1, 1], v[3:6] * [-1, 1, -1],
+                           mirror_joints(model, v[6:])])
+
+
+def mirror_joints(model: RobotModel, values: np.ndarray) -> np.ndarray:
+    """Swap legs; roll joints (axis x) change sign, pitch joints (axis y) keep it."""
+    names = model.actuated_names
+    out = np.empty_like(values)
+    for i, name in enumerate(names):
+        other = ('r_' if name.startswith('l_') else 'l_') + name[2:]
+        sign = -1.0 if name.endswith('roll') else 1.0
+        out[names.index(other)] = sign * values[i]
+    return out

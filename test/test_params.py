@@ -1,0 +1,107 @@
+"""Configuration: typed, ranged, unknown names rejected with the list of valid ones."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from biped_core.config import (ControllerConfig, NODE_SECTIONS, PlannerConfig, SimConfig,
+                               load_stack_config, stack_keys)
+from biped_core.errors import ConfigError
+from biped_core.params import build, flatten, schema
+from biped_core.resources import default_config, scenario_path
+from biped_core.scenario import SCENARIO_KEYS, load_scenario
+
+
+def test_defaults_round_trip_through_flatten_and_build():
+    for cls in (SimConfig, ControllerConfig, PlannerConfig):
+        default = cls()
+        assert build(cls, flatten(default)) == default
+
+
+def test_shipped_yaml_declares_every_parameter_explicitly():
+    """config/biped.yaml is the one source: each declared parameter appears in it."""
+    import yaml
+    tree = yaml.safe_load(default_config().read_text())
+    from biped_core.config import node_parameters
+    for node, cls in NODE_SECTIONS.items():
+        given = set(node_parameters(tree, node))
+        declared = {i.name for i in schema(cls)}
+        assert given == declared, (node, declared ^ given)
+
+
+def test_unknown_key_lists_valid_names():
+    with pytest.raises(ConfigError, match=r"unknown parameter\(s\) swing.alfa_m.*"
+                                          r"swing.alpha_m"):
+        build(PlannerConfig, {'swing.alfa_m': 0.3})
+
+
+def test_out_of_range_value_names_parameter_and_range():
+    with pytest.raises(ConfigError, match=r"'swing.alpha_m'.*out of range.*\[0.0, 0.5\]"):
+        build(PlannerConfig, {'swing.alpha_m': 0.9})
+
+
+@pytest.mark.parametrize('value', ['high', True, None, float('nan')])
+def test_non_numbers_are_rejected_for_float_parameters(value):
+    with pytest.raises(ConfigError, match='swing.alpha_m'):
+        build(PlannerConfig, {'swing.alpha_m': value})
+
+
+def test_integer_is_accepted_for_float_and_bool_is_not_an_integer():
+    assert build(PlannerConfig, {'swing.alpha_m': 0}).swing.alpha_m == 0.0
+    with pytest.raises(ConfigError, match='physics.substeps'):
+        build(SimConfig, {'physics.substeps': True})
+
+
+def test_choice_parameter_lists_allowed_values():
+    with pytest.raises(ConfigError, match=r"'gait.first_swing'.*'left', 'right'"):
+        build(PlannerConfig, {'gait.first_swing': 'both'})
+
+
+def test_gain_lists_need_six_numbers():
+    with pytest.raises(ConfigError, match=r"'gains.kp': expected a list of 6"):
+        build(ControllerConfig, {'gains.kp': [1.0, 2.0]})
+
+
+def test_override_keys_are_unique_across_nodes_and_scenario():
+    names = [i.name for cls in NODE_SECTIONS.values() for i in schema(cls)]
+    assert len(names) == len(set(names))
+    assert not set(names) & set(SCENARIO_KEYS)
+
+
+def test_stack_override_applies_and_unknown_override_fails():
+    cfg = load_stack_config(default_config(), {'swing.alpha_m': 0.3})
+    assert cfg.planner.swing.alpha_m == 0.3
+    with pytest.raises(ConfigError, match="unknown parameter 'swing.height'"):
+        load_stack_config(default_config(), {'swing.height': 0.3})
+    assert 'swing.alpha_m' in stack_keys()
+
+
+def test_bad_yaml_file_reports_path(tmp_path: Path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('wbos_controller: {ros__parameters: {gains: {kp: [1.0]}}}\n')
+    with pytest.raises(ConfigError, match="'gains.kp'"):
+        load_stack_config(bad)
+    missing = tmp_path / 'missing.yaml'
+    with pytest.raises(ConfigError, match='does not exist'):
+        load_stack_config(missing)
+    broken = tmp_path / 'broken.yaml'
+    broken.write_text('a: [1, 2\n')
+    with pytest.raises(ConfigError, match='not valid YAML'):
+        load_stack_config(broken)
+
+
+def test_unknown_section_is_rejected(tmp_path: Path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('wbos_controllr: {ros__parameters: {}}\n')
+    with pytest.raises(ConfigError, match="unknown section.*wbos_controllr"):
+        load_stack_config(bad)
+
+
+def test_scenario_files_parse_and_unknown_scenario_lists_valid_ones():
+    flat = load_scenario(scenario_path('flat'))
+    assert flat.scenario.name == 'flat' and flat.scenario.duration_s == 300.0
+    with pytest.raises(ConfigError, match=r"unknown scenario 'flatt'.*flat"):
+        scenario_path('flatt')
+    with pytest.raises(ConfigError, match='push.impulse_Ns'):
+        load_scenario(scenario_path('flat'), {'push.impulse_Ns': -1.0})

@@ -1,0 +1,71 @@
+"""Simulator wrapper: standing start, contact sensing, pushes with the requested impulse."""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from biped_core.errors import StateError
+from biped_core.params import build
+from biped_core.runner import CoreLoop
+from biped_core.scenario import ScenarioConfig
+from biped_core.side import Side
+from biped_core.sim import MujocoSim
+
+
+def test_reset_stands_on_both_soles_at_the_nominal_com_height(urdf_path, stack_config):
+    sim = MujocoSim(urdf_path, stack_config.sim)
+    state = sim.reset()
+    assert sim.com_world()[2] == pytest.approx(0.9, abs=0.01)
+    np.testing.assert_allclose(state.base_linear_velocity_world, 0.0)
+    for _ in range(5):
+        sim.step(np.zeros(6))
+    forces = sim.foot_forces_world()
+    for side in Side:
+        assert forces[side][2] > 10.0      # both feet carry weight
+
+
+def test_step_rejects_wrong_or_non_finite_torques(urdf_path, stack_config):
+    sim = MujocoSim(urdf_path, stack_config.sim)
+    with pytest.raises(StateError, match='6 finite values'):
+        sim.step(np.zeros(5))
+    with pytest.raises(StateError, match='6 finite values'):
+        sim.step(np.array([0, 0, np.nan, 0, 0, 0]))
+
+
+def test_simulation_is_deterministic(urdf_path, stack_config):
+    finals = []
+    for _ in range(2):
+        sim = MujocoSim(urdf_path, stack_config.sim)
+        for k in range(200):
+            sim.step(np.full(6, 5.0 * np.sin(0.05 * k)))
+        finals.append(sim.data.qpos.copy())
+    np.testing.assert_array_equal(finals[0], finals[1])
+
+
+@pytest.mark.parametrize('direction_deg', [0.0, 90.0, 225.0])
+def test_push_changes_robot_momentum_by_the_requested_impulse(urdf_path, stack_config,
+                                                              direction_deg):
+    """The scenario's push changes the momentum by the requested impulse (issue 5: 5 %).
+
+    With gravity off and the robot lifted off the ground, only the push is external (joint
+    torques are internal), so the CoM momentum change must equal the impulse.
+    """
+    push_time = 0.05
+    scenario = build(ScenarioConfig, {'duration_s': push_time + 0.01, 'push.enabled': True,
+                                      'push.time_s': push_time, 'push.impulse_Ns': 4.2,
+                                      'push.direction_deg': direction_deg})
+    loop = CoreLoop(urdf_path, stack_config, scenario)
+    loop.sim.model.opt.gravity[:] = 0.0
+    loop.sim.data.qpos[2] += 1.0
+    mujoco.mj_forward(loop.sim.model, loop.sim.data)
+    result = loop.run()
+    arrays = result.trace.arrays()
+    v = arrays['com_velocity_world']
+    before = v[np.searchsorted(arrays['time_s'], push_time - 0.0005)]
+    delta = loop.model.total_mass_kg * (v[-1] - before)
+    angle = np.radians(direction_deg)
+    expected = 4.2 * np.array([np.cos(angle), np.sin(angle), 0.0])
+    assert np.linalg.norm(delta - expected) < 0.05 * 4.2
+    assert result.pushes[0].impulse_Ns == pytest.approx(4.2)
+    assert result.pushes[0].direction_deg == direction_deg
