@@ -33,7 +33,7 @@ wbos_controller:
       kp: [400.0, 400.0, 400.0, 900.0, 900.0, 900.0]
       kd: [40.0, 40.0, 40.0, 60.0, 60.0, 60.0]
     safety:
-      max_condition_number: 1.0e+6
+      max_condition_number: 1.0e6
       min_normal_force_n: 30.0
 
 foot_placement_planner:

@@ -105,3 +105,24 @@ def test_scenario_files_parse_and_unknown_scenario_lists_valid_ones():
         scenario_path('flatt')
     with pytest.raises(ConfigError, match='push.impulse_Ns'):
         load_scenario(scenario_path('flat'), {'push.impulse_Ns': -1.0})
+
+
+def test_exponent_floats_parse_as_numbers_in_files_and_overrides():
+    from biped_cli.overrides import parse_overrides
+    from biped_core.config import parse_yaml
+    assert parse_yaml('x: 1e-8') == {'x': 1e-8}
+    assert parse_overrides(['physics.solver_tolerance=1e-8']) == {
+        'physics.solver_tolerance': 1e-8}
+
+
+def test_shipped_yaml_values_equal_the_documented_defaults():
+    """README's parameter table (code defaults) is what config/biped.yaml ships."""
+    cfg = load_stack_config(default_config())
+    assert cfg.sim == SimConfig() and cfg.controller == ControllerConfig()
+    assert cfg.planner == PlannerConfig()
+
+
+def test_readme_parameter_table_is_current():
+    from biped_cli.params_cmd import table
+    readme = (Path(__file__).resolve().parents[1] / 'README.md').read_text()
+    assert table() in readme, 'regenerate with: .venv/bin/biped params --markdown'

@@ -6,13 +6,14 @@ import sys
 
 from biped_core.errors import BipedError
 
-from . import walk
+from . import params_cmd, walk
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog='biped', description='Passive-foot biped stack')
     sub = parser.add_subparsers(dest='command', required=True)
     walk.add_arguments(sub.add_parser('walk', help='run a walking scenario'))
+    params_cmd.add_arguments(sub.add_parser('params', help='list parameters and scenario keys'))
     return parser
 
 
@@ -21,6 +22,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == 'walk':
             return walk.run(args)
+        if args.command == 'params':
+            return params_cmd.run(args)
     except BipedError as exc:
         print(f'biped {args.command}: error: {exc}', file=sys.stderr)
         return 2

@@ -5,7 +5,7 @@ from typing import Any
 
 import yaml
 
-from biped_core.config import stack_keys
+from biped_core.config import parse_yaml, stack_keys
 from biped_core.errors import ConfigError
 from biped_core.scenario import SCENARIO_KEYS
 
@@ -21,7 +21,7 @@ def parse_overrides(pairs: list[str]) -> dict[str, Any]:
             raise ConfigError(f'--set: unknown key {key!r}; valid keys: '
                               f'{", ".join(sorted(valid))}')
         try:
-            out[key] = yaml.safe_load(text)
+            out[key] = parse_yaml(text)
         except yaml.YAMLError as exc:
             raise ConfigError(f'--set {key}: cannot parse value {text!r}: {exc}') from exc
     return out

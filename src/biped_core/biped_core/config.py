@@ -7,6 +7,7 @@ process or as ROS 2 nodes. Every parameter cites where its value comes from.
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -105,10 +106,10 @@ class SwingConfig:
                            0.0, 0.5)
     omega_f_radps: float = param(30.0, 'swing angular frequency w_f (paper V: 30)', 5.0, 100.0)
     velocity_feedforward: float = param(
-        0.0, 'fraction of the sine velocity fed forward as rdot_des (see docs/swing.md)',
+        0.0, 'fraction of the sine velocity fed forward as rdot_des (docs/planner.md)',
         0.0, 1.0)
     landing_depth_m: float = param(
-        0.2, 'how far below lift-off height the descending reference may go (d <= alpha)',
+        0.03, 'how far below lift-off height the descending reference may go (d <= alpha)',
         0.0, 0.5)
     horizontal_time_s: float = param(
         0.1, 'time over which the swing foot blends from lift-off to the moving target', 0.01,
@@ -162,10 +163,25 @@ class StackConfig:
     planner: PlannerConfig
 
 
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads ``1e-8`` / ``1.0e6`` as floats (YAML 1.2, as rclpy does)."""
+
+
+_Loader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$'),
+    list('-+0123456789'))
+
+
+def parse_yaml(text: str) -> Any:
+    """Parse YAML text (a file or a ``--set`` value) with the project's float rules."""
+    return yaml.load(text, Loader=_Loader)
+
+
 def read_yaml(path: Path) -> Any:
     try:
         with open(path, encoding='utf-8') as f:
-            return yaml.safe_load(f) or {}
+            return parse_yaml(f.read()) or {}
     except FileNotFoundError as exc:
         raise ConfigError(f'configuration file {path} does not exist') from exc
     except yaml.YAMLError as exc:

@@ -68,8 +68,9 @@ class WbosController:
         grf = contact_force(sol.projection, terms.h, contact.drift, tau)
         return ControlOutput(
             time_s=state.time_s, torque_nm=tau, torque_unsaturated_nm=tau_wbos,
-            saturated=bool(np.any(tau != tau_wbos)), stance_side=stance, task_reference=r_des,
-            task_error=error, task_acceleration=u, condition_number=sol.condition_number,
+            saturated=bool((np.abs(tau_wbos) > self._effort).any()), stance_side=stance,
+            task_reference=r_des, task_error=error, task_acceleration=u,
+            condition_number=sol.condition_number,
             predicted_grf_world=grf, com_position_world=terms.com.position_world,
             com_velocity_world=terms.com.velocity_world)
 

@@ -2,13 +2,13 @@
 
 Every control tick, until touchdown:
     rho = xi + lambda xi_dot,  lambda = lambda_scale / omega,  omega = sqrt(g / z_CoM)   (9)
-plus (beyond the paper, docs/planner.md) a weak station-keeping term
-k_s (xi - xi_home) that bounds the drift the bare eq. (9) leaves (our robot otherwise settles
-into a steady walk at about 0.15 m/s), a lateral offset toward the swing side in the heading frame (so the feet do not land
-on the same spot when stepping in place), a least step width (legs must not cross), and the
-reachable space of eq. (10): ||r_foot - r_torso|| <= l.
+plus (beyond the paper, docs/planner.md) a weak station-keeping term k_s (xi - xi_home)
+that bounds the drift the bare eq. (9) leaves (our robot otherwise settles into a steady walk
+at about 0.08 m/s), a lateral offset toward the swing side in the heading frame (so the feet
+do not land on the same spot when stepping in place), a least step width (legs must not
+cross), and the reachable space of eq. (10): ||r_foot - r_torso|| <= l.
 
-Swing reference (docs/swing.md):
+Swing reference (docs/planner.md):
     z(t) = max(z_0 + alpha sin(omega_f t), z_0 - d) for omega_f t <= 3 pi / 2, then z_0 - d,
 with the landing depth d <= alpha: after the apex the reference keeps pushing the foot down
 until the contact event ends the swing, d bounding how hard (d = alpha is the plain sine); the vertical velocity fed forward is ``velocity_feedforward`` times the sine's, because

@@ -22,6 +22,7 @@ one 6x6 solve. Both forms are implemented; tests prove they agree.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import eigenpy
@@ -67,15 +68,26 @@ def _lu(M: np.ndarray, what: str) -> eigenpy.PartialPivLU:
     """LU factorisation (Eigen, via eigenpy: a fraction of numpy.linalg's call overhead)."""
     lu = eigenpy.PartialPivLU(M)
     det = lu.determinant()
-    if det == 0.0 or not np.isfinite(det) or not lu.rcond() > 0.0:
+    if det == 0.0 or not np.isfinite(det):
         raise ControlError(f'{what} matrix is singular or not finite (det = {det:.3g})')
     return lu
+
+
+def inverse_spd_3x3(M: np.ndarray) -> np.ndarray:
+    """Closed-form inverse of a symmetric positive definite 3x3 matrix (adjugate / det)."""
+    (a, b, c), (_, e, f), (_, _, i) = M.tolist()
+    c00, c01, c02 = e * i - f * f, c * f - b * i, b * f - c * e
+    c11, c12, c22 = a * i - c * c, b * c - a * f, a * e - b * b
+    det = a * c00 + b * c01 + c * c02
+    if not det > 0.0 or not math.isfinite(det):
+        raise ControlError(f'contact space inertia is not positive definite (det = {det:.3g})')
+    return np.array([[c00, c01, c02], [c01, c11, c12], [c02, c12, c22]]) / det
 
 
 def contact_projection(A_inv: np.ndarray, Jc: np.ndarray) -> ContactProjection:
     """Lambda_c, Jbar_c and A^-1 N_c^T of eq. (1), given A^-1."""
     Jc_A_inv = Jc @ A_inv                                     # (3, 12)
-    Lambda_c = _lu(Jc_A_inv @ Jc.T, 'contact space inertia').inverse()   # (3, 3)
+    Lambda_c = inverse_spd_3x3(Jc_A_inv @ Jc.T)               # (3, 3)
     Jc_bar = Jc_A_inv.T @ Lambda_c                            # (12, 3)
     A_inv_NcT = A_inv - Jc_bar @ Jc_A_inv                     # (12, 12)
     return ContactProjection(A_inv, Lambda_c, Jc_bar, A_inv_NcT)
