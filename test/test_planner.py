@@ -22,11 +22,13 @@ def standing(urdf_path, stack_config):
 
 
 def at(state, time_s, forces=None, base_velocity=None):
+    """The standing state at ``time_s`` with given sole forces and base velocity (the
+    standing torso is level, so body and world frames are aligned)."""
     return dataclasses.replace(
-        state, time_s=time_s,
-        foot_force_world=forces or {s: np.zeros(3) for s in Side},
-        base_linear_velocity_world=(np.zeros(3) if base_velocity is None
-                                    else np.asarray(base_velocity, dtype=float)))
+        state, stamp_ns=round(time_s * 1e9),
+        foot_force_sole=forces or {s: np.zeros(3) for s in Side},
+        base_linear_velocity_body=(np.zeros(3) if base_velocity is None
+                                   else np.asarray(base_velocity, dtype=float)))
 
 
 def planner(robot, **overrides):

@@ -17,10 +17,12 @@ def test_reset_stands_on_both_soles_at_the_nominal_com_height(urdf_path, stack_c
     sim = MujocoSim(urdf_path, stack_config.sim)
     state = sim.reset()
     assert sim.com_world()[2] == pytest.approx(0.9, abs=0.01)
-    np.testing.assert_allclose(state.base_linear_velocity_world, 0.0)
+    np.testing.assert_allclose(state.base_linear_velocity_body, 0.0)
+    assert state.stamp_ns == 0
     for _ in range(5):
         sim.step(np.zeros(6))
-    forces = sim.foot_forces_world()
+    forces = sim.foot_forces_sole()
+    assert sim.stamp_ns == 5_000_000 and sim.time_s == 0.005
     for side in Side:
         assert forces[side][2] > 10.0      # both feet carry weight
 

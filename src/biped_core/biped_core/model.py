@@ -16,7 +16,6 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import ModelError
-from .quaternion import rotation_matrix_xyzw
 from .side import Side
 from .state import RobotState
 
@@ -96,16 +95,15 @@ class RobotModel:
     def configuration(self, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
         """Pinocchio (q, v) of the ankle-locked model from a measured state.
 
-        q = [p_world, quat_xyzw, joints] (13,), v = [R^T v_world, omega_body, joint rates] (12,).
+        q = [p_world, quat_xyzw, joints] (13,), v = [v_body, omega_body, joint rates] (12,).
         The result for the last state is cached (states are never mutated); callers must not
         modify the returned arrays.
         """
         if state is self._last_state:          # planner and controller share one state
             return self._last_qv
-        rotation = rotation_matrix_xyzw(state.base_quat_xyzw)
         q = np.concatenate([state.base_position_world, state.base_quat_xyzw,
                             state.joint_position_rad[self.actuated_index]])
-        v = np.concatenate([rotation.T @ state.base_linear_velocity_world,
+        v = np.concatenate([state.base_linear_velocity_body,
                             state.base_angular_velocity_body,
                             state.joint_velocity_radps[self.actuated_index]])
         self._last_state, self._last_qv = state, (q, v)

@@ -74,7 +74,7 @@ class FootPlacementPlanner:
             self._home_world = com[:2].copy()
             self._start_swing(feet[self._gait.phase.stance_side.other], feet)
         swing_side = self._gait.phase.stance_side.other
-        phase = self._gait.update(t, float(state.foot_force_world[swing_side][2]))
+        phase = self._gait.update(t, float(state.foot_force_sole[swing_side][2]))
         if phase.touchdown:
             self._start_swing(feet[phase.stance_side.other], feet)
         swing_side = phase.stance_side.other

@@ -96,18 +96,17 @@ class CoreLoop:
             0.0, noise.scale * noise.position_std_rad, n)
         vel = state.joint_velocity_radps + self._rng.normal(
             0.0, noise.scale * noise.velocity_std_radps, n)
-        return RobotState(state.time_s, state.base_position_world, state.base_quat_xyzw,
-                          state.base_linear_velocity_world, state.base_angular_velocity_body,
-                          pos, vel, state.foot_force_world)
+        return RobotState(state.stamp_ns, state.base_position_world, state.base_quat_xyzw,
+                          state.base_linear_velocity_body, state.base_angular_velocity_body,
+                          pos, vel, state.foot_force_sole)
 
-    def _push_force(self, time_s: float) -> np.ndarray | None:
+    def _push_force(self, tick: int) -> np.ndarray | None:
         push = self.scenario.push
         if not push.enabled:
             return None
         ticks = max(1, round(push.duration_s / self._period_s))
         start = round(push.time_s / self._period_s)
-        k = round(time_s / self._period_s)
-        if not start <= k < start + ticks:
+        if not start <= tick < start + ticks:
             return None
         magnitude = push.impulse_Ns / (ticks * self._period_s)
         angle = math.radians(push.direction_deg)
@@ -136,7 +135,7 @@ class CoreLoop:
                 touchdowns.append(Touchdown(truth.time_s, plan.stance_side,
                                             plan.last_swing_duration_s,
                                             self._ankle_world(plan.stance_side)))
-            force = self._push_force(truth.time_s)
+            force = self._push_force(self.sim.tick)
             if force is not None:
                 self.sim.set_external_wrench(force, self.sim.data.xipos[1])
                 pushed_ticks += 1

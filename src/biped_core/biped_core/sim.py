@@ -13,7 +13,7 @@ import numpy as np
 from .config import SimConfig
 from .errors import StateError
 from .model import actuated_joint_names
-from .quaternion import wxyz_to_xyzw
+from .quaternion import rotation_matrix_xyzw, wxyz_to_xyzw
 from .side import Side
 from .sim_model import FLOOR_NAME, Box, build_spec, foot_geom_name
 from .state import RobotState
@@ -36,17 +36,28 @@ class MujocoSim:
         self._foot_body = {s: m.body(s.prefix + 'foot').id for s in Side}
         self._base_body = m.body('base_link').id
         self._floor = m.geom(FLOOR_NAME).id
-        self._wrench = np.zeros(6)
+        self._period_ns = round(config.control_period_s * 1e9)
+        self._tick = 0
         self.reset()
 
     @property
+    def tick(self) -> int:
+        """Control ticks since reset."""
+        return self._tick
+
+    @property
+    def stamp_ns(self) -> int:
+        return self._tick * self._period_ns
+
+    @property
     def time_s(self) -> float:
-        return float(self.data.time)
+        return self.stamp_ns / 1e9
 
     def reset(self) -> RobotState:
         """Standing pose of SimConfig.initial with both soles on the ground, at rest."""
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
+        self._tick = 0
         init = self.config.initial
         for side in Side:
             d.qpos[m.jnt_qposadr[m.joint(side.prefix + 'hip_roll').id]] = init.hip_roll_rad
@@ -80,6 +91,7 @@ class MujocoSim:
         self.data.ctrl[self._actuator_ids] = torque_nm
         for _ in range(self.config.physics.substeps):
             mujoco.mj_step(self.model, self.data)
+        self._tick += 1
 
     def set_external_wrench(self, force_world: np.ndarray, point_world: np.ndarray) -> None:
         """Apply a force at a world point of the torso until cleared (xfrc_applied)."""
@@ -90,29 +102,33 @@ class MujocoSim:
     def clear_external_wrench(self) -> None:
         self.data.xfrc_applied[self._base_body] = 0.0
 
-    def foot_forces_world(self) -> dict[Side, np.ndarray]:
-        """Total contact force of the environment on each foot, world frame [N].
+    def foot_forces_sole(self) -> dict[Side, np.ndarray]:
+        """Contact force of the environment on each foot, in its sole frame [N].
 
         ``cfrc_ext`` (filled by mj_rnePostConstraint) is the external wrench on each body,
-        [torque, force] about the body's subtree CoM in world orientation; the force part is
-        what we need, and the feet touch nothing but the environment.
+        [torque, force] in world orientation; the feet touch nothing but the environment, and
+        the sole frame has the foot body's orientation (URDF ``*_sole_fixed`` has no rotation).
         """
         mujoco.mj_rnePostConstraint(self.model, self.data)
-        ext = self.data.cfrc_ext
-        return {side: ext[body, 3:6].copy() for side, body in self._foot_body.items()}
+        ext, xmat = self.data.cfrc_ext, self.data.xmat
+        return {side: xmat[body].reshape(3, 3).T @ ext[body, 3:6]
+                for side, body in self._foot_body.items()}
 
     def observe(self) -> RobotState:
         """Ground-truth state (MuJoCo conventions converted in biped_core.quaternion)."""
         d = self.data
+        quat_xyzw = wxyz_to_xyzw(d.qpos[3:7])
+        # from qpos, not xmat: after mj_step, xmat still holds the pre-step pose
+        rotation = rotation_matrix_xyzw(quat_xyzw)
         return RobotState(
-            time_s=float(d.time),
+            stamp_ns=self.stamp_ns,
             base_position_world=d.qpos[0:3].copy(),
-            base_quat_xyzw=wxyz_to_xyzw(d.qpos[3:7]),
-            base_linear_velocity_world=d.qvel[0:3].copy(),
+            base_quat_xyzw=quat_xyzw,
+            base_linear_velocity_body=rotation.T @ d.qvel[0:3],
             base_angular_velocity_body=d.qvel[3:6].copy(),
             joint_position_rad=d.qpos[self._qpos_adr].copy(),
             joint_velocity_radps=d.qvel[self._dof_adr].copy(),
-            foot_force_world=self.foot_forces_world())
+            foot_force_sole=self.foot_forces_sole())
 
     def com_world(self) -> np.ndarray:
         """Whole-body CoM from MuJoCo (ground truth, for reports) [m]."""

@@ -15,31 +15,39 @@ from .side import Side
 
 @dataclass(slots=True)
 class RobotState:
-    """State at ``time_s``: floating base, joints in ``joint_names`` order, foot contacts.
+    """State at ``stamp_ns``: floating base, joints in ``joint_names`` order, foot contacts.
+
+    Conventions are those of the ROS messages that carry the state, so a state passes through
+    DDS bit-exact: ``base_linear_velocity_body`` and ``base_angular_velocity_body`` are in the
+    base frame (nav_msgs/Odometry twist is in ``child_frame_id``; Pinocchio's free-flyer
+    velocity is local too), ``foot_force_sole`` is the force of the ground on each foot in
+    its sole frame (geometry_msgs/WrenchStamped, ``l_sole``/``r_sole``) [N]. Time is an
+    integer nanosecond stamp (builtin_interfaces/Time) and ``time_s`` is derived from it the
+    same way everywhere.
 
     Per-tick value types in the core are slotted dataclasses (cheap to build) and are never
     mutated after construction.
-
-    ``base_linear_velocity_world`` is the velocity of the base origin in the world frame;
-    ``base_angular_velocity_body`` is expressed in the base frame (as an IMU gives it).
-    ``foot_force_world`` is the ground reaction force on each foot, world frame [N].
     """
 
-    time_s: float
+    stamp_ns: int
     base_position_world: np.ndarray          # (3,) [m]
     base_quat_xyzw: np.ndarray               # (4,)
-    base_linear_velocity_world: np.ndarray   # (3,) [m/s]
+    base_linear_velocity_body: np.ndarray    # (3,) [m/s]
     base_angular_velocity_body: np.ndarray   # (3,) [rad/s]
     joint_position_rad: np.ndarray           # (n_joints,)
     joint_velocity_radps: np.ndarray         # (n_joints,)
-    foot_force_world: dict[Side, np.ndarray]  # (3,) each [N]
+    foot_force_sole: dict[Side, np.ndarray]  # (3,) each [N]
+
+    @property
+    def time_s(self) -> float:
+        return self.stamp_ns / 1e9
 
     def validate(self, n_joints: int) -> None:
         """Raise StateError naming the first unusable field."""
         fields = {
             'base_position_world': (self.base_position_world, 3),
             'base_quat_xyzw': (self.base_quat_xyzw, 4),
-            'base_linear_velocity_world': (self.base_linear_velocity_world, 3),
+            'base_linear_velocity_body': (self.base_linear_velocity_body, 3),
             'base_angular_velocity_body': (self.base_angular_velocity_body, 3),
             'joint_position_rad': (self.joint_position_rad, n_joints),
             'joint_velocity_radps': (self.joint_velocity_radps, n_joints),
@@ -53,5 +61,7 @@ class RobotState:
         if abs(norm - 1.0) > 1e-3:
             raise StateError(f'base_quat_xyzw has norm {norm:.6f}; a unit quaternion is '
                              'required (|norm - 1| <= 1e-3)')
-        if not np.isfinite(self.time_s):
-            raise StateError(f'time_s is not finite: {self.time_s}')
+        for side, force in self.foot_force_sole.items():
+            if np.shape(force) != (3,) or not np.all(np.isfinite(force)):
+                raise StateError(f'foot_force_sole[{side.value}] must be 3 finite values, '
+                                 f'got {force}')
