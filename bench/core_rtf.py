@@ -52,7 +52,7 @@ def component_times(duration_s: float) -> dict[str, float]:
         t1 = clock()
         plan = planner.update(state)
         t2 = clock()
-        command = ctrl.compute(state, prev or plan)
+        command = ctrl.compute(state, (prev or plan).reference())
         t3 = clock()
         sim.step(command.torque_nm)
         t4 = clock()

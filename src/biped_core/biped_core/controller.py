@@ -1,6 +1,6 @@
 """WBOS walking controller: PD task law (6) into the WBOS torque (5), saturated to limits.
 
-Inputs: measured RobotState and the planner's PlannerOutput (stance leg, swing reference).
+Inputs: measured RobotState and the planner's SwingReference (stance leg, swing reference).
 Output: ControlOutput with the actuated torques (actuated_joint_names() order) and the
 internals a user needs to see (task errors, CoM state, condition number, predicted GRF).
 """
@@ -13,7 +13,7 @@ import numpy as np
 from .config import ControllerConfig
 from .dynamics import compute_terms
 from .model import RobotModel
-from .planner import PlannerOutput
+from .planner import SwingReference
 from .side import Side
 from .state import RobotState
 from .tasks import walking_task_space
@@ -22,7 +22,7 @@ from .wbos import WbosSolution, contact_force, contact_force_per_torque, wbos_to
 
 @dataclass(slots=True)
 class ControlOutput:
-    time_s: float
+    stamp_ns: int                    # stamp of the state this command answers
     torque_nm: np.ndarray            # (6,) saturated, actuated_joint_names() order
     torque_unsaturated_nm: np.ndarray  # (6,)
     saturated: bool
@@ -48,7 +48,7 @@ class WbosController:
     def config(self) -> ControllerConfig:
         return self._config
 
-    def compute(self, state: RobotState, reference: PlannerOutput) -> ControlOutput:
+    def compute(self, state: RobotState, reference: SwingReference) -> ControlOutput:
         """One control tick: eq. (6) then eq. (5), saturated to the URDF effort limits."""
         task = self._config.task
         q, v = self._model.configuration(state)
@@ -67,7 +67,7 @@ class WbosController:
         tau = np.minimum(np.maximum(tau_wbos, -self._effort), self._effort)
         grf = contact_force(sol.projection, terms.h, contact.drift, tau)
         return ControlOutput(
-            time_s=state.time_s, torque_nm=tau, torque_unsaturated_nm=tau_wbos,
+            stamp_ns=state.stamp_ns, torque_nm=tau, torque_unsaturated_nm=tau_wbos,
             saturated=bool((np.abs(tau_wbos) > self._effort).any()), stance_side=stance,
             task_reference=r_des, task_error=error, task_acceleration=u,
             condition_number=sol.condition_number,

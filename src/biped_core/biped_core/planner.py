@@ -33,10 +33,20 @@ from .state import RobotState
 
 
 @dataclass(slots=True)
+class SwingReference:
+    """What the controller needs of a plan (carried over DDS on /planner/swing_reference)."""
+
+    stamp_ns: int                          # stamp of the state the plan answers
+    stance_side: Side
+    swing_position_world: np.ndarray       # (3,) reference of the swing ankle [m]
+    swing_velocity_world: np.ndarray       # (3,) [m/s]
+
+
+@dataclass(slots=True)
 class PlannerOutput:
     """The walking reference for the controller, and what a user wants to see of it."""
 
-    time_s: float
+    stamp_ns: int
     stance_side: Side
     step_index: int
     touchdown: bool
@@ -52,6 +62,14 @@ class PlannerOutput:
     @property
     def swing_side(self) -> Side:
         return self.stance_side.other
+
+    @property
+    def time_s(self) -> float:
+        return self.stamp_ns / 1e9
+
+    def reference(self) -> SwingReference:
+        return SwingReference(self.stamp_ns, self.stance_side, self.swing_position_world,
+                              self.swing_velocity_world)
 
 
 class FootPlacementPlanner:
@@ -84,7 +102,7 @@ class FootPlacementPlanner:
         swing_t = t - phase.swing_start_s
         pos, vel = self._swing_reference(swing_t, target)
         return PlannerOutput(
-            time_s=t, stance_side=phase.stance_side, step_index=phase.step_index,
+            stamp_ns=state.stamp_ns, stance_side=phase.stance_side, step_index=phase.step_index,
             touchdown=phase.touchdown, last_swing_duration_s=phase.last_swing_duration_s,
             swing_time_s=swing_t, foot_target_world=target, swing_position_world=pos,
             swing_velocity_world=vel, com_position_world=com, com_velocity_world=com_vel,

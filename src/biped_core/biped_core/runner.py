@@ -11,7 +11,6 @@ sensor-to-command path). Time comes from the simulator only.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -20,10 +19,10 @@ import numpy as np
 
 from .config import StackConfig
 from .controller import WbosController
+from .disturbance import PushSchedule, SensorNoise, has_fallen
 from .errors import BipedError
 from .model import RobotModel
 from .planner import FootPlacementPlanner, PlannerOutput
-from .quaternion import tilt_of_xyzw
 from .scenario import ScenarioConfig
 from .side import Side
 from .sim import MujocoSim
@@ -83,34 +82,9 @@ class CoreLoop:
         self.sim = MujocoSim(urdf_path, stack.sim)
         self.planner = FootPlacementPlanner(self.model, stack.planner)
         self.controller = WbosController(self.model, stack.controller)
-        self._rng = np.random.default_rng(scenario.seed)
+        self.noise = SensorNoise(scenario.noise, scenario.seed)
+        self.pushes = PushSchedule(scenario.push, stack.sim.control_period_s)
         self._period_s = stack.sim.control_period_s
-
-    def measure(self, state: RobotState) -> RobotState:
-        """Sensor model: joint noise of the scenario (paper V.A), nothing else."""
-        noise = self.scenario.noise
-        if not noise.enabled:
-            return state
-        n = state.joint_position_rad.shape[0]
-        pos = state.joint_position_rad + self._rng.normal(
-            0.0, noise.scale * noise.position_std_rad, n)
-        vel = state.joint_velocity_radps + self._rng.normal(
-            0.0, noise.scale * noise.velocity_std_radps, n)
-        return RobotState(state.stamp_ns, state.base_position_world, state.base_quat_xyzw,
-                          state.base_linear_velocity_body, state.base_angular_velocity_body,
-                          pos, vel, state.foot_force_sole)
-
-    def _push_force(self, tick: int) -> np.ndarray | None:
-        push = self.scenario.push
-        if not push.enabled:
-            return None
-        ticks = max(1, round(push.duration_s / self._period_s))
-        start = round(push.time_s / self._period_s)
-        if not start <= tick < start + ticks:
-            return None
-        magnitude = push.impulse_Ns / (ticks * self._period_s)
-        angle = math.radians(push.direction_deg)
-        return magnitude * np.array([math.cos(angle), math.sin(angle), 0.0])
 
     def run(self, on_progress: Callable[[float], None] | None = None) -> RunResult:
         scen = self.scenario
@@ -124,10 +98,10 @@ class CoreLoop:
         fault = None
         for k in range(n_ticks):
             truth = self.sim.observe()
-            state = self.measure(truth)
+            state = self.noise.measure(truth)
             try:
                 plan = self.planner.update(state)
-                command = self.controller.compute(state, plan_prev or plan)
+                command = self.controller.compute(state, (plan_prev or plan).reference())
             except BipedError as exc:
                 fault = f't = {truth.time_s:.3f} s: {exc}'
                 break
@@ -135,26 +109,19 @@ class CoreLoop:
                 touchdowns.append(Touchdown(truth.time_s, plan.stance_side,
                                             plan.last_swing_duration_s,
                                             self._ankle_world(plan.stance_side)))
-            force = self._push_force(self.sim.tick)
-            if force is not None:
-                self.sim.set_external_wrench(force, self.sim.data.xipos[1])
-                pushed_ticks += 1
-            self.sim.step(command.torque_nm)
-            if force is not None:
-                self.sim.clear_external_wrench()
+            force = self.pushes.force_at(self.sim.tick)
+            pushed_ticks += force is not None
+            self.sim.step(command.torque_nm, force)
             plan_prev = plan
             self._record(trace, truth, plan, command)
-            if truth.base_position_world[2] < scen.fall_base_height_m or \
-                    tilt_of_xyzw(truth.base_quat_xyzw) > scen.fall_tilt_rad:
+            if has_fallen(truth, scen):
                 fell, fall_time = True, truth.time_s
                 break
             if on_progress is not None and k % 1000 == 0:
                 on_progress(truth.time_s)
         if pushed_ticks:
-            pushes.append(Push(scen.push.time_s,
-                               scen.push.impulse_Ns / (max(1, round(scen.push.duration_s /
-                                                                    self._period_s)))
-                               * pushed_ticks, scen.push.direction_deg))
+            pushes.append(Push(scen.push.time_s, self.pushes.applied_impulse_Ns(pushed_ticks),
+                               scen.push.direction_deg))
         return RunResult(scen, self.sim.time_s, len(trace.time_s), fell, fall_time, touchdowns,
                          pushes, trace, fault)
 

@@ -82,25 +82,21 @@ class MujocoSim:
         center = self.data.geom_xpos[gid]
         return float(center[2] - abs(axis[2]) * half - radius)
 
-    def step(self, torque_nm: np.ndarray) -> None:
-        """Apply actuated torques (actuated_joint_names() order) for one control period."""
+    def step(self, torque_nm: np.ndarray, push_force_world: np.ndarray | None = None) -> None:
+        """Apply actuated torques (actuated_joint_names() order) for one control period, and
+        optionally a world force on the torso's centre of mass during that period."""
         torque_nm = np.asarray(torque_nm, dtype=float)
         if torque_nm.shape != (len(self._actuator_ids),) or not np.all(np.isfinite(torque_nm)):
             raise StateError(f'torque must be {len(self._actuator_ids)} finite values, got '
                              f'{torque_nm}')
         self.data.ctrl[self._actuator_ids] = torque_nm
+        if push_force_world is not None:
+            self.data.xfrc_applied[self._base_body, :3] = push_force_world
         for _ in range(self.config.physics.substeps):
             mujoco.mj_step(self.model, self.data)
+        if push_force_world is not None:
+            self.data.xfrc_applied[self._base_body] = 0.0
         self._tick += 1
-
-    def set_external_wrench(self, force_world: np.ndarray, point_world: np.ndarray) -> None:
-        """Apply a force at a world point of the torso until cleared (xfrc_applied)."""
-        com = self.data.xipos[self._base_body]
-        torque = np.cross(np.asarray(point_world) - com, force_world)
-        self.data.xfrc_applied[self._base_body] = np.concatenate([force_world, torque])
-
-    def clear_external_wrench(self) -> None:
-        self.data.xfrc_applied[self._base_body] = 0.0
 
     def foot_forces_sole(self) -> dict[Side, np.ndarray]:
         """Contact force of the environment on each foot, in its sole frame [N].
