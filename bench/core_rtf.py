@@ -74,8 +74,8 @@ def main() -> None:
     stack = load_stack_config(default_config())
     rtfs = []
     for _ in range(args.repeats):
-        loop = CoreLoop(default_urdf(), stack, build(ScenarioConfig,
-                                                    {'duration_s': args.duration}))
+        scenario = build(ScenarioConfig, {'duration_s': args.duration})
+        loop = CoreLoop(default_urdf(), stack, scenario)
         start = time.perf_counter()
         result = loop.run()
         wall = time.perf_counter() - start

@@ -4,6 +4,8 @@
 /**:
   ros__parameters:
     control_period_s: 0.001          # 1 kHz control (issue 2, item 6)
+    timing_mode: lockstep            # lockstep | realtime (sim_bridge, controller, planner)
+    robot_description_path: ''       # empty: the installed urdf/passive_foot_biped.urdf
 
 sim_bridge:
   ros__parameters:

@@ -78,7 +78,8 @@ def run(args: argparse.Namespace) -> int:
 def _summary_line(report: dict[str, Any], path: Path) -> str:
     band = report['com_height_m']['band']
     swing = report['swing_time_s']['mean']
-    return (f'{report["scenario"]}: {"FELL at %.3f s" % report["fall_time_s"] if report["fell"] else "no fall"}, '
+    outcome = f'FELL at {report["fall_time_s"]:.3f} s' if report['fell'] else 'no fall'
+    return (f'{report["scenario"]}: {outcome}, '
             f'{report["sim_time_s"]:.1f} s sim in {report["wall_time_s"]:.1f} s wall '
             f'(x{report["real_time_factor"]:.1f}), {report["steps"]} steps, mean swing '
             f'{swing if swing is None else round(swing, 4)} s, CoM band '

@@ -199,8 +199,8 @@ def node_parameters(tree: Mapping[str, Any], node: str) -> dict[str, Any]:
     flat: dict[str, Any] = {}
     for section in ('/**', node):
         body = tree.get(section, {}) or {}
-        if not isinstance(body, Mapping) or not isinstance(body.get('ros__parameters', {}),
-                                                         Mapping):
+        if not isinstance(body, Mapping) or \
+                not isinstance(body.get('ros__parameters', {}), Mapping):
             raise ConfigError(f'section {section!r} must be a mapping with ros__parameters')
         params = flatten_yaml(body.get('ros__parameters', {}) or {})
         for key, value in params.items():

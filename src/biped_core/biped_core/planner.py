@@ -11,7 +11,8 @@ cross), and the reachable space of eq. (10): ||r_foot - r_torso|| <= l.
 Swing reference (docs/planner.md):
     z(t) = max(z_0 + alpha sin(omega_f t), z_0 - d) for omega_f t <= 3 pi / 2, then z_0 - d,
 with the landing depth d <= alpha: after the apex the reference keeps pushing the foot down
-until the contact event ends the swing, d bounding how hard (d = alpha is the plain sine); the vertical velocity fed forward is ``velocity_feedforward`` times the sine's, because
+until the contact event ends the swing, d bounding how hard (d = alpha is the plain sine);
+the vertical velocity fed forward is ``velocity_feedforward`` times the sine's, because
 the full 6 m/s initial velocity would pull the stance foot off the unilateral ground.
 Horizontally the foot blends from its lift-off point p_0 to the moving target:
     p(t) = p_0 + s(t) (rho(t) - p_0),  s = (1 - cos(pi min(t / T_h, 1))) / 2.
@@ -57,6 +58,8 @@ class PlannerOutput:
     swing_velocity_world: np.ndarray       # (3,)
     com_position_world: np.ndarray         # (3,)
     com_velocity_world: np.ndarray         # (3,)
+    stance_foot_world: np.ndarray          # (3,) stance ankle point (the landing point at
+    #                                        a touchdown)
     target_clipped: bool                   # eq. (10) or the step-width limit was active
 
     @property
@@ -102,11 +105,12 @@ class FootPlacementPlanner:
         swing_t = t - phase.swing_start_s
         pos, vel = self._swing_reference(swing_t, target)
         return PlannerOutput(
-            stamp_ns=state.stamp_ns, stance_side=phase.stance_side, step_index=phase.step_index,
+            stamp_ns=state.stamp_ns, stance_side=phase.stance_side,
+            step_index=phase.step_index,
             touchdown=phase.touchdown, last_swing_duration_s=phase.last_swing_duration_s,
             swing_time_s=swing_t, foot_target_world=target, swing_position_world=pos,
             swing_velocity_world=vel, com_position_world=com, com_velocity_world=com_vel,
-            target_clipped=clipped)
+            stance_foot_world=stance_foot, target_clipped=clipped)
 
     def _start_swing(self, swing_foot_world: np.ndarray,
                      feet: dict[Side, np.ndarray]) -> None:

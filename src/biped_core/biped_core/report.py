@@ -45,7 +45,7 @@ def summarize(result: RunResult) -> dict[str, Any]:
     sim_time = result.sim_time_s
     height = Stats.of(com_z).as_dict()
     height['band'] = (height['max'] - height['min']) if com_z.size else None
-    errors = np.abs(arrays['task_error'][settled]) if t.size else np.zeros((0, 6))
+    internals = arrays['task_error'].shape[0] == t.size and t.size > 0
     return {
         'scenario': scen.name,
         'seed': scen.seed,
@@ -59,10 +59,11 @@ def summarize(result: RunResult) -> dict[str, Any]:
         'settle_time_s': scen.settle_time_s,
         'swing_time_s': Stats.of(swings).as_dict(),
         'com_height_m': height,
-        'max_abs_task_error': (errors.max(axis=0).tolist() if errors.size else None),
-        'saturated_tick_fraction': float(np.mean(arrays['saturated'])) if t.size else None,
+        'max_abs_task_error': (np.abs(arrays['task_error'][settled]).max(axis=0).tolist()
+                               if internals and settled.any() else None),
+        'saturated_tick_fraction': float(np.mean(arrays['saturated'])) if internals else None,
         'max_condition_number': (float(np.max(arrays['condition_number']))
-                                 if t.size else None),
+                                 if internals else None),
         'pushes': [{'time_s': p.time_s, 'impulse_Ns': p.impulse_Ns,
                     'direction_deg': p.direction_deg} for p in result.pushes],
     }

@@ -46,7 +46,8 @@ class Push:
 
 @dataclass
 class Trace:
-    """Per-tick record (ground truth from the simulator unless named otherwise)."""
+    """Per-tick record: ground truth from the simulator (time, CoM, torque) and, where the
+    controller runs in the same process, its internals (empty lists otherwise)."""
 
     time_s: list[float] = field(default_factory=list)
     com_world: list[np.ndarray] = field(default_factory=list)
@@ -56,6 +57,13 @@ class Trace:
     torque_nm: list[np.ndarray] = field(default_factory=list)
     saturated: list[bool] = field(default_factory=list)
     condition_number: list[float] = field(default_factory=list)
+
+    def record_truth(self, time_s: float, sim: MujocoSim, torque_nm: np.ndarray) -> None:
+        """What the simulator knows: time, CoM position and velocity, applied torque."""
+        self.time_s.append(time_s)
+        self.com_world.append(sim.com_world())
+        self.com_velocity_world.append(sim.com_velocity_world())
+        self.torque_nm.append(torque_nm)
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v) for k, v in self.__dict__.items()}
@@ -130,12 +138,8 @@ class CoreLoop:
         return self.sim.data.xpos[body].copy()
 
     def _record(self, trace: Trace, truth: RobotState, plan: PlannerOutput, command) -> None:
-        data = self.sim.data
-        trace.time_s.append(truth.time_s)
-        trace.com_world.append(data.subtree_com[1].copy())
-        trace.com_velocity_world.append(command.com_velocity_world)
+        trace.record_truth(truth.time_s, self.sim, command.torque_nm)
         trace.stance_is_left.append(command.stance_side is Side.LEFT)
         trace.task_error.append(command.task_error)
-        trace.torque_nm.append(command.torque_nm)
         trace.saturated.append(command.saturated)
         trace.condition_number.append(command.condition_number)

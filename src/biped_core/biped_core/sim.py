@@ -15,7 +15,7 @@ from .errors import StateError
 from .model import actuated_joint_names
 from .quaternion import rotation_matrix_xyzw, wxyz_to_xyzw
 from .side import Side
-from .sim_model import FLOOR_NAME, Box, build_spec, foot_geom_name
+from .sim_model import FLOOR_NAME, IMU_ACCELEROMETER, Box, build_spec, foot_geom_name
 from .state import RobotState
 
 
@@ -36,6 +36,7 @@ class MujocoSim:
         self._foot_body = {s: m.body(s.prefix + 'foot').id for s in Side}
         self._base_body = m.body('base_link').id
         self._floor = m.geom(FLOOR_NAME).id
+        self._accelerometer = m.sensor(IMU_ACCELEROMETER).id
         self._period_ns = round(config.control_period_s * 1e9)
         self._tick = 0
         self.reset()
@@ -126,6 +127,17 @@ class MujocoSim:
             joint_velocity_radps=d.qvel[self._dof_adr].copy(),
             foot_force_sole=self.foot_forces_sole())
 
+    def imu_linear_acceleration_body(self) -> np.ndarray:
+        """Accelerometer at the torso origin, torso frame, gravity included [m/s^2] (as of
+        the last physics step's forward pass)."""
+        adr = self.model.sensor_adr[self._accelerometer]
+        return self.data.sensordata[adr:adr + 3].copy()
+
     def com_world(self) -> np.ndarray:
         """Whole-body CoM from MuJoCo (ground truth, for reports) [m]."""
         return self.data.subtree_com[self._base_body].copy()
+
+    def com_velocity_world(self) -> np.ndarray:
+        """Whole-body CoM velocity from MuJoCo (ground truth, for reports) [m/s]."""
+        mujoco.mj_subtreeVel(self.model, self.data)
+        return self.data.subtree_linvel[self._base_body].copy()

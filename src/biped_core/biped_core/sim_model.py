@@ -2,7 +2,8 @@
 
 Added on top of the URDF: a free joint on ``base_link``, a ground plane, a torque motor per
 actuated joint (control range = URDF effort limit), the foot contact geoms turned into
-capsules with torsional friction (condim 4, paper section II), and options from SimConfig.
+capsules with torsional friction (condim 4, paper section II), an accelerometer at the torso
+origin (for /imu), and options from SimConfig.
 The ankles stay passive joints with the URDF damping.
 """
 from __future__ import annotations
@@ -18,6 +19,8 @@ from .side import Side
 
 FLOOR_NAME = 'floor'
 ROOT_JOINT = 'root'
+IMU_SITE = 'imu'
+IMU_ACCELEROMETER = 'imu_accelerometer'
 
 
 @dataclass(frozen=True)
@@ -70,6 +73,9 @@ def build_spec(urdf_path: Path, config: SimConfig, obstacles: tuple[Box, ...] = 
         act.set_to_motor()
         act.ctrllimited = True
         act.ctrlrange = [-limit, limit]
+    imu = spec.body('base_link').add_site(name=IMU_SITE, pos=[0.0, 0.0, 0.0])
+    spec.add_sensor(name=IMU_ACCELEROMETER, type=mujoco.mjtSensor.mjSENS_ACCELEROMETER,
+                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname=imu.name)
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 720
     return spec

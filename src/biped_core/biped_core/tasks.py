@@ -29,8 +29,8 @@ class TaskSpace:
     drift: np.ndarray     # (6,)
 
 
-def posture_task(terms: WholeBodyTerms) -> tuple[np.ndarray, np.ndarray, np.ndarray,
-                                                  np.ndarray]:
+def posture_task(
+        terms: WholeBodyTerms) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(r, r_dot, J (2, 12), drift (2,)) for [pitch, roll] in the heading frame.
 
     The torso's angular Jacobian is [0, R, 0] and its angular drift is zero (free-flyer

@@ -99,7 +99,8 @@ def wbos_torque(A_inv: np.ndarray, h: np.ndarray, Jc: np.ndarray, dJc_v: np.ndar
     """tau such that task accelerations equal u under the stance constraint (eqs. 1-5).
 
     A_inv (12,12) inverse mass matrix, h = b + g (12,), Jc (3,12), dJc_v = Jdot_c v (3,),
-    Jt (6,12), dJt_v (6,), u (6,) task accelerations. Raises ControlError if the 6x6 task-space matrix is
+    Jt (6,12), dJt_v (6,), u (6,) task accelerations. Raises ControlError if the 6x6
+    task-space matrix is
     ill-conditioned beyond ``max_condition_number``.
     """
     proj = contact_projection(A_inv, Jc)

@@ -1,0 +1,52 @@
+"""Loop statistics published on /diagnostics (diagnostic_msgs/DiagnosticArray)."""
+from __future__ import annotations
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
+
+from . import topics
+
+
+class LoopStats:
+    """Counts ticks and compute times; publishes a DiagnosticStatus every ``every`` ticks."""
+
+    def __init__(self, node: Node, name: str, every: int = 1000,
+                 deadline_s: float = 0.001) -> None:
+        self._node = node
+        self._name = name
+        self._every = every
+        self._deadline_s = deadline_s
+        self._pub = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
+        self._times: list[float] = []
+        self.ticks = 0
+        self.deadline_misses = 0
+        self.faults = 0
+        self._last_fault = ''
+
+    def tick(self, compute_s: float, values: dict[str, str] | None = None) -> None:
+        self.ticks += 1
+        self._times.append(compute_s)
+        if compute_s > self._deadline_s:
+            self.deadline_misses += 1
+        if len(self._times) >= self._every:
+            self.publish(values or {})
+
+    def fault(self, message: str) -> None:
+        self.faults += 1
+        self._last_fault = message
+        self.publish({}, level=DiagnosticStatus.ERROR)
+
+    def publish(self, values: dict[str, str], level: bytes = DiagnosticStatus.OK) -> None:
+        times = np.array(self._times) if self._times else np.zeros(1)
+        status = DiagnosticStatus(level=level, name=self._name, hardware_id='biped')
+        status.message = self._last_fault if level == DiagnosticStatus.ERROR else 'running'
+        pairs = {'ticks': str(self.ticks), 'deadline_misses': str(self.deadline_misses),
+                 'faults': str(self.faults),
+                 'compute_time_median_us': f'{np.median(times) * 1e6:.1f}',
+                 'compute_time_max_us': f'{times.max() * 1e6:.1f}', **values}
+        status.values = [KeyValue(key=k, value=v) for k, v in pairs.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        self._pub.publish(msg)
+        self._times.clear()

@@ -1,0 +1,114 @@
+"""foot_placement_planner node: state in, swing reference out (eqs. 9-10, section IV.C).
+
+Subscribes /joint_states, /odom, /foot_contact/{left,right}; publishes
+/planner/swing_reference (stamped with the state it answers), /planner/foot_target (rho of
+eq. 9) and /planner/touchdown (pose of the sole that just landed, at each contact event).
+"""
+from __future__ import annotations
+
+import time
+
+from geometry_msgs.msg import PointStamped, TransformStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from biped_core.config import PlannerConfig
+from biped_core.errors import BipedError
+from biped_core.model import RobotModel
+from biped_core.planner import FootPlacementPlanner, PlannerOutput
+from biped_core.side import Side
+
+from . import topics
+from .cdr import read_joint_state, read_odometry, read_wrench_stamped
+from .convert import StateDecoder, SwingReferenceEncoder, set_stamp
+from .diagnostics import LoopStats
+from .node_tools import run_node, spin_events, urdf_path
+from .params import NodeConfig, declare_config
+
+
+class FootPlacementPlannerNode(Node):
+    def __init__(self) -> None:
+        super().__init__('foot_placement_planner')
+        node_cfg = declare_config(self, NodeConfig)
+        self._model = RobotModel(urdf_path(node_cfg))
+        self._planner = FootPlacementPlanner(self._model, declare_config(self, PlannerConfig))
+        self._decoder = StateDecoder(self._model.joint_names)
+        self._buffers: dict[str, dict[int, object]] = {
+            'joints': {}, 'odom': {}, Side.LEFT.value: {}, Side.RIGHT.value: {}}
+        self._stats = LoopStats(self, 'foot_placement_planner')
+        qos = topics.stream_qos(node_cfg.timing_mode)
+        self.create_subscription(JointState, topics.JOINT_STATES,
+                                 lambda d: self._store('joints', read_joint_state, d), qos,
+                                 raw=True)
+        self.create_subscription(Odometry, topics.ODOM,
+                                 lambda d: self._store('odom', read_odometry, d), qos, raw=True)
+        for side in Side:
+            self.create_subscription(
+                WrenchStamped, topics.FOOT_CONTACT[side],
+                lambda d, key=side.value: self._store(key, read_wrench_stamped, d), qos,
+                raw=True)
+        self._reference = SwingReferenceEncoder()
+        self._target = PointStamped()
+        self._target.header.frame_id = topics.ODOM_FRAME
+        self._reference_pub = self.create_publisher(MultiDOFJointTrajectory,
+                                                    topics.SWING_REFERENCE, qos)
+        self._target_pub = self.create_publisher(PointStamped, topics.FOOT_TARGET, qos)
+        self._touchdown_pub = self.create_publisher(TransformStamped, topics.TOUCHDOWN,
+                                                    topics.command_qos())
+
+    def _store(self, key: str, read, data: bytes) -> None:
+        try:
+            msg = read(data)
+        except BipedError as exc:
+            self.get_logger().error(f'rejected {key} message: {exc}')
+            return
+        self._buffers[key][msg.stamp_ns] = msg
+        ready = set.intersection(*(set(b) for b in self._buffers.values()))
+        for stamp in sorted(ready):
+            self._tick(stamp)
+
+    def _tick(self, stamp: int) -> None:
+        msgs = {key: buf.pop(stamp) for key, buf in self._buffers.items()}
+        for buf in self._buffers.values():
+            for s in [s for s in buf if s < stamp]:
+                del buf[s]
+        start = time.perf_counter()
+        try:
+            state = self._decoder.state(msgs['joints'], msgs['odom'],
+                                        {side: msgs[side.value] for side in Side})
+            plan = self._planner.update(state)
+        except BipedError as exc:
+            self.get_logger().error(f'no plan for stamp {stamp}: {exc}')
+            self._stats.fault(str(exc))
+            return
+        elapsed = time.perf_counter() - start
+        self._reference_pub.publish(self._reference.encode(plan.reference(),
+                                                           plan.swing_time_s))
+        self._publish_extras(plan)
+        self._stats.tick(elapsed, {'stance': plan.stance_side.value,
+                                   'steps': str(plan.step_index)})
+
+    def _publish_extras(self, plan: PlannerOutput) -> None:
+        target = self._target
+        set_stamp(target, plan.stamp_ns)
+        target.point.x, target.point.y, target.point.z = plan.foot_target_world.tolist()
+        self._target_pub.publish(target)
+        if plan.touchdown:
+            landed = TransformStamped()
+            set_stamp(landed, plan.stamp_ns)
+            landed.header.frame_id = topics.ODOM_FRAME
+            landed.child_frame_id = self._model.sole_frame_name[plan.stance_side]
+            t = landed.transform.translation
+            t.x, t.y, t.z = plan.stance_foot_world.tolist()     # the ankle that just landed
+            landed.transform.rotation.w = 1.0
+            self._touchdown_pub.publish(landed)
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node('foot_placement_planner', FootPlacementPlannerNode, spin_events, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

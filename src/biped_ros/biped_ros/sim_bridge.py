@@ -1,0 +1,265 @@
+"""sim_bridge node: the MuJoCo simulator behind the topics a real robot's driver would offer.
+
+Publishes /clock, /joint_states, /imu, /odom, /foot_contact/{left,right}; applies
+/joint_commands by joint name. Runs the scenario (duration, seed, noise, push) given as
+``scenario.*`` parameters, and, if ``result_path`` is set, writes the run's result there.
+
+Timing modes (``timing_mode``):
+- lockstep: publish the state of tick k, wait for the command stamped k (timeout
+  ``command_timeout_s``: a clear error), step. Deterministic.
+- realtime: physics follows the wall clock at 1 / control_period_s; each tick applies the
+  newest command, as a robot would; command latency and missed deadlines are measured.
+"""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import TransformStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState
+
+from biped_core.config import SimConfig
+from biped_core.disturbance import PushSchedule, SensorNoise, has_fallen
+from biped_core.errors import BipedError, StateError
+from biped_core.params import param
+from biped_core.report import summarize
+from biped_core.runner import Push, RunResult, Touchdown, Trace
+from biped_core.scenario import ScenarioConfig
+from biped_core.side import Side
+from biped_core.sim import MujocoSim
+from biped_core.state import RobotState
+
+from . import topics
+from .cdr import read_joint_state
+from .convert import StateEncoder, command_torques, set_stamp, stamp_to_ns
+from .diagnostics import LoopStats
+from .node_tools import make_executor, run_node, urdf_path
+from .params import NodeConfig, declare_config
+
+
+@dataclass(frozen=True)
+class BridgeConfig:
+    command_timeout_s: float = param(2.0, 'lock-step: longest wait for a command [s]',
+                                     0.01, 600.0)
+    peer_timeout_s: float = param(30.0, 'longest wait for controller and planner to appear',
+                                  0.1, 600.0)
+    discovery_settle_s: float = param(1.0, 'extra wait after peers matched, so no early '
+                                      'sample is lost (see CONVENTIONS.md)', 0.0, 10.0)
+    result_path: str = param('', 'write the run result (JSON) here at the end; empty = no')
+
+
+class SimBridgeNode(Node):
+    def __init__(self) -> None:
+        super().__init__('sim_bridge')
+        node_cfg = declare_config(self, NodeConfig)
+        sim_cfg = declare_config(self, SimConfig)
+        self._cfg = declare_config(self, BridgeConfig)
+        self._scenario = declare_config(self, ScenarioConfig, prefix='scenario.')
+        self._mode = node_cfg.timing_mode
+        self._sim = MujocoSim(urdf_path(node_cfg), sim_cfg)
+        self._period_s = sim_cfg.control_period_s
+        self._noise = SensorNoise(self._scenario.noise, self._scenario.seed)
+        self._pushes = PushSchedule(self._scenario.push, self._period_s)
+        self._names = self._sim.joint_names
+        self._actuated = self._sim.actuated_names
+        qos = topics.stream_qos(self._mode)
+        self._clock_pub = self.create_publisher(Clock, topics.CLOCK, 10)
+        self._joint_pub = self.create_publisher(JointState, topics.JOINT_STATES, qos)
+        self._imu_pub = self.create_publisher(Imu, topics.IMU, qos)
+        self._odom_pub = self.create_publisher(Odometry, topics.ODOM, qos)
+        self._contact_pub = {s: self.create_publisher(WrenchStamped, topics.FOOT_CONTACT[s],
+                                                      qos) for s in Side}
+        self.create_subscription(JointState, topics.JOINT_COMMANDS, self._on_command,
+                                 topics.command_qos(), raw=True)
+        self._encoder = StateEncoder(self._names)
+        self._clock_msg = Clock()
+        self._imu_msg = Imu()
+        self._imu_msg.header.frame_id = topics.BASE_FRAME
+        self.create_subscription(TransformStamped, topics.TOUCHDOWN, self._on_touchdown,
+                                 topics.command_qos())
+        self._commands: dict[int, np.ndarray] = {}
+        self._latest_command = np.zeros(len(self._actuated))
+        self._published_at: dict[int, float] = {}
+        self.latencies_s: list[float] = []
+        self._touchdowns: list[Touchdown] = []
+        self._last_touchdown_s = 0.0
+        self._stats = LoopStats(self, 'sim_bridge', deadline_s=self._period_s)
+        self._torque = np.zeros(len(self._actuated))
+
+    # --- inputs ---------------------------------------------------------------------------
+    def _on_command(self, data: bytes) -> None:
+        try:
+            msg = read_joint_state(data)
+            torque = command_torques(msg, self._actuated)
+        except StateError as exc:
+            self.get_logger().error(f'rejected command: {exc}')
+            return
+        stamp = msg.stamp_ns
+        sent = self._published_at.pop(stamp, None)
+        if sent is not None:
+            self.latencies_s.append(time.perf_counter() - sent)
+        self._commands[stamp] = torque
+        self._latest_command = torque
+
+    def _on_touchdown(self, msg: TransformStamped) -> None:
+        side = Side.LEFT if msg.child_frame_id.startswith('l_') else Side.RIGHT
+        t = stamp_to_ns(msg.header.stamp) / 1e9
+        p = msg.transform.translation
+        self._touchdowns.append(Touchdown(t, side, t - self._last_touchdown_s,
+                                          np.array([p.x, p.y, p.z])))
+        self._last_touchdown_s = t
+
+    # --- outputs --------------------------------------------------------------------------
+    def publish_state(self, truth: RobotState) -> None:
+        state = self._noise.measure(truth)
+        stamp = state.stamp_ns
+        self._clock_msg.clock.sec = stamp // 1_000_000_000
+        self._clock_msg.clock.nanosec = stamp % 1_000_000_000
+        self._clock_pub.publish(self._clock_msg)
+        self._published_at[stamp] = time.perf_counter()
+        enc = self._encoder
+        self._joint_pub.publish(enc.joint_state(state, self._applied_effort()))
+        self._odom_pub.publish(enc.odometry(state))
+        for side in Side:
+            self._contact_pub[side].publish(enc.contact(state, side))
+        self._imu_pub.publish(self._imu(state))
+
+    def _applied_effort(self) -> np.ndarray:
+        effort = np.zeros(len(self._names))
+        for i, name in enumerate(self._actuated):
+            effort[self._names.index(name)] = self._torque[i]
+        return effort
+
+    def _imu(self, state: RobotState) -> Imu:
+        msg = self._imu_msg
+        set_stamp(msg, state.stamp_ns)
+        q = msg.orientation
+        q.x, q.y, q.z, q.w = state.base_quat_xyzw.tolist()
+        w = msg.angular_velocity
+        w.x, w.y, w.z = state.base_angular_velocity_body.tolist()
+        a = msg.linear_acceleration
+        a.x, a.y, a.z = self._sim.imu_linear_acceleration_body().tolist()
+        return msg
+
+    # --- the loop -------------------------------------------------------------------------
+    def wait_for_peers(self, executor) -> None:
+        deadline = time.monotonic() + self._cfg.peer_timeout_s
+        while (self._joint_pub.get_subscription_count() < 2
+               or self.count_publishers(topics.JOINT_COMMANDS) < 1):
+            if time.monotonic() > deadline:
+                raise BipedError(
+                    f'no controller/planner after {self._cfg.peer_timeout_s} s: '
+                    f'{self._joint_pub.get_subscription_count()} subscriber(s) on '
+                    f'{topics.JOINT_STATES} (need 2), '
+                    f'{self.count_publishers(topics.JOINT_COMMANDS)} publisher(s) on '
+                    f'{topics.JOINT_COMMANDS} (need 1)')
+            executor.spin_once(timeout_sec=0.05)
+        settle = time.monotonic() + self._cfg.discovery_settle_s
+        while time.monotonic() < settle:
+            executor.spin_once(timeout_sec=0.05)
+
+    def run(self, executor) -> dict[str, Any]:
+        self.wait_for_peers(executor)
+        scen = self._scenario
+        n_ticks = round(scen.duration_s / self._period_s)
+        trace = Trace()
+        fell, fall_time, pushed = False, None, 0
+        waits: list[float] = []
+        missed = 0
+        wall_start = time.perf_counter()
+        next_deadline = wall_start
+        for _ in range(n_ticks):
+            stamp = self._sim.stamp_ns
+            truth_state = self._sim.observe()
+            self.publish_state(truth_state)
+            if self._mode == 'lockstep':
+                waits.append(self._wait_command(executor, stamp))
+                self._torque = self._commands.pop(stamp)
+            else:
+                next_deadline += self._period_s
+                missed += self._wait_until(executor, next_deadline)
+                self._torque = self._latest_command
+            force = self._pushes.force_at(self._sim.tick)
+            pushed += force is not None
+            self._sim.step(self._torque, force)
+            trace.record_truth(truth_state.time_s, self._sim, self._torque)
+            self._stats.tick(waits[-1] if waits else 0.0)
+            if has_fallen(truth_state, scen):
+                fell, fall_time = True, truth_state.time_s
+                break
+        wall = time.perf_counter() - wall_start
+        pushes = ([Push(scen.push.time_s, self._pushes.applied_impulse_Ns(pushed),
+                        scen.push.direction_deg)] if pushed else [])
+        result = RunResult(scen, self._sim.time_s, len(trace.time_s), fell, fall_time,
+                           list(self._touchdowns), pushes, trace)
+        report = summarize(result)
+        report['timing'] = self._timing(wall, waits, missed, len(trace.time_s))
+        if self._cfg.result_path:
+            path = Path(self._cfg.result_path)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            np.savez_compressed(path.with_suffix('.npz'), **trace.arrays())
+            path.write_text(json.dumps(report, indent=2) + '\n')
+        return report
+
+    def _wait_command(self, executor, stamp: int) -> float:
+        start = time.perf_counter()
+        deadline = start + self._cfg.command_timeout_s
+        while stamp not in self._commands:
+            now = time.perf_counter()
+            if now > deadline:
+                raise BipedError(f'lock-step: no command for stamp {stamp} ns '
+                                 f'(t = {stamp / 1e9:.3f} s) within {self._cfg.command_timeout_s}'
+                                 f' s; is wbos_controller running on this ROS_DOMAIN_ID?')
+            executor.spin_once(timeout_sec=deadline - now)
+        return time.perf_counter() - start
+
+    def _wait_until(self, executor, deadline: float) -> int:
+        """Process messages until the wall-clock deadline; 1 if it was already missed."""
+        now = time.perf_counter()
+        if now > deadline + self._period_s:
+            return 1
+        while now < deadline:
+            executor.spin_once(timeout_sec=max(0.0, deadline - now))
+            now = time.perf_counter()
+        return 0
+
+    def _timing(self, wall: float, waits: list[float], missed: int, ticks: int
+                ) -> dict[str, Any]:
+        lat = np.array(self.latencies_s) if self.latencies_s else np.zeros(0)
+        w = np.array(waits) if waits else np.zeros(0)
+        return {
+            'mode': self._mode, 'wall_time_s': wall, 'ticks': ticks,
+            'real_time_factor': (ticks * self._period_s / wall) if wall > 0 else None,
+            'missed_deadlines': missed, 'missed_deadline_rate': missed / ticks if ticks else None,
+            'command_latency_s': ({'p50': float(np.percentile(lat, 50)),
+                                   'p99': float(np.percentile(lat, 99)),
+                                   'max': float(lat.max()), 'count': int(lat.size)}
+                                  if lat.size else None),
+            'lockstep_wait_s': ({'p50': float(np.percentile(w, 50)),
+                                 'p99': float(np.percentile(w, 99))} if w.size else None),
+        }
+
+
+def spin_bridge(node: SimBridgeNode) -> None:
+    executor = make_executor()
+    executor.add_node(node)
+    report = node.run(executor)
+    node.get_logger().info(
+        f'done: {report["sim_time_s"]:.1f} s simulated, fell={report["fell"]}, '
+        f'steps={report["steps"]}, real-time factor '
+        f'{report["timing"]["real_time_factor"]:.2f}')
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node('sim_bridge', SimBridgeNode, spin_bridge, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,204 @@
+"""wbos_controller node: state + swing reference in, joint torques out (eqs. 1-8).
+
+Subscribes /joint_states, /odom, /planner/swing_reference; publishes /joint_commands (named
+efforts, stamped with the state they answer) and the controller's internals. In lock-step
+the command for state k uses the plan for state k-1, exactly as the core runner does.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from biped_core.config import ControllerConfig
+from biped_core.controller import ControlOutput, WbosController
+from biped_core.errors import BipedError
+from biped_core.model import RobotModel
+from biped_core.planner import SwingReference
+from biped_core.tasks import TASK_NAMES
+
+from . import topics
+from .cdr import (JointStateData, OdometryData, read_joint_state,
+                  read_multi_dof_trajectory, read_odometry)
+from .convert import CommandEncoder, StateDecoder, doubles, set_stamp, swing_reference
+from .diagnostics import LoopStats
+from .node_tools import run_node, spin_events, urdf_path
+from .params import NodeConfig, declare_config
+
+STATUS_NAMES = ('compute_time_s', 'condition_number', 'stance_is_left', 'saturated',
+                'normal_force_n')
+
+
+class WbosControllerNode(Node):
+    def __init__(self) -> None:
+        super().__init__('wbos_controller')
+        node_cfg = declare_config(self, NodeConfig)
+        model = RobotModel(urdf_path(node_cfg))
+        self._controller = WbosController(model, declare_config(self, ControllerConfig))
+        self._names = model.actuated_names
+        self._decoder = StateDecoder(model.joint_names)
+        self._lockstep = node_cfg.timing_mode == 'lockstep'
+        self._joints: dict[int, JointStateData] = {}
+        self._odom: dict[int, OdometryData] = {}
+        self._refs: dict[int, SwingReference] = {}
+        self._last_stamp: int | None = None
+        self._stats = LoopStats(self, 'wbos_controller')
+        qos = topics.stream_qos(node_cfg.timing_mode)
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joints, qos,
+                                 raw=True)
+        self.create_subscription(Odometry, topics.ODOM, self._on_odom, qos, raw=True)
+        self.create_subscription(MultiDOFJointTrajectory, topics.SWING_REFERENCE,
+                                 self._on_reference, qos, raw=True)
+        self._command = CommandEncoder(self._names)
+        self._internals = InternalsEncoder()
+        self._command_pub = self.create_publisher(JointState, topics.JOINT_COMMANDS,
+                                                  topics.command_qos())
+        self._task_ref_pub = self.create_publisher(JointState, topics.TASK_REFERENCE, qos)
+        self._task_pub = self.create_publisher(JointState, topics.TASK_STATE, qos)
+        self._com_pub = self.create_publisher(Odometry, topics.COM, qos)
+        self._grf_pub = self.create_publisher(WrenchStamped, topics.GRF, qos)
+        self._status_pub = self.create_publisher(JointState, topics.STATUS, qos)
+
+    def _on_joints(self, data: bytes) -> None:
+        try:
+            msg = read_joint_state(data)
+        except BipedError as exc:
+            self.get_logger().error(f'rejected {topics.JOINT_STATES}: {exc}')
+            return
+        self._joints[msg.stamp_ns] = msg
+        self._try_tick()
+
+    def _on_odom(self, data: bytes) -> None:
+        try:
+            msg = read_odometry(data)
+        except BipedError as exc:
+            self.get_logger().error(f'rejected {topics.ODOM}: {exc}')
+            return
+        self._odom[msg.stamp_ns] = msg
+        self._try_tick()
+
+    def _on_reference(self, data: bytes) -> None:
+        try:
+            ref = swing_reference(read_multi_dof_trajectory(data))
+        except BipedError as exc:
+            self.get_logger().error(f'rejected swing reference: {exc}')
+            return
+        self._refs[ref.stamp_ns] = ref
+        self._try_tick()
+
+    def _reference_for(self, stamp: int) -> SwingReference | None:
+        if self._lockstep:      # the plan of the previous state (of this state, first tick)
+            return self._refs.get(self._last_stamp if self._last_stamp is not None else stamp)
+        usable = [s for s in self._refs if s <= stamp]
+        return self._refs[max(usable)] if usable else None
+
+    def _try_tick(self) -> None:
+        while True:
+            ready = sorted(set(self._joints) & set(self._odom))
+            if not ready:
+                return
+            stamp = ready[0]
+            ref = self._reference_for(stamp)
+            if ref is None:
+                return
+            self._tick(stamp, ref)
+
+    def _tick(self, stamp: int, ref: SwingReference) -> None:
+        joints, odom = self._joints.pop(stamp), self._odom.pop(stamp)
+        start = time.perf_counter()
+        try:
+            state = self._decoder.state(joints, odom)
+            out = self._controller.compute(state, ref)
+        except BipedError as exc:
+            self.get_logger().error(f'no command for stamp {stamp}: {exc}')
+            self._stats.fault(str(exc))
+            self._forget_before(stamp)
+            return
+        elapsed = time.perf_counter() - start
+        self._command_pub.publish(self._command.encode(stamp, out.torque_nm))
+        self._forget_before(stamp)
+        self._publish_internals(out, elapsed)
+        self._stats.tick(elapsed, {'stance': out.stance_side.value,
+                                   'condition_number': f'{out.condition_number:.1f}'})
+
+    def _forget_before(self, stamp: int) -> None:
+        self._last_stamp = stamp
+        for buf in (self._joints, self._odom):
+            for s in [s for s in buf if s <= stamp]:
+                del buf[s]
+        for s in [s for s in self._refs if s < stamp]:
+            del self._refs[s]
+
+    def _publish_internals(self, out: ControlOutput, compute_s: float) -> None:
+        enc = self._internals
+        self._task_ref_pub.publish(enc.task_reference(out))
+        self._task_pub.publish(enc.task_state(out))
+        self._com_pub.publish(enc.com(out))
+        self._grf_pub.publish(enc.grf(out))
+        self._status_pub.publish(enc.status(out, compute_s))
+
+
+class InternalsEncoder:
+    """The controller's internals as stamped standard messages (reused objects).
+
+    /wbos/task_reference, /wbos/task_state: JointState over the task names of eq. (4)
+    (position = r_des or r, velocity = r_dot, effort = u of eq. (6)); /wbos/com: Odometry of
+    the CoM in odom; /wbos/grf: WrenchStamped of the predicted stance force (eq. 11, on the
+    robot, odom frame); /wbos/status: JointState of named scalars (STATUS_NAMES).
+    """
+
+    def __init__(self) -> None:
+        self._ref = JointState(name=list(TASK_NAMES))
+        self._task = JointState(name=list(TASK_NAMES))
+        self._com = Odometry()
+        self._com.header.frame_id = topics.ODOM_FRAME
+        self._com.child_frame_id = topics.COM_FRAME
+        self._com.pose.pose.orientation.w = 1.0
+        self._grf = WrenchStamped()
+        self._grf.header.frame_id = topics.ODOM_FRAME
+        self._status = JointState(name=list(STATUS_NAMES))
+
+    def task_reference(self, out: ControlOutput) -> JointState:
+        set_stamp(self._ref, out.stamp_ns)
+        self._ref.position = doubles(out.task_reference)
+        return self._ref
+
+    def task_state(self, out: ControlOutput) -> JointState:
+        set_stamp(self._task, out.stamp_ns)
+        self._task.position = doubles(out.task_reference - out.task_error)
+        self._task.effort = doubles(out.task_acceleration)
+        return self._task
+
+    def com(self, out: ControlOutput) -> Odometry:
+        set_stamp(self._com, out.stamp_ns)
+        p = self._com.pose.pose.position
+        p.x, p.y, p.z = out.com_position_world.tolist()
+        v = self._com.twist.twist.linear
+        v.x, v.y, v.z = out.com_velocity_world.tolist()
+        return self._com
+
+    def grf(self, out: ControlOutput) -> WrenchStamped:
+        set_stamp(self._grf, out.stamp_ns)
+        f = self._grf.wrench.force
+        f.x, f.y, f.z = out.predicted_grf_world.tolist()
+        return self._grf
+
+    def status(self, out: ControlOutput, compute_s: float) -> JointState:
+        set_stamp(self._status, out.stamp_ns)
+        self._status.position = doubles(np.array([
+            compute_s, out.condition_number, float(out.stance_side.value == 'left'),
+            float(out.saturated), float(out.predicted_grf_world[2])]))
+        return self._status
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node('wbos_controller', WbosControllerNode, spin_events, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,110 @@
+"""The fast CDR readers agree with rclpy's own deserialisation (random messages)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+pytest.importorskip('rclpy', reason='ROS 2 Python (rclpy) is not installed')
+
+from geometry_msgs.msg import Transform, Twist, WrenchStamped  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from rclpy.serialization import serialize_message  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from trajectory_msgs.msg import (MultiDOFJointTrajectory,  # noqa: E402
+                                 MultiDOFJointTrajectoryPoint)
+
+from biped_core.errors import StateError  # noqa: E402
+from biped_ros.cdr import (read_joint_state, read_multi_dof_trajectory,  # noqa: E402
+                           read_odometry, read_wrench_stamped)
+
+floats = st.floats(allow_nan=False, allow_infinity=False, width=64)
+names = st.text(alphabet=st.characters(codec='utf-8', exclude_characters='\x00'),
+                max_size=12)
+stamps = st.tuples(st.integers(-2 ** 31, 2 ** 31 - 1), st.integers(0, 999_999_999))
+
+
+def stamped(msg, stamp, frame):
+    msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
+    msg.header.frame_id = frame
+    return msg
+
+
+@settings(max_examples=100, deadline=None)
+@given(stamp=stamps, frame=names, joint_names=st.lists(names, max_size=9),
+       data=st.data())
+def test_joint_state(stamp, frame, joint_names, data):
+    n = len(joint_names)
+    msg = stamped(JointState(), stamp, frame)
+    msg.name = joint_names
+    msg.position = data.draw(st.lists(floats, min_size=n, max_size=n))
+    msg.velocity = data.draw(st.lists(floats, max_size=n))
+    msg.effort = data.draw(st.lists(floats, max_size=3))
+    out = read_joint_state(serialize_message(msg))
+    assert out.stamp_ns == stamp[0] * 1_000_000_000 + stamp[1]
+    assert out.name == joint_names
+    for field in ('position', 'velocity', 'effort'):
+        np.testing.assert_array_equal(getattr(out, field), np.array(getattr(msg, field)))
+
+
+@settings(max_examples=100, deadline=None)
+@given(stamp=stamps, frame=names, child=names, values=st.lists(floats, min_size=13,
+                                                               max_size=13))
+def test_odometry(stamp, frame, child, values):
+    msg = stamped(Odometry(), stamp, frame)
+    msg.child_frame_id = child
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    p.x, p.y, p.z, q.x, q.y, q.z, q.w = values[:7]
+    lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+    lin.x, lin.y, lin.z, ang.x, ang.y, ang.z = values[7:]
+    msg.pose.covariance = [float(i) for i in range(36)]
+    msg.twist.covariance = [-float(i) for i in range(36)]
+    out = read_odometry(serialize_message(msg))
+    assert (out.frame_id, out.child_frame_id) == (frame, child)
+    assert out.position + out.orientation_xyzw + out.linear + out.angular == tuple(values)
+
+
+@settings(max_examples=100, deadline=None)
+@given(stamp=stamps, frame=names, values=st.lists(floats, min_size=6, max_size=6))
+def test_wrench_stamped(stamp, frame, values):
+    msg = stamped(WrenchStamped(), stamp, frame)
+    f, t = msg.wrench.force, msg.wrench.torque
+    f.x, f.y, f.z, t.x, t.y, t.z = values
+    out = read_wrench_stamped(serialize_message(msg))
+    assert out.frame_id == frame and out.force + out.torque == tuple(values)
+
+
+@settings(max_examples=100, deadline=None)
+@given(stamp=stamps, joint_names=st.lists(names, max_size=3),
+       points=st.lists(st.tuples(st.lists(st.lists(floats, min_size=7, max_size=7),
+                                          max_size=2),
+                                 st.lists(st.lists(floats, min_size=6, max_size=6),
+                                          max_size=2)), max_size=3))
+def test_multi_dof_trajectory_first_point(stamp, joint_names, points):
+    msg = stamped(MultiDOFJointTrajectory(), stamp, 'odom')
+    msg.joint_names = joint_names
+    for tfs, twists in points:
+        point = MultiDOFJointTrajectoryPoint()
+        for v in tfs:
+            tf = Transform()
+            tf.translation.x, tf.translation.y, tf.translation.z = v[:3]
+            tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w = v[3:]
+            point.transforms.append(tf)
+        for v in twists:
+            tw = Twist()
+            tw.linear.x, tw.linear.y, tw.linear.z = v[:3]
+            tw.angular.x, tw.angular.y, tw.angular.z = v[3:]
+            point.velocities.append(tw)
+            point.accelerations.append(tw)
+        point.time_from_start.sec = 3
+        msg.points.append(point)
+    out = read_multi_dof_trajectory(serialize_message(msg))
+    assert out.joint_names == joint_names
+    if points:
+        assert out.translations == [tuple(v[:3]) for v in points[0][0]]
+        assert out.linear_velocities == [tuple(v[:3]) for v in points[0][1]]
+
+
+def test_garbage_is_refused_with_a_clear_error():
+    with pytest.raises(StateError, match='CDR'):
+        read_joint_state(b'\x00\x00')
