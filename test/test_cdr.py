@@ -108,3 +108,126 @@ def test_multi_dof_trajectory_first_point(stamp, joint_names, points):
 def test_garbage_is_refused_with_a_clear_error():
     with pytest.raises(StateError, match='CDR'):
         read_joint_state(b'\x00\x00')
+
+
+from biped_ros.cdr import (clock_template, joint_state_template,  # noqa: E402
+                           odometry_template, swing_reference_template,
+                           wrench_stamped_template)
+
+
+def split_stamp(ns):
+    return ns // 1_000_000_000, ns % 1_000_000_000
+
+
+def assert_same_message(ours: bytes, msg) -> None:
+    """rclpy decodes our bytes to ``msg``, and our reader reads rclpy's bytes. (Byte
+    equality does not hold: Fast CDR leaves alignment padding uninitialised and may pad the
+    end; we write zeros and stop at the last field.)"""
+    from rclpy.serialization import deserialize_message
+    assert deserialize_message(ours, type(msg)) == msg
+
+
+ns_stamps = st.integers(0, 2 ** 62)
+
+
+@settings(max_examples=100, deadline=None)
+@given(stamp=ns_stamps, frame=names, joint_names=st.lists(names, min_size=1, max_size=9),
+       data=st.data())
+def test_joint_state_template_decodes_to_the_message(stamp, frame, joint_names, data):
+    n = len(joint_names)
+    n_eff = data.draw(st.integers(0, n))
+    values = {k: data.draw(st.lists(floats, min_size=m, max_size=m))
+              for k, m in (('position', n), ('velocity', n), ('effort', n_eff))}
+    tpl = joint_state_template(frame, joint_names, n, n, n_eff)
+    for key, v in values.items():
+        tpl.set(key, v)
+    msg = JointState(name=joint_names, **values)
+    msg.header.frame_id = frame
+    msg.header.stamp.sec, msg.header.stamp.nanosec = split_stamp(stamp % 2 ** 31 * 10 ** 9)
+    assert_same_message(tpl.serialize(stamp % 2 ** 31 * 10 ** 9), msg)
+
+
+@settings(max_examples=100, deadline=None)
+@given(frame=names, child=names, values=st.lists(floats, min_size=13, max_size=13),
+       sec=st.integers(0, 2 ** 31 - 1), nanosec=st.integers(0, 999_999_999))
+def test_odometry_template_decodes_to_the_message(frame, child, values, sec, nanosec):
+    tpl = odometry_template(frame, child)
+    tpl.set('pose', values[:7])
+    tpl.set('twist', values[7:])
+    msg = Odometry()
+    msg.header.frame_id, msg.child_frame_id = frame, child
+    msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    p.x, p.y, p.z, q.x, q.y, q.z, q.w = values[:7]
+    lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+    lin.x, lin.y, lin.z, ang.x, ang.y, ang.z = values[7:]
+    assert_same_message(tpl.serialize(sec * 10 ** 9 + nanosec), msg)
+
+
+@settings(max_examples=50, deadline=None)
+@given(frame=names, values=st.lists(floats, min_size=6, max_size=6),
+       sec=st.integers(0, 2 ** 31 - 1))
+def test_wrench_and_clock_templates_decode_to_the_messages(frame, values, sec):
+    from rosgraph_msgs.msg import Clock
+    tpl = wrench_stamped_template(frame)
+    tpl.set('wrench', values)
+    msg = WrenchStamped()
+    msg.header.frame_id = frame
+    msg.header.stamp.sec = sec
+    f, t = msg.wrench.force, msg.wrench.torque
+    f.x, f.y, f.z, t.x, t.y, t.z = values
+    assert_same_message(tpl.serialize(sec * 10 ** 9), msg)
+    clock = Clock()
+    clock.clock.sec = sec
+    assert_same_message(clock_template().serialize(sec * 10 ** 9), clock)
+
+
+@settings(max_examples=50, deadline=None)
+@given(values=st.lists(floats, min_size=13, max_size=13), sec=st.integers(0, 2 ** 31 - 1),
+       swing_ns=st.integers(0, 10 ** 10), joint=st.sampled_from(['l_ankle', 'r_ankle']))
+def test_swing_reference_template_decodes_to_the_message(values, sec, swing_ns, joint):
+    tpl = swing_reference_template(joint)
+    tpl.set('transform', values[:7])
+    tpl.set('twist', values[7:])
+    tpl.set_duration('time_from_start', swing_ns)
+    msg = MultiDOFJointTrajectory()
+    msg.header.frame_id = 'odom'
+    msg.header.stamp.sec = sec
+    msg.joint_names = [joint]
+    point = MultiDOFJointTrajectoryPoint()
+    tf, tw = Transform(), Twist()
+    tf.translation.x, tf.translation.y, tf.translation.z = values[:3]
+    tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w = values[3:7]
+    tw.linear.x, tw.linear.y, tw.linear.z = values[7:10]
+    tw.angular.x, tw.angular.y, tw.angular.z = values[10:]
+    point.transforms, point.velocities = [tf], [tw]
+    point.time_from_start.sec, point.time_from_start.nanosec = split_stamp(swing_ns)
+    msg.points = [point]
+    assert_same_message(tpl.serialize(sec * 10 ** 9), msg)
+
+
+@settings(max_examples=30, deadline=None)
+@given(values=st.lists(floats, min_size=13, max_size=13), sec=st.integers(0, 2 ** 31 - 1))
+def test_imu_and_point_templates_decode_to_the_messages(values, sec):
+    from geometry_msgs.msg import PointStamped
+    from sensor_msgs.msg import Imu
+    from biped_ros.cdr import imu_template, point_stamped_template
+    tpl = imu_template('base_link')
+    tpl.set('orientation', values[:4])
+    tpl.set('angular_velocity', values[4:7])
+    tpl.set('linear_acceleration', values[7:10])
+    msg = Imu()
+    msg.header.frame_id = 'base_link'
+    msg.header.stamp.sec = sec
+    o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+    o.x, o.y, o.z, o.w = values[:4]
+    w.x, w.y, w.z = values[4:7]
+    a.x, a.y, a.z = values[7:10]
+    assert_same_message(tpl.serialize(sec * 10 ** 9), msg)
+    point = point_stamped_template('odom')
+    point.set('point', values[10:])
+    msg = PointStamped()
+    msg.header.frame_id = 'odom'
+    msg.header.stamp.sec = sec
+    msg.point.x, msg.point.y, msg.point.z = values[10:]
+    assert_same_message(point.serialize(sec * 10 ** 9), msg)

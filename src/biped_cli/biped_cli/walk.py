@@ -21,8 +21,11 @@ from .overrides import parse_overrides
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument('--mode', choices=('core',), default='core',
-                        help='core: simulator, planner and controller in one process')
+    parser.add_argument('--mode', choices=('dds', 'core'), default='dds',
+                        help='dds: three ROS 2 nodes over DDS (default); core: simulator, '
+                        'planner and controller in one process, no ROS')
+    parser.add_argument('--timing', choices=('lockstep', 'realtime'), default='lockstep',
+                        help='dds mode: lockstep (deterministic) or realtime (wall clock)')
     parser.add_argument('--scenario', default='flat',
                         help='scenario name (config/scenarios/NAME.yaml) or a YAML path')
     parser.add_argument('--duration', type=float, default=None,
@@ -48,9 +51,17 @@ def run(args: argparse.Namespace) -> int:
     scenario = scen_file.scenario
     out = args.out or Path('bags') / f'{scenario.name}_{args.mode}'
     out.mkdir(parents=True, exist_ok=True)
-    loop = CoreLoop(default_urdf(), stack, scenario)
-    wall_start = time.perf_counter()
     progress = Progress(scenario.duration_s, enabled=not args.no_progress)
+    wall_start = time.perf_counter()
+    if args.mode == 'dds':
+        from .dds import run_dds
+        try:
+            bridge = run_dds(stack, scenario, out, args.timing, progress.update)
+        finally:
+            progress.close()
+        return finish_dds(args, bridge, time.perf_counter() - wall_start, overrides, stack,
+                          out)
+    loop = CoreLoop(default_urdf(), stack, scenario)
     result = loop.run(on_progress=progress.update)
     wall = time.perf_counter() - wall_start
     progress.close()
@@ -73,6 +84,25 @@ def run(args: argparse.Namespace) -> int:
     if result.fault is not None:
         print(f'biped walk: controller fault: {result.fault}', file=sys.stderr)
     return 1 if result.fell or result.fault is not None else 0
+
+
+def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
+               overrides: dict[str, Any], stack, out: Path) -> int:
+    timing = bridge.pop('timing')
+    report: dict[str, Any] = {'mode': args.mode, **bridge}
+    report['timing_mode'] = args.timing
+    report['wall_time_s'] = timing['wall_time_s']
+    report['real_time_factor'] = timing['real_time_factor']
+    report['orchestration_wall_time_s'] = wall
+    report['timing'] = timing
+    report['bag'] = None
+    report['overrides'] = overrides
+    report['parameters'] = {'sim_bridge': flatten(stack.sim),
+                            'wbos_controller': flatten(stack.controller),
+                            'foot_placement_planner': flatten(stack.planner)}
+    (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
+    print(_summary_line(report, out / 'report.json'))
+    return 1 if report['fell'] or report.get('fault') else 0
 
 
 def _summary_line(report: dict[str, Any], path: Path) -> str:

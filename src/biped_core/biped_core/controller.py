@@ -28,6 +28,8 @@ class ControlOutput:
     saturated: bool
     stance_side: Side
     task_reference: np.ndarray       # (6,) r_des
+    task_velocity_reference: np.ndarray  # (6,) r_dot_des
+    task_velocity: np.ndarray        # (6,) r_dot_act
     task_error: np.ndarray           # (6,) e = r_des - r_act, eq. (7)
     task_acceleration: np.ndarray    # (6,) u of eq. (6)
     condition_number: float
@@ -69,7 +71,8 @@ class WbosController:
         return ControlOutput(
             stamp_ns=state.stamp_ns, torque_nm=tau, torque_unsaturated_nm=tau_wbos,
             saturated=bool((np.abs(tau_wbos) > self._effort).any()), stance_side=stance,
-            task_reference=r_des, task_error=error, task_acceleration=u,
+            task_reference=r_des, task_velocity_reference=rd_des, task_velocity=ts.r_dot,
+            task_error=error, task_acceleration=u,
             condition_number=sol.condition_number,
             predicted_grf_world=grf, com_position_world=terms.com.position_world,
             com_velocity_world=terms.com.velocity_world)

@@ -175,3 +175,161 @@ def read_multi_dof_trajectory(data: bytes) -> SwingPointData:
         if i == 0:
             translations, velocities = transforms, twists
     return SwingPointData(stamp, names, translations, velocities)
+
+
+# --- writing: fixed-layout templates ------------------------------------------------------
+#
+# Publishing a Python message object costs rclpy a Python -> C conversion of every field
+# (JointState with 8 names: about 100 us here). Our 1 kHz messages have a fixed layout once
+# their names and frame ids are fixed, so each is written once into a template and only the
+# stamp and the numbers are packed into it per tick; the bytes go to Publisher.publish (which
+# takes serialized messages). test/test_cdr.py checks the bytes equal rclpy's serialisation.
+
+class CdrWriter:
+    """Sequential little-endian CDR writer that reports the offsets it wrote at."""
+
+    def __init__(self) -> None:
+        self.buf = bytearray(b'\x00\x01\x00\x00')
+
+    def _align(self, n: int) -> None:
+        self.buf += b'\x00' * (-(len(self.buf) - 4) % n)
+
+    def stamp(self) -> int:
+        self._align(4)
+        offset = len(self.buf)
+        self.buf += b'\x00' * 8
+        return offset
+
+    def u32(self, value: int) -> None:
+        self._align(4)
+        self.buf += _U32.pack(value)
+
+    def string(self, text: str) -> None:
+        data = text.encode('utf-8') + b'\x00'
+        self.u32(len(data))
+        self.buf += data
+
+    def strings(self, texts: list[str]) -> None:
+        self.u32(len(texts))
+        for text in texts:
+            self.string(text)
+
+    def float64s(self, n: int, with_length: bool = True) -> int:
+        """Room for n doubles (a sequence if ``with_length``); returns their offset."""
+        if with_length:
+            self.u32(n)
+        if n:
+            self._align(8)
+        offset = len(self.buf)
+        self.buf += b'\x00' * (8 * n)
+        return offset
+
+
+class Template:
+    """A serialized message with fixed layout: pack the stamp and doubles, get bytes."""
+
+    __slots__ = ('_buf', '_stamp', '_blocks', '_durations')
+
+    def __init__(self, writer: CdrWriter, stamp_offset: int, blocks: dict[str, tuple[int, int]],
+                 durations: dict[str, int] | None = None) -> None:
+        self._buf = writer.buf
+        self._stamp = stamp_offset
+        self._blocks = {name: (offset, struct.Struct(f'<{n}d')) for name, (offset, n)
+                        in blocks.items()}
+        self._durations = durations or {}
+
+    def set_duration(self, name: str, duration_ns: int) -> None:
+        """A builtin_interfaces/Duration field (non-negative)."""
+        _I32_U32.pack_into(self._buf, self._durations[name], duration_ns // 1_000_000_000,
+                           duration_ns % 1_000_000_000)
+
+    def set(self, name: str, values) -> None:
+        offset, packer = self._blocks[name]
+        packer.pack_into(self._buf, offset, *values)
+
+    def set_double(self, name: str, index: int, value: float) -> None:
+        offset, _ = self._blocks[name]
+        struct.pack_into('<d', self._buf, offset + 8 * index, value)
+
+    def serialize(self, stamp_ns: int) -> bytes:
+        _I32_U32.pack_into(self._buf, self._stamp, stamp_ns // 1_000_000_000,
+                           stamp_ns % 1_000_000_000)
+        return bytes(self._buf)
+
+
+def joint_state_template(frame_id: str, names: list[str], n_position: int, n_velocity: int,
+                         n_effort: int) -> Template:
+    w = CdrWriter()
+    stamp = w.stamp()
+    w.string(frame_id)
+    w.strings(names)
+    blocks = {'position': (w.float64s(n_position), n_position),
+              'velocity': (w.float64s(n_velocity), n_velocity),
+              'effort': (w.float64s(n_effort), n_effort)}
+    return Template(w, stamp, blocks)
+
+
+def odometry_template(frame_id: str, child_frame_id: str) -> Template:
+    """pose = [x, y, z, qx, qy, qz, qw]; twist = [vx, vy, vz, wx, wy, wz]; covariances 0."""
+    w = CdrWriter()
+    stamp = w.stamp()
+    w.string(frame_id)
+    w.string(child_frame_id)
+    pose = w.float64s(7, with_length=False)
+    w.float64s(36, with_length=False)
+    twist = w.float64s(6, with_length=False)
+    w.float64s(36, with_length=False)
+    return Template(w, stamp, {'pose': (pose, 7), 'twist': (twist, 6)})
+
+
+def wrench_stamped_template(frame_id: str) -> Template:
+    w = CdrWriter()
+    stamp = w.stamp()
+    w.string(frame_id)
+    return Template(w, stamp, {'wrench': (w.float64s(6, with_length=False), 6)})
+
+
+def clock_template() -> Template:
+    w = CdrWriter()
+    return Template(w, w.stamp(), {})
+
+
+def swing_reference_template(joint_name: str) -> Template:
+    """MultiDOFJointTrajectory, frame odom, one joint, one point with one transform
+    (translation, rotation) and one velocity twist, no accelerations, time_from_start."""
+    w = CdrWriter()
+    stamp = w.stamp()
+    w.string('odom')
+    w.strings([joint_name])
+    w.u32(1)                                           # points
+    w.u32(1)                                           # transforms
+    transform = w.float64s(7, with_length=False)
+    w.u32(1)                                           # velocities
+    twist = w.float64s(6, with_length=False)
+    w.u32(0)                                           # accelerations
+    time_from_start = w.stamp()
+    return Template(w, stamp, {'transform': (transform, 7), 'twist': (twist, 6)},
+                    {'time_from_start': time_from_start})
+
+
+def imu_template(frame_id: str) -> Template:
+    """sensor_msgs/Imu: orientation [x, y, z, w], angular_velocity, linear_acceleration;
+    covariances 0 (unknown)."""
+    w = CdrWriter()
+    stamp = w.stamp()
+    w.string(frame_id)
+    orientation = w.float64s(4, with_length=False)
+    w.float64s(9, with_length=False)
+    angular = w.float64s(3, with_length=False)
+    w.float64s(9, with_length=False)
+    linear = w.float64s(3, with_length=False)
+    w.float64s(9, with_length=False)
+    return Template(w, stamp, {'orientation': (orientation, 4), 'angular_velocity': (angular, 3),
+                               'linear_acceleration': (linear, 3)})
+
+
+def point_stamped_template(frame_id: str) -> Template:
+    w = CdrWriter()
+    stamp = w.stamp()
+    w.string(frame_id)
+    return Template(w, stamp, {'point': (w.float64s(3, with_length=False), 3)})

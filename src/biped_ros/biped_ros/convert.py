@@ -6,28 +6,25 @@ State: /joint_states (all joints, URDF order), /odom (base pose in odom, twist i
 /planner/swing_reference, a MultiDOFJointTrajectory whose one joint name is the swing ankle
 frame (``l_ankle`` / ``r_ankle``), with the reference position and velocity in odom.
 
-Encoders keep one message object per topic and overwrite its fields: building a fresh
-rclpy message costs up to 70 us (nav_msgs/Odometry). Decoders read the CDR bytes
-(biped_ros.cdr).
+Encoders pack the numbers into fixed-layout serialized templates and publish the bytes;
+decoders read the CDR bytes (biped_ros.cdr): rclpy's Python message objects cost up to
+180 us per message here.
 """
 from __future__ import annotations
 
-import array
 from typing import Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Transform, Twist, WrenchStamped
-from nav_msgs.msg import Odometry
-from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from biped_core.errors import StateError
 from biped_core.planner import SwingReference
 from biped_core.side import Side
 from biped_core.state import RobotState
 
-from .cdr import JointStateData, OdometryData, SwingPointData, WrenchData
+from .cdr import (JointStateData, OdometryData, SwingPointData, WrenchData,
+                  joint_state_template, odometry_template, swing_reference_template,
+                  wrench_stamped_template)
 from .topics import BASE_FRAME, ODOM_FRAME
 
 
@@ -44,49 +41,34 @@ def stamp_to_ns(stamp: Time) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
-def doubles(values: np.ndarray) -> array.array:
-    return array.array('d', np.ascontiguousarray(values, dtype=np.float64).tobytes())
-
-
 class StateEncoder:
-    """RobotState -> /joint_states, /odom, /foot_contact/* messages (reused objects)."""
+    """RobotState -> serialized /joint_states, /odom, /foot_contact/* (fixed templates)."""
 
     def __init__(self, joint_names: Sequence[str]) -> None:
-        self.joints = JointState()
-        self.joints.name = list(joint_names)
-        self.odom = Odometry()
-        self.odom.header.frame_id = ODOM_FRAME
-        self.odom.child_frame_id = BASE_FRAME
-        self.contacts = {side: WrenchStamped() for side in Side}
-        for side, msg in self.contacts.items():
-            msg.header.frame_id = side.prefix + 'sole'
+        n = len(joint_names)
+        self._joints = joint_state_template('', list(joint_names), n, n, n)
+        self._odom = odometry_template(ODOM_FRAME, BASE_FRAME)
+        self._contacts = {side: wrench_stamped_template(side.prefix + 'sole') for side in Side}
 
-    def joint_state(self, state: RobotState, effort: np.ndarray) -> JointState:
-        msg = self.joints
-        set_stamp(msg, state.stamp_ns)
-        msg.position = doubles(state.joint_position_rad)
-        msg.velocity = doubles(state.joint_velocity_radps)
-        msg.effort = doubles(effort)
-        return msg
+    def joint_state(self, state: RobotState, effort: np.ndarray) -> bytes:
+        t = self._joints
+        t.set('position', state.joint_position_rad.tolist())
+        t.set('velocity', state.joint_velocity_radps.tolist())
+        t.set('effort', effort.tolist())
+        return t.serialize(state.stamp_ns)
 
-    def odometry(self, state: RobotState) -> Odometry:
-        msg = self.odom
-        set_stamp(msg, state.stamp_ns)
-        p, q = msg.pose.pose.position, msg.pose.pose.orientation
-        p.x, p.y, p.z = state.base_position_world.tolist()
-        q.x, q.y, q.z, q.w = state.base_quat_xyzw.tolist()
-        lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
-        lin.x, lin.y, lin.z = state.base_linear_velocity_body.tolist()
-        ang.x, ang.y, ang.z = state.base_angular_velocity_body.tolist()
-        return msg
+    def odometry(self, state: RobotState) -> bytes:
+        t = self._odom
+        t.set('pose', state.base_position_world.tolist() + state.base_quat_xyzw.tolist())
+        t.set('twist', state.base_linear_velocity_body.tolist()
+              + state.base_angular_velocity_body.tolist())
+        return t.serialize(state.stamp_ns)
 
-    def contact(self, state: RobotState, side: Side) -> WrenchStamped:
+    def contact(self, state: RobotState, side: Side) -> bytes:
         """Point foot: the force only; the torque about the sole origin is zero."""
-        msg = self.contacts[side]
-        set_stamp(msg, state.stamp_ns)
-        f = msg.wrench.force
-        f.x, f.y, f.z = state.foot_force_sole[side].tolist()
-        return msg
+        t = self._contacts[side]
+        t.set('wrench', state.foot_force_sole[side].tolist() + [0.0, 0.0, 0.0])
+        return t.serialize(state.stamp_ns)
 
 
 class StateDecoder:
@@ -129,13 +111,11 @@ class StateDecoder:
 
 class CommandEncoder:
     def __init__(self, names: Sequence[str]) -> None:
-        self.msg = JointState()
-        self.msg.name = list(names)
+        self._template = joint_state_template('', list(names), 0, 0, len(names))
 
-    def encode(self, stamp_ns: int, torque_nm: np.ndarray) -> JointState:
-        set_stamp(self.msg, stamp_ns)
-        self.msg.effort = doubles(torque_nm)
-        return self.msg
+    def encode(self, stamp_ns: int, torque_nm: np.ndarray) -> bytes:
+        self._template.set('effort', torque_nm.tolist())
+        return self._template.serialize(stamp_ns)
 
 
 def command_torques(msg: JointStateData, names: Sequence[str]) -> np.ndarray:
@@ -157,27 +137,15 @@ def command_torques(msg: JointStateData, names: Sequence[str]) -> np.ndarray:
 
 class SwingReferenceEncoder:
     def __init__(self) -> None:
-        self.msg = MultiDOFJointTrajectory()
-        self.msg.header.frame_id = ODOM_FRAME
-        point = MultiDOFJointTrajectoryPoint()
-        point.transforms = [Transform()]
-        point.velocities = [Twist()]
-        point.transforms[0].rotation.w = 1.0
-        self.msg.points = [point]
+        self._templates = {side: swing_reference_template(side.prefix + 'ankle')
+                           for side in Side}
 
-    def encode(self, ref: SwingReference, swing_time_s: float) -> MultiDOFJointTrajectory:
-        msg = self.msg
-        set_stamp(msg, ref.stamp_ns)
-        msg.joint_names = [ref.stance_side.other.prefix + 'ankle']
-        point = msg.points[0]
-        t = point.transforms[0].translation
-        t.x, t.y, t.z = ref.swing_position_world.tolist()
-        v = point.velocities[0].linear
-        v.x, v.y, v.z = ref.swing_velocity_world.tolist()
-        ns = max(0, round(swing_time_s * 1e9))
-        point.time_from_start.sec = ns // 1_000_000_000
-        point.time_from_start.nanosec = ns % 1_000_000_000
-        return msg
+    def encode(self, ref: SwingReference, swing_time_s: float) -> bytes:
+        t = self._templates[ref.stance_side.other]
+        t.set('transform', ref.swing_position_world.tolist() + [0.0, 0.0, 0.0, 1.0])
+        t.set('twist', ref.swing_velocity_world.tolist() + [0.0, 0.0, 0.0])
+        t.set_duration('time_from_start', max(0, round(swing_time_s * 1e9)))
+        return t.serialize(ref.stamp_ns)
 
 
 def swing_reference(data: SwingPointData) -> SwingReference:

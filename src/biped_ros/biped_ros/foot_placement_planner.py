@@ -21,7 +21,8 @@ from biped_core.planner import FootPlacementPlanner, PlannerOutput
 from biped_core.side import Side
 
 from . import topics
-from .cdr import read_joint_state, read_odometry, read_wrench_stamped
+from .cdr import (point_stamped_template, read_joint_state, read_odometry,
+                  read_wrench_stamped)
 from .convert import StateDecoder, SwingReferenceEncoder, set_stamp
 from .diagnostics import LoopStats
 from .node_tools import run_node, spin_events, urdf_path
@@ -50,8 +51,7 @@ class FootPlacementPlannerNode(Node):
                 lambda d, key=side.value: self._store(key, read_wrench_stamped, d), qos,
                 raw=True)
         self._reference = SwingReferenceEncoder()
-        self._target = PointStamped()
-        self._target.header.frame_id = topics.ODOM_FRAME
+        self._target = point_stamped_template(topics.ODOM_FRAME)
         self._reference_pub = self.create_publisher(MultiDOFJointTrajectory,
                                                     topics.SWING_REFERENCE, qos)
         self._target_pub = self.create_publisher(PointStamped, topics.FOOT_TARGET, qos)
@@ -91,10 +91,8 @@ class FootPlacementPlannerNode(Node):
                                    'steps': str(plan.step_index)})
 
     def _publish_extras(self, plan: PlannerOutput) -> None:
-        target = self._target
-        set_stamp(target, plan.stamp_ns)
-        target.point.x, target.point.y, target.point.z = plan.foot_target_world.tolist()
-        self._target_pub.publish(target)
+        self._target.set('point', plan.foot_target_world.tolist())
+        self._target_pub.publish(self._target.serialize(plan.stamp_ns))
         if plan.touchdown:
             landed = TransformStamped()
             set_stamp(landed, plan.stamp_ns)

@@ -37,11 +37,14 @@ from biped_core.sim import MujocoSim
 from biped_core.state import RobotState
 
 from . import topics
-from .cdr import read_joint_state
-from .convert import StateEncoder, command_torques, set_stamp, stamp_to_ns
+from .cdr import clock_template, imu_template, read_joint_state
+from .convert import StateEncoder, command_torques, stamp_to_ns
 from .diagnostics import LoopStats
 from .node_tools import make_executor, run_node, urdf_path
 from .params import NodeConfig, declare_config
+
+
+PROGRESS_PREFIX = 'biped-progress'      # stdout line read by `biped walk --mode dds`
 
 
 @dataclass(frozen=True)
@@ -79,9 +82,8 @@ class SimBridgeNode(Node):
         self.create_subscription(JointState, topics.JOINT_COMMANDS, self._on_command,
                                  topics.command_qos(), raw=True)
         self._encoder = StateEncoder(self._names)
-        self._clock_msg = Clock()
-        self._imu_msg = Imu()
-        self._imu_msg.header.frame_id = topics.BASE_FRAME
+        self._clock_msg = clock_template()
+        self._imu_msg = imu_template(topics.BASE_FRAME)
         self.create_subscription(TransformStamped, topics.TOUCHDOWN, self._on_touchdown,
                                  topics.command_qos())
         self._commands: dict[int, np.ndarray] = {}
@@ -120,9 +122,7 @@ class SimBridgeNode(Node):
     def publish_state(self, truth: RobotState) -> None:
         state = self._noise.measure(truth)
         stamp = state.stamp_ns
-        self._clock_msg.clock.sec = stamp // 1_000_000_000
-        self._clock_msg.clock.nanosec = stamp % 1_000_000_000
-        self._clock_pub.publish(self._clock_msg)
+        self._clock_pub.publish(self._clock_msg.serialize(stamp))
         self._published_at[stamp] = time.perf_counter()
         enc = self._encoder
         self._joint_pub.publish(enc.joint_state(state, self._applied_effort()))
@@ -137,16 +137,12 @@ class SimBridgeNode(Node):
             effort[self._names.index(name)] = self._torque[i]
         return effort
 
-    def _imu(self, state: RobotState) -> Imu:
-        msg = self._imu_msg
-        set_stamp(msg, state.stamp_ns)
-        q = msg.orientation
-        q.x, q.y, q.z, q.w = state.base_quat_xyzw.tolist()
-        w = msg.angular_velocity
-        w.x, w.y, w.z = state.base_angular_velocity_body.tolist()
-        a = msg.linear_acceleration
-        a.x, a.y, a.z = self._sim.imu_linear_acceleration_body().tolist()
-        return msg
+    def _imu(self, state: RobotState) -> bytes:
+        t = self._imu_msg
+        t.set('orientation', state.base_quat_xyzw.tolist())
+        t.set('angular_velocity', state.base_angular_velocity_body.tolist())
+        t.set('linear_acceleration', self._sim.imu_linear_acceleration_body().tolist())
+        return t.serialize(state.stamp_ns)
 
     # --- the loop -------------------------------------------------------------------------
     def wait_for_peers(self, executor) -> None:
@@ -191,6 +187,8 @@ class SimBridgeNode(Node):
             self._sim.step(self._torque, force)
             trace.record_truth(truth_state.time_s, self._sim, self._torque)
             self._stats.tick(waits[-1] if waits else 0.0)
+            if self._sim.tick % 1000 == 0:
+                print(f'{PROGRESS_PREFIX} {self._sim.time_s:.3f}', flush=True)
             if has_fallen(truth_state, scen):
                 fell, fall_time = True, truth_state.time_s
                 break

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -23,9 +22,10 @@ from biped_core.planner import SwingReference
 from biped_core.tasks import TASK_NAMES
 
 from . import topics
-from .cdr import (JointStateData, OdometryData, read_joint_state,
-                  read_multi_dof_trajectory, read_odometry)
-from .convert import CommandEncoder, StateDecoder, doubles, set_stamp, swing_reference
+from .cdr import (JointStateData, OdometryData, joint_state_template, odometry_template,
+                  read_joint_state, read_multi_dof_trajectory, read_odometry,
+                  wrench_stamped_template)
+from .convert import CommandEncoder, StateDecoder, swing_reference
 from .diagnostics import LoopStats
 from .node_tools import run_node, spin_events, urdf_path
 from .params import NodeConfig, declare_config
@@ -144,56 +144,48 @@ class WbosControllerNode(Node):
 
 
 class InternalsEncoder:
-    """The controller's internals as stamped standard messages (reused objects).
+    """The controller's internals as stamped standard messages (serialized templates).
 
     /wbos/task_reference, /wbos/task_state: JointState over the task names of eq. (4)
-    (position = r_des or r, velocity = r_dot, effort = u of eq. (6)); /wbos/com: Odometry of
-    the CoM in odom; /wbos/grf: WrenchStamped of the predicted stance force (eq. 11, on the
-    robot, odom frame); /wbos/status: JointState of named scalars (STATUS_NAMES).
+    (position = r_des or r, velocity = r_dot_des or r_dot, effort = u of eq. (6));
+    /wbos/com: Odometry of the CoM in odom; /wbos/grf: WrenchStamped of the predicted stance
+    force (eq. 11, on the robot, odom frame); /wbos/status: JointState of named scalars
+    (STATUS_NAMES) in its position field.
     """
 
     def __init__(self) -> None:
-        self._ref = JointState(name=list(TASK_NAMES))
-        self._task = JointState(name=list(TASK_NAMES))
-        self._com = Odometry()
-        self._com.header.frame_id = topics.ODOM_FRAME
-        self._com.child_frame_id = topics.COM_FRAME
-        self._com.pose.pose.orientation.w = 1.0
-        self._grf = WrenchStamped()
-        self._grf.header.frame_id = topics.ODOM_FRAME
-        self._status = JointState(name=list(STATUS_NAMES))
+        n = len(TASK_NAMES)
+        self._ref = joint_state_template('', list(TASK_NAMES), n, n, 0)
+        self._task = joint_state_template('', list(TASK_NAMES), n, n, n)
+        self._com = odometry_template(topics.ODOM_FRAME, topics.COM_FRAME)
+        self._grf = wrench_stamped_template(topics.ODOM_FRAME)
+        self._status = joint_state_template('', list(STATUS_NAMES), len(STATUS_NAMES), 0, 0)
 
-    def task_reference(self, out: ControlOutput) -> JointState:
-        set_stamp(self._ref, out.stamp_ns)
-        self._ref.position = doubles(out.task_reference)
-        return self._ref
+    def task_reference(self, out: ControlOutput) -> bytes:
+        self._ref.set('position', out.task_reference.tolist())
+        self._ref.set('velocity', out.task_velocity_reference.tolist())
+        return self._ref.serialize(out.stamp_ns)
 
-    def task_state(self, out: ControlOutput) -> JointState:
-        set_stamp(self._task, out.stamp_ns)
-        self._task.position = doubles(out.task_reference - out.task_error)
-        self._task.effort = doubles(out.task_acceleration)
-        return self._task
+    def task_state(self, out: ControlOutput) -> bytes:
+        self._task.set('position', (out.task_reference - out.task_error).tolist())
+        self._task.set('velocity', out.task_velocity.tolist())
+        self._task.set('effort', out.task_acceleration.tolist())
+        return self._task.serialize(out.stamp_ns)
 
-    def com(self, out: ControlOutput) -> Odometry:
-        set_stamp(self._com, out.stamp_ns)
-        p = self._com.pose.pose.position
-        p.x, p.y, p.z = out.com_position_world.tolist()
-        v = self._com.twist.twist.linear
-        v.x, v.y, v.z = out.com_velocity_world.tolist()
-        return self._com
+    def com(self, out: ControlOutput) -> bytes:
+        self._com.set('pose', out.com_position_world.tolist() + [0.0, 0.0, 0.0, 1.0])
+        self._com.set('twist', out.com_velocity_world.tolist() + [0.0, 0.0, 0.0])
+        return self._com.serialize(out.stamp_ns)
 
-    def grf(self, out: ControlOutput) -> WrenchStamped:
-        set_stamp(self._grf, out.stamp_ns)
-        f = self._grf.wrench.force
-        f.x, f.y, f.z = out.predicted_grf_world.tolist()
-        return self._grf
+    def grf(self, out: ControlOutput) -> bytes:
+        self._grf.set('wrench', out.predicted_grf_world.tolist() + [0.0, 0.0, 0.0])
+        return self._grf.serialize(out.stamp_ns)
 
-    def status(self, out: ControlOutput, compute_s: float) -> JointState:
-        set_stamp(self._status, out.stamp_ns)
-        self._status.position = doubles(np.array([
-            compute_s, out.condition_number, float(out.stance_side.value == 'left'),
-            float(out.saturated), float(out.predicted_grf_world[2])]))
-        return self._status
+    def status(self, out: ControlOutput, compute_s: float) -> bytes:
+        self._status.set('position', [compute_s, out.condition_number,
+                                      float(out.stance_side.value == 'left'),
+                                      float(out.saturated), float(out.predicted_grf_world[2])])
+        return self._status.serialize(out.stamp_ns)
 
 
 def main(args: list[str] | None = None) -> int:
