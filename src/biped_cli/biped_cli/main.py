@@ -6,7 +6,7 @@ import sys
 
 from biped_core.errors import BipedError
 
-from . import params_cmd, walk
+from . import params_cmd, topic, walk
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -14,6 +14,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest='command', required=True)
     walk.add_arguments(sub.add_parser('walk', help='run a walking scenario'))
     params_cmd.add_arguments(sub.add_parser('params', help='list parameters and scenario keys'))
+    topic.add_arguments(sub.add_parser('topic', help='list or echo topics (no ros2 CLI needed)'))
     return parser
 
 
@@ -24,6 +25,8 @@ def main(argv: list[str] | None = None) -> int:
             return walk.run(args)
         if args.command == 'params':
             return params_cmd.run(args)
+        if args.command == 'topic':
+            return topic.run(args)
     except BipedError as exc:
         print(f'biped {args.command}: error: {exc}', file=sys.stderr)
         return 2

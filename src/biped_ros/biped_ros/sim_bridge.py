@@ -12,6 +12,7 @@ Timing modes (``timing_mode``):
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 from dataclasses import dataclass
@@ -94,6 +95,7 @@ class SimBridgeNode(Node):
         self._last_touchdown_s = 0.0
         self._stats = LoopStats(self, 'sim_bridge', deadline_s=self._period_s)
         self._torque = np.zeros(len(self._actuated))
+        self._joint_digest = hashlib.sha256()    # of every /joint_states payload, in order
 
     # --- inputs ---------------------------------------------------------------------------
     def _on_command(self, data: bytes) -> None:
@@ -125,7 +127,9 @@ class SimBridgeNode(Node):
         self._clock_pub.publish(self._clock_msg.serialize(stamp))
         self._published_at[stamp] = time.perf_counter()
         enc = self._encoder
-        self._joint_pub.publish(enc.joint_state(state, self._applied_effort()))
+        joints = enc.joint_state(state, self._applied_effort())
+        self._joint_digest.update(joints)
+        self._joint_pub.publish(joints)
         self._odom_pub.publish(enc.odometry(state))
         for side in Side:
             self._contact_pub[side].publish(enc.contact(state, side))
@@ -199,6 +203,7 @@ class SimBridgeNode(Node):
                            list(self._touchdowns), pushes, trace)
         report = summarize(result)
         report['timing'] = self._timing(wall, waits, missed, len(trace.time_s))
+        report['joint_states_sha256'] = self._joint_digest.hexdigest()
         if self._cfg.result_path:
             path = Path(self._cfg.result_path)
             path.parent.mkdir(parents=True, exist_ok=True)
