@@ -36,6 +36,7 @@ class FootPlacementPlannerNode(Node):
         self._model = RobotModel(urdf_path(node_cfg))
         self._planner = FootPlacementPlanner(self._model, declare_config(self, PlannerConfig))
         self._decoder = StateDecoder(self._model.joint_names)
+        self._lockstep = node_cfg.timing_mode == 'lockstep'
         self._buffers: dict[str, dict[int, object]] = {
             'joints': {}, 'odom': {}, Side.LEFT.value: {}, Side.RIGHT.value: {}}
         self._stats = LoopStats(self, 'foot_placement_planner')
@@ -65,8 +66,11 @@ class FootPlacementPlannerNode(Node):
             self.get_logger().error(f'rejected {key} message: {exc}')
             return
         self._buffers[key][msg.stamp_ns] = msg
-        ready = set.intersection(*(set(b) for b in self._buffers.values()))
-        for stamp in sorted(ready):
+        ready = sorted(set.intersection(*(set(b) for b in self._buffers.values())))
+        if not ready:
+            return
+        # lock-step: every state in order; real time: the newest (older ones are dropped)
+        for stamp in (ready if self._lockstep else ready[-1:]):
             self._tick(stamp)
 
     def _tick(self, stamp: int) -> None:

@@ -98,11 +98,13 @@ class WbosControllerNode(Node):
         return self._refs[max(usable)] if usable else None
 
     def _try_tick(self) -> None:
+        """Lock-step: every state in order. Real time: only the newest complete state (an
+        older one would give a stale command; the backlog is dropped)."""
         while True:
             ready = sorted(set(self._joints) & set(self._odom))
             if not ready:
                 return
-            stamp = ready[0]
+            stamp = ready[0] if self._lockstep else ready[-1]
             ref = self._reference_for(stamp)
             if ref is None:
                 return

@@ -1,0 +1,131 @@
+"""The three nodes as separate processes over DDS (issue 3).
+
+Each test uses its own ROS_DOMAIN_ID and keeps discovery on this host. launch_testing is not
+available from PyPI, so these are plain pytest tests driving real processes.
+"""
+from __future__ import annotations
+
+import itertools
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip('rclpy', reason='ROS 2 Python (rclpy) is not installed')
+
+from biped_core.config import load_stack_config  # noqa: E402
+from biped_core.params import build  # noqa: E402
+from biped_core.resources import default_config, default_urdf  # noqa: E402
+from biped_core.runner import CoreLoop  # noqa: E402
+from biped_core.scenario import ScenarioConfig  # noqa: E402
+
+_domains = itertools.count(100 + os.getpid() % 50)
+CONTRACT = ('/clock', '/joint_states', '/imu', '/odom', '/foot_contact/left',
+            '/foot_contact/right', '/joint_commands', '/planner/swing_reference',
+            '/planner/foot_target', '/planner/touchdown', '/wbos/task_reference',
+            '/wbos/task_state', '/wbos/com', '/wbos/grf', '/wbos/status', '/diagnostics')
+
+
+def env(domain: int) -> dict[str, str]:
+    return {**os.environ, 'ROS_DOMAIN_ID': str(domain),
+            'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+
+
+def biped(*args: str, domain: int, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, '-m', 'biped_cli.main', *args], env=env(domain),
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def dds_walk(out: Path, duration: float, *extra: str) -> dict:
+    proc = biped('walk', '--mode', 'dds', '--duration', str(duration), '--out', str(out),
+                 '--no-figures', *extra, domain=next(_domains))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return json.loads((out / 'report.json').read_text())
+
+
+def core_walk(duration: float, **scenario) -> np.ndarray:
+    scen = build(ScenarioConfig, {'duration_s': duration, **scenario})
+    result = CoreLoop(default_urdf(), load_stack_config(default_config()), scen).run()
+    return result.trace.arrays()
+
+
+def test_three_processes_walk_10_s_in_lockstep_and_equal_the_core_runner(tmp_path):
+    report = dds_walk(tmp_path / 'dds', 10.0)
+    assert not report['fell'] and report['steps'] >= 40
+    assert report['timing']['ticks'] == 10_000
+    dds = np.load(tmp_path / 'dds' / 'bridge_result.npz')
+    core = core_walk(10.0)
+    first_2_s = dds['time_s'] < 2.0
+    assert first_2_s.sum() == 2000
+    np.testing.assert_allclose(dds['torque_nm'][first_2_s], core['torque_nm'][first_2_s],
+                               atol=1e-9, rtol=0)
+    np.testing.assert_allclose(dds['com_world'], core['com_world'], atol=1e-9, rtol=0)
+    assert report['real_time_factor'] > 0
+
+
+def test_lockstep_runs_publish_identical_joint_states(tmp_path):
+    digests = [dds_walk(tmp_path / f'run{i}', 2.0, '--set', 'noise.enabled=true',
+                        '--set', 'seed=5')['joint_states_sha256'] for i in range(2)]
+    assert digests[0] == digests[1]
+
+
+BAD_PARAMS = [
+    ('wbos_controller', 'wbos_controller:\n  ros__parameters:\n    gains:\n'
+     '      kp: [1.0, 2.0]\n', "'gains.kp'", 'list of 6'),
+    ('foot_placement_planner', 'foot_placement_planner:\n  ros__parameters:\n    swing:\n'
+     '      alpha_m: 0.9\n', "'swing.alpha_m'", '[0.0, 0.5]'),
+    ('sim_bridge', 'sim_bridge:\n  ros__parameters:\n    contact:\n      friction: 1\n',
+     "'contact.friction'", 'decimal point'),
+    ('wbos_controller', '/**:\n  ros__parameters:\n    timing_mode: fast\n',
+     "'timing_mode'", "'lockstep', 'realtime'"),
+]
+
+
+@pytest.mark.parametrize('node,text,name,allowed', BAD_PARAMS)
+def test_node_with_an_invalid_parameter_file_exits_non_zero_naming_it(tmp_path, node, text,
+                                                                      name, allowed):
+    params = tmp_path / 'bad.yaml'
+    params.write_text(text)
+    proc = subprocess.run([sys.executable, '-m', f'biped_ros.{node}', '--ros-args',
+                           '--params-file', str(params)], env=env(next(_domains)),
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert name in proc.stderr and allowed in proc.stderr, proc.stderr
+
+
+def test_realtime_mode_walks_and_measures_latency_and_deadlines(tmp_path):
+    report = dds_walk(tmp_path / 'rt', 4.0, '--timing', 'realtime')
+    assert not report['fell']
+    timing = report['timing']
+    assert timing['mode'] == 'realtime'
+    assert timing['command_latency_s']['count'] > 3000
+    assert 0.0 <= timing['missed_deadline_rate'] <= 1.0
+    # physics followed the wall clock: 4 s simulated took about 4 s
+    assert 3.5 < timing['wall_time_s'] < 6.0
+
+
+def test_topic_list_and_echo_see_a_running_walk(tmp_path):
+    domain = next(_domains)
+    walk = subprocess.Popen([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
+                             '--duration', '30', '--out', str(tmp_path), '--no-figures',
+                             '--no-progress'], env=env(domain), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        topics = ''
+        while not all(t in topics for t in CONTRACT) and time.monotonic() < deadline:
+            topics = biped('topic', 'list', domain=domain, timeout=60).stdout
+        for topic in CONTRACT:
+            assert topic in topics
+        assert '/joint_states [sensor_msgs/msg/JointState]' in topics
+        echo = biped('topic', 'echo', '/joint_states', '--once', domain=domain, timeout=60)
+        assert echo.returncode == 0, echo.stderr
+        assert 'l_hip_roll' in echo.stdout and 'position:' in echo.stdout
+    finally:
+        walk.send_signal(2)
+        walk.wait(timeout=30)
