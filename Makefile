@@ -13,7 +13,7 @@ OUT ?= bags/walk
 
 setup: $(STAMP)
 
-$(STAMP): requirements.txt requirements-ros.txt src/biped_core/setup.py src/biped_cli/setup.py
+$(STAMP): requirements.txt requirements-ros.txt src/*/setup.py
 	@test -x $(PY) || $(PYTHON) -m venv $(if $(ROS_SOURCED),--system-site-packages,) $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -r requirements.txt
@@ -22,17 +22,18 @@ $(STAMP): requirements.txt requirements-ros.txt src/biped_core/setup.py src/bipe
 	else \
 	  $(PY) -m pip install --quiet -r requirements-ros.txt; \
 	fi
-	$(PY) -m pip install --quiet --no-deps -e src/biped_core -e src/biped_cli
+	$(PY) -m pip install --quiet --no-deps -e src/biped_core -e src/biped_cli -e src/biped_ros
 	@touch $(STAMP)
 
 walk: setup
-	$(VENV)/bin/biped walk --mode core --scenario flat --out $(OUT)
+	$(VENV)/bin/biped walk --mode dds --scenario flat --out $(OUT)
 
 test: setup
 	$(PY) -m pytest -q
 
 bench: setup
 	$(PY) bench/core_rtf.py
+	$(PY) bench/dds.py
 
 colcon: setup
 	source $(VENV)/bin/activate && colcon build --base-paths src --build-base /tmp/biped_colcon/build --install-base /tmp/biped_colcon/install

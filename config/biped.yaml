@@ -37,6 +37,8 @@ wbos_controller:
     safety:
       max_condition_number: 1.0e6
       min_normal_force_n: 30.0
+    introspection:
+      publish_every: 1               # /wbos/* internals every tick (figures need them)
 
 foot_placement_planner:
   ros__parameters:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from biped_core.config import NODE_SECTIONS
+from biped_core.config import NODE_SECTIONS, BridgeConfig, NodeConfig
 from biped_core.params import schema
 from biped_core.scenario import ScenarioConfig
 
@@ -15,8 +15,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def table() -> str:
     """The Markdown table of the README's parameter section."""
     lines = ['| key | section | default | allowed | meaning |', '|---|---|---|---|---|']
-    sections = [(node, cls) for node, cls in NODE_SECTIONS.items()]
-    sections.append(('scenario', ScenarioConfig))
+    sections = [('all nodes (/**)', NodeConfig), *NODE_SECTIONS.items(),
+                ('sim_bridge (node)', BridgeConfig), ('scenario', ScenarioConfig)]
     for section, cls in sections:
         for info in schema(cls):
             default = list(info.default) if isinstance(info.default, tuple) else info.default
@@ -29,7 +29,8 @@ def run(args: argparse.Namespace) -> int:
     if args.markdown:
         print(table())
         return 0
-    for section, cls in [*NODE_SECTIONS.items(), ('scenario', ScenarioConfig)]:
+    for section, cls in [('all nodes (/**)', NodeConfig), *NODE_SECTIONS.items(),
+                         ('sim_bridge (node)', BridgeConfig), ('scenario', ScenarioConfig)]:
         print(f'[{section}]')
         for info in schema(cls):
             print(f'  {info.name} = {info.default!r}  ({info.spec.allowed()}): '

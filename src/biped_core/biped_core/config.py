@@ -92,10 +92,17 @@ class SafetyConfig:
 
 
 @dataclass(frozen=True)
+class IntrospectionConfig:
+    publish_every: int = param(1, 'wbos_controller node: publish the /wbos/* internals every '
+                               'N ticks (1 = every tick; larger lowers the CPU load)', 1, 1000)
+
+
+@dataclass(frozen=True)
 class ControllerConfig:
     task: TaskConfig = field(default_factory=TaskConfig)
     gains: GainsConfig = field(default_factory=GainsConfig)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
+    introspection: IntrospectionConfig = field(default_factory=IntrospectionConfig)
 
 
 # --- foot placement planner ----------------------------------------------------------------
@@ -145,6 +152,32 @@ class PlannerConfig:
     swing: SwingConfig = field(default_factory=SwingConfig)
     placement: PlacementConfig = field(default_factory=PlacementConfig)
     gait: GaitConfig = field(default_factory=GaitConfig)
+
+
+# --- node-level parameters (used by the ROS 2 nodes, not by the core) ----------------------
+
+@dataclass(frozen=True)
+class NodeConfig:
+    """Parameters every node of the stack declares (``/**`` section of config/biped.yaml)."""
+
+    timing_mode: str = param('lockstep', 'lockstep: physics waits for each command; '
+                             'realtime: physics follows the wall clock',
+                             choices=('lockstep', 'realtime'))
+    robot_description_path: str = param('', 'URDF file; empty = the installed '
+                                        'passive_foot_biped.urdf')
+
+
+@dataclass(frozen=True)
+class BridgeConfig:
+    """sim_bridge node: lock-step waits, start-up, where to write the run result."""
+
+    command_timeout_s: float = param(2.0, 'lock-step: longest wait for a command [s]',
+                                     0.01, 600.0)
+    peer_timeout_s: float = param(30.0, 'longest wait for controller and planner to appear',
+                                  0.1, 600.0)
+    discovery_settle_s: float = param(1.0, 'extra wait after peers matched, so no early '
+                                      'sample is lost (see CONVENTIONS.md)', 0.0, 10.0)
+    result_path: str = param('', 'write the run result (JSON) here at the end; empty = no')
 
 
 # --- the whole stack -----------------------------------------------------------------------

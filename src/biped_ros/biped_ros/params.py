@@ -6,7 +6,6 @@ biped_core.params.build, and any error names the parameter and its allowed range
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, TypeVar
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -15,20 +14,10 @@ from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterVal
 from rclpy.node import Node
 
 from biped_core.errors import ConfigError
-from biped_core.params import ParamInfo, build, param, schema
+from biped_core.config import NodeConfig  # noqa: F401 (re-exported for the nodes)
+from biped_core.params import ParamInfo, build, schema
 
 T = TypeVar('T')
-
-
-@dataclass(frozen=True)
-class NodeConfig:
-    """Parameters every node of the stack declares (``/**`` section of config/biped.yaml)."""
-
-    timing_mode: str = param('lockstep', 'lockstep: physics waits for each command; '
-                             'realtime: physics follows the wall clock',
-                             choices=('lockstep', 'realtime'))
-    robot_description_path: str = param('', 'URDF file; empty = the installed '
-                                        'passive_foot_biped.urdf')
 
 
 def descriptor(info: ParamInfo) -> ParameterDescriptor:

@@ -15,7 +15,6 @@ from __future__ import annotations
 import hashlib
 import json
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -26,10 +25,9 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
-from biped_core.config import SimConfig
+from biped_core.config import BridgeConfig, SimConfig
 from biped_core.disturbance import PushSchedule, SensorNoise, has_fallen
 from biped_core.errors import BipedError, StateError
-from biped_core.params import param
 from biped_core.report import summarize
 from biped_core.runner import Push, RunResult, Touchdown, Trace
 from biped_core.scenario import ScenarioConfig
@@ -46,17 +44,6 @@ from .params import NodeConfig, declare_config
 
 
 PROGRESS_PREFIX = 'biped-progress'      # stdout line read by `biped walk --mode dds`
-
-
-@dataclass(frozen=True)
-class BridgeConfig:
-    command_timeout_s: float = param(2.0, 'lock-step: longest wait for a command [s]',
-                                     0.01, 600.0)
-    peer_timeout_s: float = param(30.0, 'longest wait for controller and planner to appear',
-                                  0.1, 600.0)
-    discovery_settle_s: float = param(1.0, 'extra wait after peers matched, so no early '
-                                      'sample is lost (see CONVENTIONS.md)', 0.0, 10.0)
-    result_path: str = param('', 'write the run result (JSON) here at the end; empty = no')
 
 
 class SimBridgeNode(Node):
@@ -124,16 +111,17 @@ class SimBridgeNode(Node):
     def publish_state(self, truth: RobotState) -> None:
         state = self._noise.measure(truth)
         stamp = state.stamp_ns
-        self._clock_pub.publish(self._clock_msg.serialize(stamp))
-        self._published_at[stamp] = time.perf_counter()
         enc = self._encoder
         joints = enc.joint_state(state, self._applied_effort())
         self._joint_digest.update(joints)
-        self._joint_pub.publish(joints)
+        self._published_at[stamp] = time.perf_counter()
+        # what the controller waits for first, then the planner's contacts, then the rest
         self._odom_pub.publish(enc.odometry(state))
+        self._joint_pub.publish(joints)
         for side in Side:
             self._contact_pub[side].publish(enc.contact(state, side))
         self._imu_pub.publish(self._imu(state))
+        self._clock_pub.publish(self._clock_msg.serialize(stamp))
 
     def _applied_effort(self) -> np.ndarray:
         effort = np.zeros(len(self._names))

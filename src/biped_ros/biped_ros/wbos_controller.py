@@ -39,7 +39,9 @@ class WbosControllerNode(Node):
         super().__init__('wbos_controller')
         node_cfg = declare_config(self, NodeConfig)
         model = RobotModel(urdf_path(node_cfg))
-        self._controller = WbosController(model, declare_config(self, ControllerConfig))
+        config = declare_config(self, ControllerConfig)
+        self._controller = WbosController(model, config)
+        self._introspection_every = config.introspection.publish_every
         self._names = model.actuated_names
         self._decoder = StateDecoder(model.joint_names)
         self._lockstep = node_cfg.timing_mode == 'lockstep'
@@ -47,13 +49,18 @@ class WbosControllerNode(Node):
         self._odom: dict[int, OdometryData] = {}
         self._refs: dict[int, SwingReference] = {}
         self._last_stamp: int | None = None
+        self._ticks = 0
         self._stats = LoopStats(self, 'wbos_controller')
         qos = topics.stream_qos(node_cfg.timing_mode)
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joints, qos,
-                                 raw=True)
-        self.create_subscription(Odometry, topics.ODOM, self._on_odom, qos, raw=True)
-        self.create_subscription(MultiDOFJointTrajectory, topics.SWING_REFERENCE,
-                                 self._on_reference, qos, raw=True)
+        for msg_type, topic, decode, buffer in (
+                (JointState, topics.JOINT_STATES, read_joint_state, self._joints),
+                (Odometry, topics.ODOM, read_odometry, self._odom),
+                (MultiDOFJointTrajectory, topics.SWING_REFERENCE,
+                 lambda d: swing_reference(read_multi_dof_trajectory(d)), self._refs)):
+            self.create_subscription(
+                msg_type, topic,
+                lambda data, t=topic, f=decode, b=buffer: self._receive(t, f, b, data),
+                qos, raw=True)
         self._command = CommandEncoder(self._names)
         self._internals = InternalsEncoder()
         self._command_pub = self.create_publisher(JointState, topics.JOINT_COMMANDS,
@@ -64,31 +71,14 @@ class WbosControllerNode(Node):
         self._grf_pub = self.create_publisher(WrenchStamped, topics.GRF, qos)
         self._status_pub = self.create_publisher(JointState, topics.STATUS, qos)
 
-    def _on_joints(self, data: bytes) -> None:
+    def _receive(self, topic: str, decode, buffer: dict, data: bytes) -> None:
+        """Decode a message into its stamp-keyed buffer and try to run a tick."""
         try:
-            msg = read_joint_state(data)
+            item = decode(data)
         except BipedError as exc:
-            self.get_logger().error(f'rejected {topics.JOINT_STATES}: {exc}')
+            self.get_logger().error(f'rejected {topic}: {exc}')
             return
-        self._joints[msg.stamp_ns] = msg
-        self._try_tick()
-
-    def _on_odom(self, data: bytes) -> None:
-        try:
-            msg = read_odometry(data)
-        except BipedError as exc:
-            self.get_logger().error(f'rejected {topics.ODOM}: {exc}')
-            return
-        self._odom[msg.stamp_ns] = msg
-        self._try_tick()
-
-    def _on_reference(self, data: bytes) -> None:
-        try:
-            ref = swing_reference(read_multi_dof_trajectory(data))
-        except BipedError as exc:
-            self.get_logger().error(f'rejected swing reference: {exc}')
-            return
-        self._refs[ref.stamp_ns] = ref
+        buffer[item.stamp_ns] = item
         self._try_tick()
 
     def _reference_for(self, stamp: int) -> SwingReference | None:
@@ -124,7 +114,9 @@ class WbosControllerNode(Node):
         elapsed = time.perf_counter() - start
         self._command_pub.publish(self._command.encode(stamp, out.torque_nm))
         self._forget_before(stamp)
-        self._publish_internals(out, elapsed)
+        self._ticks += 1
+        if self._ticks % self._introspection_every == 0:
+            self._publish_internals(out, elapsed)
         self._stats.tick(elapsed, {'stance': out.stance_side.value,
                                    'condition_number': f'{out.condition_number:.1f}'})
 

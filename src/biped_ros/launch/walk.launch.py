@@ -1,0 +1,36 @@
+"""ros2 launch biped_ros walk.launch.py [duration_s:=300.0] [timing_mode:=lockstep]
+
+The three nodes of the stack with config/biped.yaml (installed to share/biped_core/config),
+as `biped walk --mode dds` starts them. Needs a full ROS 2 install (launch, launch_ros).
+"""
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, EmitEvent, RegisterEventHandler
+from launch.event_handlers import OnProcessExit
+from launch.events import Shutdown
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+
+
+def generate_launch_description():
+    params = os.path.join(get_package_share_directory('biped_core'), 'config', 'biped.yaml')
+    timing = LaunchConfiguration('timing_mode')
+    common = {'timing_mode': timing}
+    bridge = Node(package='biped_ros', executable='sim_bridge', name='sim_bridge',
+                  output='screen',
+                  parameters=[params, common,
+                              {'scenario.duration_s': LaunchConfiguration('duration_s')}])
+    return LaunchDescription([
+        DeclareLaunchArgument('duration_s', default_value='300.0'),
+        DeclareLaunchArgument('timing_mode', default_value='lockstep'),
+        Node(package='biped_ros', executable='wbos_controller', name='wbos_controller',
+             output='screen', parameters=[params, common]),
+        Node(package='biped_ros', executable='foot_placement_planner',
+             name='foot_placement_planner', output='screen', parameters=[params, common]),
+        bridge,
+        # the scenario ends when the bridge exits: stop the others too
+        RegisterEventHandler(OnProcessExit(target_action=bridge,
+                                           on_exit=[EmitEvent(event=Shutdown())])),
+    ])
