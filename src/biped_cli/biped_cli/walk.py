@@ -36,6 +36,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         metavar='KEY=VALUE', help='override a scenario or parameter value')
     parser.add_argument('--config', type=Path, default=None,
                         help='parameter file (default config/biped.yaml)')
+    parser.add_argument('--no-pinning', action='store_true',
+                        help='dds lock-step: do not pin the nodes to CPUs (docs/ros.md)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar')
     parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
 
@@ -56,7 +58,8 @@ def run(args: argparse.Namespace) -> int:
     if args.mode == 'dds':
         from .dds import run_dds
         try:
-            bridge = run_dds(stack, scenario, out, args.timing, progress.update)
+            bridge = run_dds(stack, scenario, out, args.timing, progress.update,
+                             pin_cpus=not args.no_pinning and args.timing == 'lockstep')
         finally:
             progress.close()
         return finish_dds(args, bridge, time.perf_counter() - wall_start, overrides, stack,

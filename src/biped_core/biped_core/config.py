@@ -178,6 +178,9 @@ class BridgeConfig:
     discovery_settle_s: float = param(1.0, 'extra wait after peers matched, so no early '
                                       'sample is lost (see CONVENTIONS.md)', 0.0, 10.0)
     result_path: str = param('', 'write the run result (JSON) here at the end; empty = no')
+    realtime_warmup_s: float = param(
+        1.0, 'realtime mode: lock-step ticks before following the wall clock (start-up while '
+        'the nodes warm up)', 0.0, 60.0)
 
 
 # --- the whole stack -----------------------------------------------------------------------

@@ -1,6 +1,7 @@
 """What every node's main() shares: init, params errors at the boundary, clean shutdown."""
 from __future__ import annotations
 
+import gc
 import sys
 from pathlib import Path
 from typing import Callable
@@ -27,6 +28,7 @@ def run_node(name: str, make: Callable[[], Node], spin: Callable[[Node], None],
     node = None
     try:
         node = make()
+        gc.freeze()       # start-up objects out of the collector's way (fewer, shorter pauses)
         spin(node)
         return 0
     except BipedError as exc:

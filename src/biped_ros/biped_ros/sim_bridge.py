@@ -7,8 +7,10 @@ Publishes /clock, /joint_states, /imu, /odom, /foot_contact/{left,right}; applie
 Timing modes (``timing_mode``):
 - lockstep: publish the state of tick k, wait for the command stamped k (timeout
   ``command_timeout_s``: a clear error), step. Deterministic.
-- realtime: physics follows the wall clock at 1 / control_period_s; each tick applies the
-  newest command, as a robot would; command latency and missed deadlines are measured.
+- realtime: after ``realtime_warmup_s`` of lock-step ticks (the robot's start-up, while
+  the freshly started Python processes warm up), physics follows the wall clock at
+  1 / control_period_s; each tick applies the newest command, as a robot would; command
+  latency and missed deadlines are measured.
 """
 from __future__ import annotations
 
@@ -163,27 +165,33 @@ class SimBridgeNode(Node):
         missed = 0
         wall_start = time.perf_counter()
         next_deadline = wall_start
-        for _ in range(n_ticks):
-            stamp = self._sim.stamp_ns
-            truth_state = self._sim.observe()
-            self.publish_state(truth_state)
-            if self._mode == 'lockstep':
-                waits.append(self._wait_command(executor, stamp))
-                self._torque = self._commands.pop(stamp)
+        truth = self._sim.observe()
+        self.publish_state(truth)
+        warmup_ticks = round(self._cfg.realtime_warmup_s / self._period_s)
+        for k in range(n_ticks):
+            if self._mode == 'lockstep' or k < warmup_ticks:
+                waits.append(self._wait_command(executor, truth.stamp_ns))
+                self._torque = self._commands.pop(truth.stamp_ns)
             else:
+                if k == warmup_ticks:
+                    next_deadline = time.perf_counter()
                 next_deadline += self._period_s
                 missed += self._wait_until(executor, next_deadline)
                 self._torque = self._latest_command
             force = self._pushes.force_at(self._sim.tick)
             pushed += force is not None
             self._sim.step(self._torque, force)
-            trace.record_truth(truth_state.time_s, self._sim, self._torque)
+            following = self._sim.observe()
+            if k + 1 < n_ticks:
+                self.publish_state(following)     # the controller starts on it now,
+            trace.record_truth(truth.time_s, self._sim, self._torque)   # we book-keep
             self._stats.tick(waits[-1] if waits else 0.0)
             if self._sim.tick % 1000 == 0:
                 print(f'{PROGRESS_PREFIX} {self._sim.time_s:.3f}', flush=True)
-            if has_fallen(truth_state, scen):
-                fell, fall_time = True, truth_state.time_s
+            if has_fallen(truth, scen):
+                fell, fall_time = True, truth.time_s
                 break
+            truth = following
         wall = time.perf_counter() - wall_start
         pushes = ([Push(scen.push.time_s, self._pushes.applied_impulse_Ns(pushed),
                         scen.push.direction_deg)] if pushed else [])
