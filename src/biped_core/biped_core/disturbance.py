@@ -7,26 +7,39 @@ import math
 import numpy as np
 
 from .quaternion import tilt_of_xyzw
-from .scenario import NoiseConfig, PushConfig, ScenarioConfig
+from .scenario import NoiseConfig, PushConfig, ScenarioConfig, TerrainConfig
+from .side import Side
+from .sim_model import Box
 from .state import RobotState
 
 
-class SensorNoise:
-    """Zero-mean white noise on measured joint positions and velocities (paper V.A)."""
+NOISE_JOINT_KINDS = ('hip_roll', 'hip_pitch', 'knee')
 
-    def __init__(self, config: NoiseConfig, seed: int) -> None:
+
+class SensorNoise:
+    """Zero-mean white noise on measured joint positions and velocities (paper V.A).
+
+    Standard deviations per joint kind (NoiseConfig); passive joints get none (the
+    controller does not read them).
+    """
+
+    def __init__(self, config: NoiseConfig, seed: int, joint_names: tuple[str, ...]) -> None:
         self._config = config
         self._rng = np.random.default_rng(seed)
+        kinds = [name[2:] for name in joint_names]
+        self._pos_std = config.scale * np.array(
+            [config.position_std_rad[NOISE_JOINT_KINDS.index(k)] if k in NOISE_JOINT_KINDS
+             else 0.0 for k in kinds])
+        self._vel_std = config.scale * np.array(
+            [config.velocity_std_radps[NOISE_JOINT_KINDS.index(k)] if k in NOISE_JOINT_KINDS
+             else 0.0 for k in kinds])
 
     def measure(self, state: RobotState) -> RobotState:
-        cfg = self._config
-        if not cfg.enabled:
+        if not self._config.enabled:
             return state
         n = state.joint_position_rad.shape[0]
-        pos = state.joint_position_rad + self._rng.normal(0.0, cfg.scale * cfg.position_std_rad,
-                                                          n)
-        vel = state.joint_velocity_radps + self._rng.normal(
-            0.0, cfg.scale * cfg.velocity_std_radps, n)
+        pos = state.joint_position_rad + self._pos_std * self._rng.standard_normal(n)
+        vel = state.joint_velocity_radps + self._vel_std * self._rng.standard_normal(n)
         return RobotState(state.stamp_ns, state.base_position_world, state.base_quat_xyzw,
                           state.base_linear_velocity_body, state.base_angular_velocity_body,
                           pos, vel, state.foot_force_sole)
@@ -52,6 +65,37 @@ class PushSchedule:
 
     def applied_impulse_Ns(self, ticks_applied: int) -> float:
         return float(np.linalg.norm(self._force)) * ticks_applied * self._period_s
+
+
+PARKED_DEPTH_M = 10.0     # an inactive obstacle waits this far below the floor
+
+
+def obstacles(config: TerrainConfig) -> tuple[Box, ...]:
+    """The terrain boxes the simulator builds (and only the simulator), parked below the
+    floor until :class:`TerrainSchedule` raises them."""
+    if not config.enabled:
+        return ()
+    h = config.obstacle_height_m
+    return (Box((config.obstacle_x_m, config.obstacle_y_m, h / 2 - PARKED_DEPTH_M),
+                (config.obstacle_length_m / 2, config.obstacle_width_m / 2, h / 2)),)
+
+
+class TerrainSchedule:
+    """Raises the obstacle after ``time_s`` at the first tick the right foot is off the
+    ground and above the box top, so it never appears inside the robot. The controller
+    and planner are never told: they meet the box as an early contact."""
+
+    def __init__(self, config: TerrainConfig) -> None:
+        self._config = config
+        self.raised_at_s: float | None = None
+
+    def update(self, sim, state: RobotState) -> None:
+        cfg = self._config
+        if not cfg.enabled or self.raised_at_s is not None or state.time_s < cfg.time_s:
+            return
+        if sim.foot_clear_of(Side.RIGHT, cfg.obstacle_height_m + 0.01):
+            sim.raise_obstacle(0, PARKED_DEPTH_M)
+            self.raised_at_s = state.time_s
 
 
 def has_fallen(state: RobotState, scenario: ScenarioConfig) -> bool:

@@ -19,7 +19,8 @@ import numpy as np
 
 from .config import StackConfig
 from .controller import WbosController
-from .disturbance import PushSchedule, SensorNoise, has_fallen
+from .disturbance import (PushSchedule, SensorNoise, TerrainSchedule, has_fallen,
+                          obstacles)
 from .errors import BipedError
 from .model import RobotModel
 from .planner import FootPlacementPlanner, PlannerOutput
@@ -87,11 +88,12 @@ class CoreLoop:
         self.stack = stack
         self.scenario = scenario
         self.model = RobotModel(urdf_path)
-        self.sim = MujocoSim(urdf_path, stack.sim)
+        self.sim = MujocoSim(urdf_path, stack.sim, obstacles(scenario.terrain))
         self.planner = FootPlacementPlanner(self.model, stack.planner)
         self.controller = WbosController(self.model, stack.controller)
-        self.noise = SensorNoise(scenario.noise, scenario.seed)
+        self.noise = SensorNoise(scenario.noise, scenario.seed, self.sim.joint_names)
         self.pushes = PushSchedule(scenario.push, stack.sim.control_period_s)
+        self.terrain = TerrainSchedule(scenario.terrain)
         self._period_s = stack.sim.control_period_s
 
     def run(self, on_progress: Callable[[float], None] | None = None) -> RunResult:
@@ -106,6 +108,7 @@ class CoreLoop:
         fault = None
         for k in range(n_ticks):
             truth = self.sim.observe()
+            self.terrain.update(self.sim, truth)
             state = self.noise.measure(truth)
             try:
                 plan = self.planner.update(state)

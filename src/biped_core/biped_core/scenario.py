@@ -14,12 +14,19 @@ from .params import build, flatten_yaml, param, schema
 
 @dataclass(frozen=True)
 class NoiseConfig:
+    """Paper V.A: noise peaks near 7 % of a joint's peak excursion (position) and 10 % of its
+    peak velocity while walking. Calibrated on the flat walk (docs/scenarios.md): peak
+    excursions 0.008 / 0.26 / 0.42 rad and peak speeds 0.41 / 5.9 / 9.8 rad/s (hip roll,
+    hip pitch, knee); with the peak taken as 3 standard deviations."""
+
     enabled: bool = param(False, 'white noise on measured joint positions and velocities')
     scale: float = param(1.0, 'multiplier of both standard deviations', 0.0, 10.0)
-    position_std_rad: float = param(0.003, 'joint position noise standard deviation [rad]',
-                                    0.0, 0.5)
-    velocity_std_radps: float = param(0.1, 'joint velocity noise standard deviation [rad/s]',
-                                      0.0, 10.0)
+    position_std_rad: tuple[float, ...] = param(
+        [0.00019, 0.0061, 0.0098], 'position noise std for [hip_roll, hip_pitch, knee] [rad]',
+        0.0, 0.5)
+    velocity_std_radps: tuple[float, ...] = param(
+        [0.0136, 0.196, 0.327], 'velocity noise std for [hip_roll, hip_pitch, knee] [rad/s]',
+        0.0, 10.0)
 
 
 @dataclass(frozen=True)
@@ -33,6 +40,22 @@ class PushConfig:
 
 
 @dataclass(frozen=True)
+class TerrainConfig:
+    """An obstacle box the controller and planner know nothing about (paper V.B, Fig. 8):
+    only the simulator has it."""
+
+    enabled: bool = param(False, 'place the obstacle box')
+    time_s: float = param(10.0, 'the box appears at the first moment after this time when '
+                          'the right foot is in the air above it [s]', 0.0, 1e5)
+    obstacle_height_m: float = param(0.015, 'box height above the floor [m]', 0.001, 0.2)
+    obstacle_x_m: float = param(0.06, 'box centre x (forward) [m]', -5.0, 5.0)
+    obstacle_y_m: float = param(-0.09, 'box centre y (left); -0.09 is where the right foot '
+                                'lands when stepping in place', -2.0, 2.0)
+    obstacle_length_m: float = param(0.2, 'box size along x [m]', 0.01, 5.0)
+    obstacle_width_m: float = param(0.1, 'box size along y [m]', 0.01, 5.0)
+
+
+@dataclass(frozen=True)
 class ScenarioConfig:
     name: str = param('flat', 'scenario name')
     duration_s: float = param(300.0, 'simulated time [s]', 0.001, 1e5)
@@ -43,6 +66,7 @@ class ScenarioConfig:
     fall_tilt_rad: float = param(1.0, 'torso tilt beyond this angle = fall', 0.1, 3.2)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
     push: PushConfig = field(default_factory=PushConfig)
+    terrain: TerrainConfig = field(default_factory=TerrainConfig)
 
 
 SCENARIO_KEYS = tuple(sorted(i.name for i in schema(ScenarioConfig)))

@@ -127,6 +127,17 @@ class MujocoSim:
             joint_velocity_radps=d.qvel[self._dof_adr].copy(),
             foot_force_sole=self.foot_forces_sole())
 
+    def raise_obstacle(self, index: int, by_m: float) -> None:
+        """Move obstacle ``index`` up by ``by_m`` (static geoms may move between steps)."""
+        gid = self.model.geom(f'obstacle_{index}').id
+        self.model.geom_pos[gid, 2] += by_m
+
+    def foot_clear_of(self, side: Side, height_m: float) -> bool:
+        """The foot's lowest point is above ``height_m`` and it touches nothing."""
+        mujoco.mj_kinematics(self.model, self.data)
+        return self._lowest_point(side) > height_m and \
+            float(np.linalg.norm(self.foot_forces_sole()[side])) == 0.0
+
     def imu_linear_acceleration_body(self) -> np.ndarray:
         """Accelerometer at the torso origin, torso frame, gravity included [m/s^2] (as of
         the last physics step's forward pass)."""

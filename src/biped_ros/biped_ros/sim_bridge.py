@@ -28,7 +28,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
 from biped_core.config import BridgeConfig, SimConfig
-from biped_core.disturbance import PushSchedule, SensorNoise, has_fallen
+from biped_core.disturbance import (PushSchedule, SensorNoise, TerrainSchedule, has_fallen,
+                                    obstacles)
 from biped_core.errors import BipedError, StateError
 from biped_core.report import summarize
 from biped_core.runner import Push, RunResult, Touchdown, Trace
@@ -56,10 +57,12 @@ class SimBridgeNode(Node):
         self._cfg = declare_config(self, BridgeConfig)
         self._scenario = declare_config(self, ScenarioConfig, prefix='scenario.')
         self._mode = node_cfg.timing_mode
-        self._sim = MujocoSim(urdf_path(node_cfg), sim_cfg)
+        self._sim = MujocoSim(urdf_path(node_cfg), sim_cfg, obstacles(self._scenario.terrain))
         self._period_s = sim_cfg.control_period_s
-        self._noise = SensorNoise(self._scenario.noise, self._scenario.seed)
+        self._noise = SensorNoise(self._scenario.noise, self._scenario.seed,
+                                  self._sim.joint_names)
         self._pushes = PushSchedule(self._scenario.push, self._period_s)
+        self._terrain = TerrainSchedule(self._scenario.terrain)
         self._names = self._sim.joint_names
         self._actuated = self._sim.actuated_names
         qos = topics.stream_qos(self._mode)
@@ -182,6 +185,7 @@ class SimBridgeNode(Node):
             pushed += force is not None
             self._sim.step(self._torque, force)
             following = self._sim.observe()
+            self._terrain.update(self._sim, following)
             if k + 1 < n_ticks:
                 self.publish_state(following)     # the controller starts on it now,
             trace.record_truth(truth.time_s, self._sim, self._torque)   # we book-keep

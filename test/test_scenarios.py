@@ -1,0 +1,67 @@
+"""The paper's experiments as scenarios (section V): files parse, noise and terrain act on
+the simulator side only."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from biped_core.config import load_stack_config
+from biped_core.disturbance import SensorNoise
+from biped_core.params import build
+from biped_core.resources import default_config, default_urdf, scenario_path
+from biped_core.runner import CoreLoop
+from biped_core.scenario import NoiseConfig, ScenarioConfig, load_scenario
+from biped_core.side import Side
+from biped_core.sim import MujocoSim
+
+
+@pytest.mark.parametrize('name', ['flat', 'noise', 'swing_height', 'push', 'terrain'])
+def test_every_scenario_file_parses(name):
+    loaded = load_scenario(scenario_path(name))
+    assert loaded.scenario.name == name
+    load_stack_config(default_config(), loaded.parameter_overrides)
+
+
+def test_noise_has_the_calibrated_per_joint_standard_deviations(urdf_path, stack_config):
+    sim = MujocoSim(urdf_path, stack_config.sim)
+    truth = sim.observe()
+    config = NoiseConfig(enabled=True)
+    noise = SensorNoise(config, 1, sim.joint_names)
+    samples = np.array([noise.measure(truth).joint_position_rad - truth.joint_position_rad
+                        for _ in range(4000)])
+    std = samples.std(axis=0)
+    for i, name in enumerate(sim.joint_names):
+        kind = name[2:]
+        expected = {'hip_roll': 0, 'hip_pitch': 1, 'knee': 2}.get(kind)
+        if expected is None:
+            assert std[i] == 0.0                     # passive ankle: not measured noisily
+        else:
+            assert std[i] == pytest.approx(config.position_std_rad[expected], rel=0.05)
+
+
+def run(duration, **scenario):
+    scen = build(ScenarioConfig, {'duration_s': duration, **scenario})
+    loop = CoreLoop(default_urdf(), load_stack_config(default_config()), scen)
+    return loop, loop.run()
+
+
+def test_terrain_is_unknown_to_controller_and_planner_until_the_foot_meets_it():
+    """Same run with and without the box: identical until the box is touched, then the
+    right foot lands early (a shorter swing), and the robot keeps walking."""
+    box = {'terrain.enabled': True, 'terrain.time_s': 2.0, 'terrain.obstacle_height_m': 0.015}
+    flat_loop, flat = run(4.0)
+    box_loop, boxed = run(4.0, **box)
+    assert box_loop.terrain.raised_at_s is not None and box_loop.terrain.raised_at_s >= 2.0
+    assert not boxed.fell
+    t_box = box_loop.terrain.raised_at_s
+    before = flat.trace.arrays()['time_s'] < t_box
+    np.testing.assert_array_equal(flat.trace.arrays()['torque_nm'][before],
+                                  boxed.trace.arrays()['torque_nm'][before])
+    after = [td for td in boxed.touchdowns if td.time_s > t_box and td.side is Side.RIGHT]
+    flat_after = [td for td in flat.touchdowns if td.time_s > t_box and td.side is Side.RIGHT]
+    assert after[0].swing_duration_s < flat_after[0].swing_duration_s     # early landing
+    flat_z = flat_after[0].position_world[2]
+    assert any(td.position_world[2] > flat_z + 0.01 for td in after)     # stood on the box
+    # the planner and controller hold no terrain: their constructors never saw it
+    assert not hasattr(box_loop.planner, 'terrain') and not hasattr(box_loop.controller,
+                                                                     'terrain')
