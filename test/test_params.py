@@ -126,3 +126,13 @@ def test_readme_parameter_table_is_current():
     from biped_cli.params_cmd import table
     readme = (Path(__file__).resolve().parents[1] / 'README.md').read_text()
     assert table() in readme, 'regenerate with: .venv/bin/biped params --markdown'
+
+
+def test_code_passes_flake8_at_100_columns():
+    """ROS 2 Python style (STYLE.md): PEP 8, 100 columns."""
+    import subprocess
+    import sys
+    root = Path(__file__).resolve().parents[1]
+    proc = subprocess.run([sys.executable, '-m', 'flake8', '--max-line-length', '100',
+                           'src', 'test', 'bench'], cwd=root, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr

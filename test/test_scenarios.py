@@ -63,5 +63,16 @@ def test_terrain_is_unknown_to_controller_and_planner_until_the_foot_meets_it():
     flat_z = flat_after[0].position_world[2]
     assert any(td.position_world[2] > flat_z + 0.01 for td in after)     # stood on the box
     # the planner and controller hold no terrain: their constructors never saw it
-    assert not hasattr(box_loop.planner, 'terrain') and not hasattr(box_loop.controller,
-                                                                     'terrain')
+    for component in (box_loop.planner, box_loop.controller):
+        assert not hasattr(component, 'terrain')
+
+
+def test_push_of_the_paper_is_recovered_and_a_huge_push_is_not():
+    """Paper V.B: 4.2 N s to the left at the torso is recovered (report's `recovered`)."""
+    from biped_core.report import summarize
+    push = {'push.enabled': True, 'push.time_s': 1.5, 'push.direction_deg': 90.0}
+    _, paper = run(6.6, **push)
+    assert summarize(paper)['pushes'] == [{'time_s': 1.5, 'impulse_Ns': pytest.approx(4.2),
+                                           'direction_deg': 90.0, 'recovered': True}]
+    _, huge = run(6.6, **push, **{'push.impulse_Ns': 60.0})
+    assert huge.fell and summarize(huge)['pushes'][0]['recovered'] is False

@@ -65,5 +65,31 @@ def summarize(result: RunResult) -> dict[str, Any]:
         'max_condition_number': (float(np.max(arrays['condition_number']))
                                  if internals else None),
         'pushes': [{'time_s': p.time_s, 'impulse_Ns': p.impulse_Ns,
-                    'direction_deg': p.direction_deg} for p in result.pushes],
+                    'direction_deg': p.direction_deg,
+                    'recovered': push_recovered(result, p.time_s)} for p in result.pushes],
     }
+
+
+RECOVERY_WINDOW_S = 5.0
+VELOCITY_TOLERANCE_MPS = 0.02
+
+
+def push_recovered(result: RunResult, push_time_s: float) -> bool | None:
+    """Issue 5's definition: no fall within 5 s of the push, and the horizontal CoM velocity
+    of the last second of that window back inside its range of the 2 s before the push
+    (+- 0.02 m/s). None if the run ended before the window did."""
+    if result.fell and result.fall_time_s is not None \
+            and result.fall_time_s <= push_time_s + RECOVERY_WINDOW_S:
+        return False
+    arrays = result.trace.arrays()
+    t, v = arrays['time_s'], arrays['com_velocity_world'][:, :2] if arrays['time_s'].size \
+        else np.zeros((0, 2))
+    if t.size == 0 or t[-1] < push_time_s + RECOVERY_WINDOW_S - 0.001:
+        return None
+    before = v[(t >= push_time_s - 2.0) & (t < push_time_s)]
+    after = v[(t >= push_time_s + RECOVERY_WINDOW_S - 1.0) & (t < push_time_s + RECOVERY_WINDOW_S)]
+    if before.size == 0 or after.size == 0:
+        return None
+    low = before.min(axis=0) - VELOCITY_TOLERANCE_MPS
+    high = before.max(axis=0) + VELOCITY_TOLERANCE_MPS
+    return bool(np.all((after >= low) & (after <= high)))
