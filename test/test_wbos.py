@@ -28,12 +28,17 @@ def problem(robot, seed: int, stance: Side):
     return q, v, u, terms, ts, terms.feet[stance]
 
 
+def solve(terms, ts, contact, u, max_condition_number=1e12):
+    """The fast WBOS torque for a stance contact and task space."""
+    return wbos_torque(terms.A_inv, terms.h, contact.jacobian, contact.drift, ts.jacobian,
+                       ts.drift, u, max_condition_number=max_condition_number)
+
+
 @settings(max_examples=150, deadline=None)
 @given(seed=seeds, stance=sides)
 def test_torque_gives_task_accelerations_u_and_zero_stance_acceleration(robot, seed, stance):
     _, _, u, terms, ts, contact = problem(robot, seed, stance)
-    sol = wbos_torque(terms.A_inv, terms.h, contact.jacobian, contact.drift, ts.jacobian,
-                      ts.drift, u, max_condition_number=1e12)
+    sol = solve(terms, ts, contact, u)
     v_dot, _ = constrained_dynamics(terms.A, terms.h, contact.jacobian, contact.drift, sol.tau)
     np.testing.assert_allclose(ts.jacobian @ v_dot + ts.drift, u, atol=1e-8)
     np.testing.assert_allclose(contact.jacobian @ v_dot + contact.drift, 0.0, atol=1e-8)
@@ -46,8 +51,7 @@ def test_fast_path_equals_the_term_by_term_eqs_2_to_5(robot, seed, stance):
     g = gravity_vector(robot, q)
     ref = wbos_terms_reference(terms.A, terms.h - g, g, contact.jacobian, contact.drift,
                                ts.jacobian, ts.drift, u)
-    sol = wbos_torque(terms.A_inv, terms.h, contact.jacobian, contact.drift, ts.jacobian,
-                      ts.drift, u, max_condition_number=1e12)
+    sol = solve(terms, ts, contact, u)
     scale = max(1.0, np.abs(ref.tau).max())
     np.testing.assert_allclose(sol.tau, ref.tau, atol=1e-8 * scale)
     np.testing.assert_allclose(ref.Lambda, ref.Lambda.T, atol=1e-8 * np.abs(ref.Lambda).max())
@@ -58,8 +62,7 @@ def test_fast_path_equals_the_term_by_term_eqs_2_to_5(robot, seed, stance):
 @given(seed=seeds, stance=sides)
 def test_eq_11_grf_equals_constraint_force_of_the_same_solution(robot, seed, stance):
     _, _, u, terms, ts, contact = problem(robot, seed, stance)
-    sol = wbos_torque(terms.A_inv, terms.h, contact.jacobian, contact.drift, ts.jacobian,
-                      ts.drift, u, max_condition_number=1e12)
+    sol = solve(terms, ts, contact, u)
     _, force = constrained_dynamics(terms.A, terms.h, contact.jacobian, contact.drift, sol.tau)
     np.testing.assert_allclose(ground_reaction_force(terms.A, terms.h, contact.jacobian,
                                                      contact.drift, sol.tau), force, atol=1e-8)
@@ -76,8 +79,7 @@ def test_static_grf_carries_the_robot_weight(robot):
     ts = walking_task_space(terms, Side.LEFT)
     c = terms.feet[Side.RIGHT]
     u = np.zeros(6)
-    sol = wbos_torque(terms.A_inv, terms.h, c.jacobian, c.drift, ts.jacobian, ts.drift, u,
-                      max_condition_number=1e12)
+    sol = solve(terms, ts, c, u)
     force = contact_force(sol.projection, terms.h, c.drift, sol.tau)
     # CoM z acceleration is zero, so F_z = m g exactly (eq. 12 with z_dd = 0).
     assert force[2] == pytest.approx(robot.total_mass_kg * 9.81, rel=1e-9)
@@ -97,8 +99,7 @@ def test_left_stance_solution_mirrors_right_stance_solution(robot, seed):
         terms = compute_terms(robot, qq, vv)
         ts = walking_task_space(terms, stance.other)
         c = terms.feet[stance]
-        taus.append(wbos_torque(terms.A_inv, terms.h, c.jacobian, c.drift, ts.jacobian,
-                                ts.drift, uu, max_condition_number=1e12).tau)
+        taus.append(solve(terms, ts, c, uu).tau)
     scale = max(1.0, np.abs(taus[0]).max())
     np.testing.assert_allclose(taus[1], mirror_joints(robot, taus[0]), atol=1e-9 * scale)
 
@@ -117,7 +118,6 @@ def test_ill_conditioned_task_space_is_refused_with_its_condition_number(robot):
 
 def test_condition_number_is_the_one_norm_condition_of_the_task_matrix(robot):
     _, _, u, terms, ts, contact = problem(robot, 5, Side.RIGHT)
-    sol = wbos_torque(terms.A_inv, terms.h, contact.jacobian, contact.drift, ts.jacobian,
-                      ts.drift, u, max_condition_number=1e12)
+    sol = solve(terms, ts, contact, u)
     G = np.linalg.inv(sol.G_inv)
     assert sol.condition_number == pytest.approx(np.linalg.cond(G, 1), rel=1e-9)

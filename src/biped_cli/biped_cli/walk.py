@@ -14,7 +14,8 @@ from biped_core.config import load_stack_config
 from biped_core.params import flatten
 from biped_core.report import summarize
 from biped_core.resources import default_config, default_urdf, scenario_path
-from biped_core.runner import CoreLoop
+from biped_core.runner import CoreLoop, RunResult, Touchdown, Trace
+from biped_core.side import Side
 from biped_core.scenario import load_scenario, split_overrides
 
 from .overrides import parse_overrides
@@ -63,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
         finally:
             progress.close()
         return finish_dds(args, bridge, time.perf_counter() - wall_start, overrides, stack,
-                          out)
+                          scenario, out)
     loop = CoreLoop(default_urdf(), stack, scenario)
     result = loop.run(on_progress=progress.update)
     wall = time.perf_counter() - wall_start
@@ -90,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
-               overrides: dict[str, Any], stack, out: Path) -> int:
+               overrides: dict[str, Any], stack, scenario, out: Path) -> int:
     timing = bridge.pop('timing')
     report: dict[str, Any] = {'mode': args.mode, **bridge}
     report['timing_mode'] = args.timing
@@ -103,9 +104,27 @@ def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
     report['parameters'] = {'sim_bridge': flatten(stack.sim),
                             'wbos_controller': flatten(stack.controller),
                             'foot_placement_planner': flatten(stack.planner)}
+    if not args.no_figures:
+        from .figures import write_figures
+        report['figures'] = [str(p) for p in write_figures(
+            bridge_run_result(out / 'bridge_result.npz', scenario, report), out)]
     (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
     print(_summary_line(report, out / 'report.json'))
     return 1 if report['fell'] or report.get('fault') else 0
+
+
+def bridge_run_result(npz: Path, scenario, report: dict[str, Any]) -> RunResult:
+    """The bridge's recorded truth and touchdowns as a RunResult (for the figures)."""
+    data = np.load(npz)
+    trace = Trace()
+    for key in ('time_s', 'com_world', 'com_velocity_world', 'torque_nm'):
+        getattr(trace, key).extend(data[key])
+    touchdowns = [Touchdown(float(t), Side.LEFT if left else Side.RIGHT, float(d), p)
+                  for t, d, left, p in zip(data['touchdown_time_s'], data['touchdown_swing_s'],
+                                           data['touchdown_is_left'],
+                                           data['touchdown_position_world'])]
+    return RunResult(scenario, report['sim_time_s'], len(trace.time_s), report['fell'],
+                     report['fall_time_s'], touchdowns, [], trace)
 
 
 def _summary_line(report: dict[str, Any], path: Path) -> str:

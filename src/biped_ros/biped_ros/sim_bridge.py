@@ -207,7 +207,13 @@ class SimBridgeNode(Node):
         if self._cfg.result_path:
             path = Path(self._cfg.result_path)
             path.parent.mkdir(parents=True, exist_ok=True)
-            np.savez_compressed(path.with_suffix('.npz'), **trace.arrays())
+            np.savez_compressed(
+                path.with_suffix('.npz'), **trace.arrays(),
+                touchdown_time_s=[td.time_s for td in self._touchdowns],
+                touchdown_swing_s=[td.swing_duration_s for td in self._touchdowns],
+                touchdown_is_left=[td.side is Side.LEFT for td in self._touchdowns],
+                touchdown_position_world=np.array([td.position_world
+                                                   for td in self._touchdowns]).reshape(-1, 3))
             path.write_text(json.dumps(report, indent=2) + '\n')
         return report
 
