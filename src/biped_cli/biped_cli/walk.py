@@ -116,14 +116,13 @@ def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
 def bridge_run_result(npz: Path, scenario, report: dict[str, Any]) -> RunResult:
     """The bridge's recorded truth and touchdowns as a RunResult (for the figures)."""
     data = np.load(npz)
-    trace = Trace()
-    for key in ('time_s', 'com_world', 'com_velocity_world', 'torque_nm'):
-        getattr(trace, key).extend(data[key])
+    trace = Trace(len(data['time_s']))
+    trace.extend_truth(data)
     touchdowns = [Touchdown(float(t), Side.LEFT if left else Side.RIGHT, float(d), p)
                   for t, d, left, p in zip(data['touchdown_time_s'], data['touchdown_swing_s'],
                                            data['touchdown_is_left'],
                                            data['touchdown_position_world'])]
-    return RunResult(scenario, report['sim_time_s'], len(trace.time_s), report['fell'],
+    return RunResult(scenario, report['sim_time_s'], trace.ticks, report['fell'],
                      report['fall_time_s'], touchdowns, [], trace)
 
 

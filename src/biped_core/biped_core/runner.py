@@ -11,7 +11,7 @@ sensor-to-command path). Time comes from the simulator only.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
@@ -45,29 +45,62 @@ class Push:
     direction_deg: float
 
 
-@dataclass
 class Trace:
-    """Per-tick record: ground truth from the simulator (time, CoM, torque) and, where the
-    controller runs in the same process, its internals (empty lists otherwise)."""
+    """Per-tick record in preallocated arrays: ground truth from the simulator (time, CoM,
+    torque) and, where the controller runs in the same process, its internals.
 
-    time_s: list[float] = field(default_factory=list)
-    com_world: list[np.ndarray] = field(default_factory=list)
-    com_velocity_world: list[np.ndarray] = field(default_factory=list)
-    stance_is_left: list[bool] = field(default_factory=list)
-    task_error: list[np.ndarray] = field(default_factory=list)
-    torque_nm: list[np.ndarray] = field(default_factory=list)
-    saturated: list[bool] = field(default_factory=list)
-    condition_number: list[float] = field(default_factory=list)
+    Preallocated on purpose: a list of small numpy arrays per tick puts millions of objects
+    under the garbage collector on a 300 s run, and its collections then cost more than
+    the controller (core loop 3.2x -> 4.4x real time when they are avoided).
+    """
+
+    TRUTH = {'time_s': (), 'com_world': (3,), 'com_velocity_world': (3,), 'torque_nm': (6,)}
+    INTERNALS = {'stance_is_left': (), 'task_error': (6,), 'saturated': (),
+                 'condition_number': ()}
+
+    def __init__(self, capacity: int) -> None:
+        self._data = {name: np.zeros((capacity, *shape)) for name, shape in
+                      {**self.TRUTH, **self.INTERNALS}.items()}
+        self.ticks = 0
+        self.internal_ticks = 0
 
     def record_truth(self, time_s: float, sim: MujocoSim, torque_nm: np.ndarray) -> None:
         """What the simulator knows: time, CoM position and velocity, applied torque."""
-        self.time_s.append(time_s)
-        self.com_world.append(sim.com_world())
-        self.com_velocity_world.append(sim.com_velocity_world())
-        self.torque_nm.append(torque_nm)
+        k = self.ticks
+        d = self._data
+        d['time_s'][k] = time_s
+        d['com_world'][k] = sim.com_world()
+        d['com_velocity_world'][k] = sim.com_velocity_world()
+        d['torque_nm'][k] = torque_nm
+        self.ticks += 1
+
+    def record_internals(self, stance_is_left: bool, task_error: np.ndarray,
+                         saturated: bool, condition_number: float) -> None:
+        k = self.internal_ticks
+        d = self._data
+        d['stance_is_left'][k] = stance_is_left
+        d['task_error'][k] = task_error
+        d['saturated'][k] = saturated
+        d['condition_number'][k] = condition_number
+        self.internal_ticks += 1
+
+    def extend_truth(self, arrays: dict[str, np.ndarray]) -> None:
+        """Load recorded truth (e.g. the bridge's .npz) into an empty trace."""
+        n = len(arrays['time_s'])
+        for name in self.TRUTH:
+            self._data[name][:n] = arrays[name]
+        self.ticks = n
+
+    @property
+    def time_s(self) -> np.ndarray:
+        return self._data['time_s'][:self.ticks]
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {k: np.asarray(v) for k, v in self.__dict__.items()}
+        out = {name: self._data[name][:self.ticks] for name in self.TRUTH}
+        out.update({name: self._data[name][:self.internal_ticks] for name in self.INTERNALS})
+        out['stance_is_left'] = out['stance_is_left'].astype(bool)
+        out['saturated'] = out['saturated'].astype(bool)
+        return out
 
 
 @dataclass(frozen=True)
@@ -99,7 +132,7 @@ class CoreLoop:
     def run(self, on_progress: Callable[[float], None] | None = None) -> RunResult:
         scen = self.scenario
         n_ticks = round(scen.duration_s / self._period_s)
-        trace = Trace()
+        trace = Trace(n_ticks)
         touchdowns: list[Touchdown] = []
         pushes: list[Push] = []
         fell, fall_time = False, None
@@ -133,7 +166,7 @@ class CoreLoop:
         if pushed_ticks:
             pushes.append(Push(scen.push.time_s, self.pushes.applied_impulse_Ns(pushed_ticks),
                                scen.push.direction_deg))
-        return RunResult(scen, self.sim.time_s, len(trace.time_s), fell, fall_time, touchdowns,
+        return RunResult(scen, self.sim.time_s, trace.ticks, fell, fall_time, touchdowns,
                          pushes, trace, fault)
 
     def _ankle_world(self, side: Side) -> np.ndarray:
@@ -142,7 +175,5 @@ class CoreLoop:
 
     def _record(self, trace: Trace, truth: RobotState, plan: PlannerOutput, command) -> None:
         trace.record_truth(truth.time_s, self.sim, command.torque_nm)
-        trace.stance_is_left.append(command.stance_side is Side.LEFT)
-        trace.task_error.append(command.task_error)
-        trace.saturated.append(command.saturated)
-        trace.condition_number.append(command.condition_number)
+        trace.record_internals(command.stance_side is Side.LEFT, command.task_error,
+                               command.saturated, command.condition_number)

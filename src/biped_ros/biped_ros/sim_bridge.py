@@ -162,7 +162,7 @@ class SimBridgeNode(Node):
         self.wait_for_peers(executor)
         scen = self._scenario
         n_ticks = round(scen.duration_s / self._period_s)
-        trace = Trace()
+        trace = Trace(n_ticks)
         fell, fall_time, pushed = False, None, 0
         waits: list[float] = []
         missed = 0
@@ -199,10 +199,10 @@ class SimBridgeNode(Node):
         wall = time.perf_counter() - wall_start
         pushes = ([Push(scen.push.time_s, self._pushes.applied_impulse_Ns(pushed),
                         scen.push.direction_deg)] if pushed else [])
-        result = RunResult(scen, self._sim.time_s, len(trace.time_s), fell, fall_time,
+        result = RunResult(scen, self._sim.time_s, trace.ticks, fell, fall_time,
                            list(self._touchdowns), pushes, trace)
         report = summarize(result)
-        report['timing'] = self._timing(wall, waits, missed, len(trace.time_s))
+        report['timing'] = self._timing(wall, waits, missed, trace.ticks)
         report['joint_states_sha256'] = self._joint_digest.hexdigest()
         if self._cfg.result_path:
             path = Path(self._cfg.result_path)
