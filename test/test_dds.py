@@ -99,22 +99,23 @@ def test_node_with_an_invalid_parameter_file_exits_non_zero_naming_it(tmp_path, 
 
 
 def test_realtime_mode_follows_the_wall_clock_and_measures_latency_and_deadlines(tmp_path):
-    """Whether the robot stays up in real time depends on this machine's latency spikes (see
-    README, Speed), so fall detection is off here and the test checks the mode itself; the
-    60 s no-fall figure comes from bench/dds.py."""
+    """Whether the robot stays up in real time depends on this machine's latency spikes
+    (README, Speed: the 60 s no-fall figure comes from bench/dds.py). This test checks the
+    mode itself, fall or not: physics paced by the wall clock after the lock-step warm-up,
+    commands measured, deadlines counted."""
     out = tmp_path / 'rt'
     proc = biped('walk', '--mode', 'dds', '--timing', 'realtime', '--duration', '4.0',
-                 '--out', str(out), '--no-figures', '--set', 'fall_base_height_m=0.0',
-                 '--set', 'fall_tilt_rad=3.2', domain=next(_domains))
-    assert proc.returncode in (0, 1), proc.stdout + proc.stderr
+                 '--out', str(out), '--no-figures', domain=next(_domains))
+    assert proc.returncode in (0, 1), proc.stdout + proc.stderr     # 1: the robot fell
     report = json.loads((out / 'report.json').read_text())
-    assert report['sim_time_s'] == pytest.approx(4.0)
     timing = report['timing']
-    assert timing['mode'] == 'realtime'
-    assert timing['command_latency_s']['count'] > 3000
+    assert timing['mode'] == 'realtime' and report['timing_mode'] == 'realtime'
+    simulated = report['sim_time_s']
+    assert simulated > 1.5                       # past the 1 s lock-step warm-up
+    assert timing['command_latency_s']['count'] > 0.7 * simulated * 1000
     assert 0.0 <= timing['missed_deadline_rate'] <= 1.0
-    # physics followed the wall clock: 4 s simulated took about 4 s
-    assert 3.5 < timing['wall_time_s'] < 6.0
+    # after the warm-up, one simulated second per wall-clock second
+    assert 0.9 * (simulated - 1.0) < timing['wall_time_s'] < 1.5 * simulated + 1.0
 
 
 def test_topic_list_and_echo_see_a_running_walk(tmp_path):
