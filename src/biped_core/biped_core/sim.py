@@ -15,7 +15,7 @@ from .errors import StateError
 from .model import actuated_joint_names
 from .quaternion import rotation_matrix_xyzw, wxyz_to_xyzw
 from .side import Side
-from .sim_model import FLOOR_NAME, IMU_ACCELEROMETER, Box, build_spec, foot_geom_name
+from .sim_model import IMU_ACCELEROMETER, Box, build_spec, foot_geom_name
 from .state import RobotState
 
 
@@ -35,7 +35,6 @@ class MujocoSim:
         self._foot_geom = {s: m.geom(foot_geom_name(s)).id for s in Side}
         self._foot_body = {s: m.body(s.prefix + 'foot').id for s in Side}
         self._base_body = m.body('base_link').id
-        self._floor = m.geom(FLOOR_NAME).id
         self._accelerometer = m.sensor(IMU_ACCELEROMETER).id
         self._period_ns = round(config.control_period_s * 1e9)
         self._tick = 0

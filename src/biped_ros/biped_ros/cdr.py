@@ -247,10 +247,6 @@ class Template:
         offset, packer = self._blocks[name]
         packer.pack_into(self._buf, offset, *values)
 
-    def set_double(self, name: str, index: int, value: float) -> None:
-        offset, _ = self._blocks[name]
-        struct.pack_into('<d', self._buf, offset + 8 * index, value)
-
     def serialize(self, stamp_ns: int) -> bytes:
         _I32_U32.pack_into(self._buf, self._stamp, stamp_ns // 1_000_000_000,
                            stamp_ns % 1_000_000_000)

@@ -28,10 +28,6 @@ from .cdr import (JointStateData, OdometryData, SwingPointData, WrenchData,
 from .topics import BASE_FRAME, ODOM_FRAME
 
 
-def ns_to_stamp(stamp_ns: int) -> Time:
-    return Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000)
-
-
 def set_stamp(msg, stamp_ns: int) -> None:
     msg.header.stamp.sec = stamp_ns // 1_000_000_000
     msg.header.stamp.nanosec = stamp_ns % 1_000_000_000
