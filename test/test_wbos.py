@@ -121,3 +121,15 @@ def test_condition_number_is_the_one_norm_condition_of_the_task_matrix(robot):
     sol = solve(terms, ts, contact, u)
     G = np.linalg.inv(sol.G_inv)
     assert sol.condition_number == pytest.approx(np.linalg.cond(G, 1), rel=1e-9)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=seeds, stance=sides)
+def test_solution_grf_is_eq_11_for_any_torque(robot, seed, stance):
+    """The affine form the controller uses equals eq. (11) for any torque, not only tau."""
+    _, _, u, terms, ts, contact = problem(robot, seed, stance)
+    sol = solve(terms, ts, contact, u)
+    tau = np.random.default_rng(seed).normal(0.0, 30.0, 6)
+    np.testing.assert_allclose(sol.contact_force(tau),
+                               contact_force(sol.projection, terms.h, contact.drift, tau),
+                               atol=1e-8)

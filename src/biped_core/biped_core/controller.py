@@ -17,7 +17,7 @@ from .planner import SwingReference
 from .side import Side
 from .state import RobotState
 from .tasks import walking_task_space
-from .wbos import WbosSolution, contact_force, contact_force_per_torque, wbos_torque
+from .wbos import WbosSolution, wbos_torque
 
 
 @dataclass(slots=True)
@@ -67,10 +67,10 @@ class WbosController:
                           ts.drift, u, self._config.safety.max_condition_number)
         tau_wbos, u = self._keep_contact_unilateral(sol, terms.h, contact.drift, u)
         tau = np.minimum(np.maximum(tau_wbos, -self._effort), self._effort)
-        grf = contact_force(sol.projection, terms.h, contact.drift, tau)
+        grf = sol.contact_force(tau)
         return ControlOutput(
             stamp_ns=state.stamp_ns, torque_nm=tau, torque_unsaturated_nm=tau_wbos,
-            saturated=bool((np.abs(tau_wbos) > self._effort).any()), stance_side=stance,
+            saturated=bool((tau != tau_wbos).any()), stance_side=stance,
             task_reference=r_des, task_velocity_reference=rd_des, task_velocity=ts.r_dot,
             task_error=error, task_acceleration=u,
             condition_number=sol.condition_number,
@@ -88,11 +88,11 @@ class WbosController:
         F_z = f_min is exact. The other tasks keep their commanded accelerations.
         """
         f_min = self._config.safety.min_normal_force_n
-        grf = contact_force(sol.projection, h, dJc_v, sol.tau)
+        grf = sol.contact_force(sol.tau)
         if grf[2] >= f_min:
             return sol.tau, u
         dtau_du0 = sol.G_inv[:, 0]
-        slope = float(contact_force_per_torque(sol.projection)[2] @ dtau_du0)  # [kg]
+        slope = float(sol.grf_per_torque[2] @ dtau_du0)                       # [kg]
         if slope <= 0.0:
             return sol.tau, u
         delta = (f_min - grf[2]) / slope

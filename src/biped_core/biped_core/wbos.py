@@ -50,6 +50,12 @@ class WbosSolution:
     #                              G = J_t A^-1 N_c^T S^T (6x6)
     G_inv: np.ndarray            # (6, 6) d tau / d u
     projection: ContactProjection
+    grf_offset: np.ndarray       # (3,) stance force at tau = 0 (eq. 11, force on the robot)
+    grf_per_torque: np.ndarray   # (3, 6) d F_c / d tau
+
+    def contact_force(self, tau: np.ndarray) -> np.ndarray:
+        """Eq. (11) for torque ``tau`` (affine in tau; force of the ground on the robot)."""
+        return self.grf_offset + self.grf_per_torque @ tau
 
 
 @dataclass(frozen=True)
@@ -114,7 +120,9 @@ def wbos_torque(A_inv: np.ndarray, h: np.ndarray, Jc: np.ndarray, dJc_v: np.ndar
                            f'{max_condition_number:.3g} (near a kinematic singularity?)')
     rhs = u - dJt_v + Jt @ (proj.Jc_bar @ dJc_v) + Jt_AiNcT @ h
     G_inv = lu.inverse()
-    return WbosSolution(tau=G_inv @ rhs, condition_number=cond, G_inv=G_inv, projection=proj)
+    grf_offset = proj.Jc_bar.T @ h - proj.Lambda_c @ dJc_v
+    return WbosSolution(tau=G_inv @ rhs, condition_number=cond, G_inv=G_inv, projection=proj,
+                        grf_offset=grf_offset, grf_per_torque=contact_force_per_torque(proj))
 
 
 def contact_force(proj: ContactProjection, h: np.ndarray, dJc_v: np.ndarray,
