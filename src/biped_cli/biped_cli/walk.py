@@ -8,14 +8,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 
 from biped_core.config import load_stack_config
 from biped_core.params import flatten
 from biped_core.report import summarize
 from biped_core.resources import default_config, default_urdf, scenario_path
-from biped_core.runner import CoreLoop, RunResult, Touchdown, Trace
-from biped_core.side import Side
+from biped_core.runner import CoreLoop, RunResult, load_run
 from biped_core.scenario import load_scenario, split_overrides
 
 from .overrides import parse_overrides
@@ -69,36 +67,29 @@ def run(args: argparse.Namespace) -> int:
     result = loop.run(on_progress=progress.update)
     wall = time.perf_counter() - wall_start
     progress.close()
-    report: dict[str, Any] = {'mode': args.mode, **summarize(result)}
-    report['wall_time_s'] = wall
-    report['real_time_factor'] = result.sim_time_s / wall if wall > 0 else None
-    report['bag'] = None
-    report['overrides'] = overrides
-    report['parameters'] = {'sim_bridge': flatten(stack.sim),
-                            'wbos_controller': flatten(stack.controller),
-                            'foot_placement_planner': flatten(stack.planner)}
-    np.savez_compressed(out / 'trace.npz', **result.trace.arrays(),
-                        touchdown_time_s=[td.time_s for td in result.touchdowns],
-                        touchdown_swing_s=[td.swing_duration_s for td in result.touchdowns])
-    if not args.no_figures:
-        from .figures import write_figures
-        report['figures'] = [str(p) for p in write_figures(result, out)]
-    (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
-    print(_summary_line(report, out / 'report.json'))
+    result.save(out / 'trace.npz')
+    report: dict[str, Any] = {'mode': args.mode, **summarize(result), 'wall_time_s': wall,
+                              'real_time_factor': result.sim_time_s / wall if wall > 0 else None}
     if result.fault is not None:
         print(f'biped walk: controller fault: {result.fault}', file=sys.stderr)
-    return 1 if result.fell or result.fault is not None else 0
+    return write_report(args, report, result, overrides, stack, out)
 
 
 def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
                overrides: dict[str, Any], stack, scenario, out: Path) -> int:
     timing = bridge.pop('timing')
-    report: dict[str, Any] = {'mode': args.mode, **bridge}
-    report['timing_mode'] = args.timing
-    report['wall_time_s'] = timing['wall_time_s']
-    report['real_time_factor'] = timing['real_time_factor']
-    report['orchestration_wall_time_s'] = wall
-    report['timing'] = timing
+    report: dict[str, Any] = {'mode': args.mode, **bridge, 'timing_mode': args.timing,
+                              'wall_time_s': timing['wall_time_s'],
+                              'real_time_factor': timing['real_time_factor'],
+                              'orchestration_wall_time_s': wall, 'timing': timing}
+    result = load_run(out / 'bridge_result.npz', scenario, report['sim_time_s'],
+                      report['fell'], report['fall_time_s'])
+    return write_report(args, report, result, overrides, stack, out)
+
+
+def write_report(args: argparse.Namespace, report: dict[str, Any], result: RunResult,
+                 overrides: dict[str, Any], stack, out: Path) -> int:
+    """What both modes add to a report, the figures, report.json and the summary line."""
     report['bag'] = None
     report['overrides'] = overrides
     report['parameters'] = {'sim_bridge': flatten(stack.sim),
@@ -106,24 +97,10 @@ def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
                             'foot_placement_planner': flatten(stack.planner)}
     if not args.no_figures:
         from .figures import write_figures
-        report['figures'] = [str(p) for p in write_figures(
-            bridge_run_result(out / 'bridge_result.npz', scenario, report), out)]
+        report['figures'] = [str(p) for p in write_figures(result, out)]
     (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
     print(_summary_line(report, out / 'report.json'))
     return 1 if report['fell'] or report.get('fault') else 0
-
-
-def bridge_run_result(npz: Path, scenario, report: dict[str, Any]) -> RunResult:
-    """The bridge's recorded truth and touchdowns as a RunResult (for the figures)."""
-    data = np.load(npz)
-    trace = Trace(len(data['time_s']))
-    trace.extend_truth(data)
-    touchdowns = [Touchdown(float(t), Side.LEFT if left else Side.RIGHT, float(d), p)
-                  for t, d, left, p in zip(data['touchdown_time_s'], data['touchdown_swing_s'],
-                                           data['touchdown_is_left'],
-                                           data['touchdown_position_world'])]
-    return RunResult(scenario, report['sim_time_s'], trace.ticks, report['fell'],
-                     report['fall_time_s'], touchdowns, [], trace)
 
 
 def _summary_line(report: dict[str, Any], path: Path) -> str:

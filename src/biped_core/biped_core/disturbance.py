@@ -3,6 +3,7 @@ torso. Used identically by the core runner and the simulator bridge node."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -45,12 +46,22 @@ class SensorNoise:
                           pos, vel, state.foot_force_sole)
 
 
+@dataclass(frozen=True)
+class Push:
+    time_s: float
+    impulse_Ns: float            # applied: force x ticks x period
+    direction_deg: float
+
+
 class PushSchedule:
-    """A constant force on the torso CoM for ``duration_s`` from ``time_s`` (whole ticks)."""
+    """A constant force on the torso CoM for ``duration_s`` from ``time_s`` (whole ticks).
+    It counts the ticks it has applied, so :meth:`applied` is the record of what happened
+    (a run that ends early applies less)."""
 
     def __init__(self, config: PushConfig, control_period_s: float) -> None:
         self._config = config
         self._period_s = control_period_s
+        self._applied_ticks = 0
         self.ticks = max(1, round(config.duration_s / control_period_s))
         self._start = round(config.time_s / control_period_s)
         self._force = (config.impulse_Ns / (self.ticks * control_period_s)
@@ -58,13 +69,17 @@ class PushSchedule:
                                    math.sin(math.radians(config.direction_deg)), 0.0]))
 
     def force_at(self, tick: int) -> np.ndarray | None:
-        """World force [N] during control tick ``tick``, or None."""
+        """World force [N] to apply during control tick ``tick``, or None."""
         if self._config.enabled and self._start <= tick < self._start + self.ticks:
+            self._applied_ticks += 1
             return self._force
         return None
 
-    def applied_impulse_Ns(self, ticks_applied: int) -> float:
-        return float(np.linalg.norm(self._force)) * ticks_applied * self._period_s
+    def applied(self) -> list[Push]:
+        if not self._applied_ticks:
+            return []
+        impulse = float(np.linalg.norm(self._force)) * self._applied_ticks * self._period_s
+        return [Push(self._config.time_s, impulse, self._config.direction_deg)]
 
 
 PARKED_DEPTH_M = 10.0     # an inactive obstacle waits this far below the floor

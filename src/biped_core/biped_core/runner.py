@@ -19,7 +19,7 @@ import numpy as np
 
 from .config import StackConfig
 from .controller import WbosController
-from .disturbance import (PushSchedule, SensorNoise, TerrainSchedule, has_fallen,
+from .disturbance import (Push, PushSchedule, SensorNoise, TerrainSchedule, has_fallen,
                           obstacles)
 from .errors import BipedError
 from .model import RobotModel
@@ -27,7 +27,6 @@ from .planner import FootPlacementPlanner, PlannerOutput
 from .scenario import ScenarioConfig
 from .side import Side
 from .sim import MujocoSim
-from .state import RobotState
 
 
 @dataclass(frozen=True)
@@ -35,14 +34,7 @@ class Touchdown:
     time_s: float
     side: Side                   # the foot that landed
     swing_duration_s: float
-    position_world: np.ndarray   # (3,) ankle point of the landed foot
-
-
-@dataclass(frozen=True)
-class Push:
-    time_s: float
-    impulse_Ns: float            # applied: force x ticks x period
-    direction_deg: float
+    position_world: np.ndarray   # (3,) ankle point of the landed foot (planner's estimate)
 
 
 class Trace:
@@ -107,13 +99,35 @@ class Trace:
 class RunResult:
     scenario: ScenarioConfig
     sim_time_s: float
-    ticks: int
     fell: bool
     fall_time_s: float | None
     touchdowns: list[Touchdown]
     pushes: list[Push]
     trace: Trace
     fault: str | None = None     # a controller/planner error that ended the run early
+
+    def save(self, path: Path) -> None:
+        """The trace and touchdowns as one .npz (what :func:`load_run` reads back)."""
+        tds = self.touchdowns
+        np.savez_compressed(
+            path, **self.trace.arrays(),
+            touchdown_time_s=np.array([td.time_s for td in tds]),
+            touchdown_swing_s=np.array([td.swing_duration_s for td in tds]),
+            touchdown_is_left=np.array([td.side is Side.LEFT for td in tds], dtype=bool),
+            touchdown_position_world=np.array([td.position_world for td in tds]).reshape(-1, 3))
+
+
+def load_run(path: Path, scenario: ScenarioConfig, sim_time_s: float, fell: bool,
+             fall_time_s: float | None) -> RunResult:
+    """A RunResult from :meth:`RunResult.save`'s file (e.g. the bridge's, for figures)."""
+    data = np.load(path)
+    trace = Trace(len(data['time_s']))
+    trace.extend_truth(data)
+    touchdowns = [Touchdown(float(t), Side.LEFT if left else Side.RIGHT, float(d), p)
+                  for t, d, left, p in zip(data['touchdown_time_s'], data['touchdown_swing_s'],
+                                           data['touchdown_is_left'],
+                                           data['touchdown_position_world'])]
+    return RunResult(scenario, sim_time_s, fell, fall_time_s, touchdowns, [], trace)
 
 
 class CoreLoop:
@@ -134,10 +148,8 @@ class CoreLoop:
         n_ticks = round(scen.duration_s / self._period_s)
         trace = Trace(n_ticks)
         touchdowns: list[Touchdown] = []
-        pushes: list[Push] = []
         fell, fall_time = False, None
         plan_prev: PlannerOutput | None = None
-        pushed_ticks = 0
         fault = None
         for k in range(n_ticks):
             truth = self.sim.observe()
@@ -152,28 +164,16 @@ class CoreLoop:
             if plan.touchdown and plan.last_swing_duration_s is not None:
                 touchdowns.append(Touchdown(truth.time_s, plan.stance_side,
                                             plan.last_swing_duration_s,
-                                            self._ankle_world(plan.stance_side)))
-            force = self.pushes.force_at(self.sim.tick)
-            pushed_ticks += force is not None
-            self.sim.step(command.torque_nm, force)
+                                            plan.stance_foot_world))
+            self.sim.step(command.torque_nm, self.pushes.force_at(self.sim.tick))
             plan_prev = plan
-            self._record(trace, truth, plan, command)
+            trace.record_truth(truth.time_s, self.sim, command.torque_nm)
+            trace.record_internals(command.stance_side is Side.LEFT, command.task_error,
+                                   command.saturated, command.condition_number)
             if has_fallen(truth, scen):
                 fell, fall_time = True, truth.time_s
                 break
             if on_progress is not None and k % 1000 == 0:
                 on_progress(truth.time_s)
-        if pushed_ticks:
-            pushes.append(Push(scen.push.time_s, self.pushes.applied_impulse_Ns(pushed_ticks),
-                               scen.push.direction_deg))
-        return RunResult(scen, self.sim.time_s, trace.ticks, fell, fall_time, touchdowns,
-                         pushes, trace, fault)
-
-    def _ankle_world(self, side: Side) -> np.ndarray:
-        body = self.sim.model.body(side.prefix + 'foot').id
-        return self.sim.data.xpos[body].copy()
-
-    def _record(self, trace: Trace, truth: RobotState, plan: PlannerOutput, command) -> None:
-        trace.record_truth(truth.time_s, self.sim, command.torque_nm)
-        trace.record_internals(command.stance_side is Side.LEFT, command.task_error,
-                               command.saturated, command.condition_number)
+        return RunResult(scen, self.sim.time_s, fell, fall_time, touchdowns,
+                         self.pushes.applied(), trace, fault)

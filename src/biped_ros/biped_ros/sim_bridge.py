@@ -32,7 +32,7 @@ from biped_core.disturbance import (PushSchedule, SensorNoise, TerrainSchedule, 
                                     obstacles)
 from biped_core.errors import BipedError, StateError
 from biped_core.report import summarize
-from biped_core.runner import Push, RunResult, Touchdown, Trace
+from biped_core.runner import RunResult, Touchdown, Trace
 from biped_core.scenario import ScenarioConfig
 from biped_core.side import Side
 from biped_core.sim import MujocoSim
@@ -65,6 +65,7 @@ class SimBridgeNode(Node):
         self._terrain = TerrainSchedule(self._scenario.terrain)
         self._names = self._sim.joint_names
         self._actuated = self._sim.actuated_names
+        self._actuated_index = np.array([self._names.index(n) for n in self._actuated])
         qos = topics.stream_qos(self._mode)
         self._clock_pub = self.create_publisher(Clock, topics.CLOCK, 10)
         self._joint_pub = self.create_publisher(JointState, topics.JOINT_STATES, qos)
@@ -130,8 +131,7 @@ class SimBridgeNode(Node):
 
     def _applied_effort(self) -> np.ndarray:
         effort = np.zeros(len(self._names))
-        for i, name in enumerate(self._actuated):
-            effort[self._names.index(name)] = self._torque[i]
+        effort[self._actuated_index] = self._torque
         return effort
 
     def _imu(self, state: RobotState) -> bytes:
@@ -163,7 +163,7 @@ class SimBridgeNode(Node):
         scen = self._scenario
         n_ticks = round(scen.duration_s / self._period_s)
         trace = Trace(n_ticks)
-        fell, fall_time, pushed = False, None, 0
+        fell, fall_time = False, None
         waits: list[float] = []
         missed = 0
         wall_start = time.perf_counter()
@@ -181,9 +181,7 @@ class SimBridgeNode(Node):
                 next_deadline += self._period_s
                 missed += self._wait_until(executor, next_deadline)
                 self._torque = self._latest_command
-            force = self._pushes.force_at(self._sim.tick)
-            pushed += force is not None
-            self._sim.step(self._torque, force)
+            self._sim.step(self._torque, self._pushes.force_at(self._sim.tick))
             following = self._sim.observe()
             self._terrain.update(self._sim, following)
             if k + 1 < n_ticks:
@@ -197,23 +195,15 @@ class SimBridgeNode(Node):
                 break
             truth = following
         wall = time.perf_counter() - wall_start
-        pushes = ([Push(scen.push.time_s, self._pushes.applied_impulse_Ns(pushed),
-                        scen.push.direction_deg)] if pushed else [])
-        result = RunResult(scen, self._sim.time_s, trace.ticks, fell, fall_time,
-                           list(self._touchdowns), pushes, trace)
+        result = RunResult(scen, self._sim.time_s, fell, fall_time, list(self._touchdowns),
+                           self._pushes.applied(), trace)
         report = summarize(result)
         report['timing'] = self._timing(wall, waits, missed, trace.ticks)
         report['joint_states_sha256'] = self._joint_digest.hexdigest()
         if self._cfg.result_path:
             path = Path(self._cfg.result_path)
             path.parent.mkdir(parents=True, exist_ok=True)
-            np.savez_compressed(
-                path.with_suffix('.npz'), **trace.arrays(),
-                touchdown_time_s=[td.time_s for td in self._touchdowns],
-                touchdown_swing_s=[td.swing_duration_s for td in self._touchdowns],
-                touchdown_is_left=[td.side is Side.LEFT for td in self._touchdowns],
-                touchdown_position_world=np.array([td.position_world
-                                                   for td in self._touchdowns]).reshape(-1, 3))
+            result.save(path.with_suffix('.npz'))
             path.write_text(json.dumps(report, indent=2) + '\n')
         return report
 
