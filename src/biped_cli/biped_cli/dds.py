@@ -20,7 +20,7 @@ from typing import Any
 
 import yaml
 
-from biped_core.config import StackConfig
+from biped_core.config import PROGRESS_PREFIX, StackConfig
 from biped_core.errors import BipedError
 from biped_core.params import flatten
 from biped_core.scenario import ScenarioConfig
@@ -38,9 +38,6 @@ def cpu_sets() -> dict[str, set[int]]:
         return {}
     return {'wbos_controller': {cpus[-1]}, 'foot_placement_planner': set(cpus[:-1]),
             'sim_bridge': set(cpus[:-1])}
-
-
-PROGRESS_PREFIX = 'biped-progress'
 
 
 def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,

@@ -167,6 +167,10 @@ class NodeConfig:
                                         'passive_foot_biped.urdf')
 
 
+PROGRESS_PREFIX = 'biped-progress'   # sim_bridge stdout line `<prefix> <sim time>`, read by
+#                                      `biped walk --mode dds` for its progress bar
+
+
 @dataclass(frozen=True)
 class BridgeConfig:
     """sim_bridge node: lock-step waits, start-up, where to write the run result."""

@@ -108,7 +108,8 @@ class TerrainSchedule:
         cfg = self._config
         if not cfg.enabled or self.raised_at_s is not None or state.time_s < cfg.time_s:
             return
-        if sim.foot_clear_of(Side.RIGHT, cfg.obstacle_height_m + 0.01):
+        if not state.foot_force_sole[Side.RIGHT].any() and \
+                sim.foot_lowest_point_m(Side.RIGHT) > cfg.obstacle_height_m + 0.01:
             sim.raise_obstacle(0, PARKED_DEPTH_M)
             self.raised_at_s = state.time_s
 

@@ -131,11 +131,10 @@ class MujocoSim:
         gid = self.model.geom(f'obstacle_{index}').id
         self.model.geom_pos[gid, 2] += by_m
 
-    def foot_clear_of(self, side: Side, height_m: float) -> bool:
-        """The foot's lowest point is above ``height_m`` and it touches nothing."""
-        mujoco.mj_kinematics(self.model, self.data)
-        return self._lowest_point(side) > height_m and \
-            float(np.linalg.norm(self.foot_forces_sole()[side])) == 0.0
+    def foot_lowest_point_m(self, side: Side) -> float:
+        """Height of the foot's lowest point [m] (as of the last physics step's forward
+        pass, like the contact forces)."""
+        return self._lowest_point(side)
 
     def imu_linear_acceleration_body(self) -> np.ndarray:
         """Accelerometer at the torso origin, torso frame, gravity included [m/s^2] (as of

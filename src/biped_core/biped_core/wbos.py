@@ -106,8 +106,7 @@ def wbos_torque(A_inv: np.ndarray, h: np.ndarray, Jc: np.ndarray, dJc_v: np.ndar
 
     A_inv (12,12) inverse mass matrix, h = b + g (12,), Jc (3,12), dJc_v = Jdot_c v (3,),
     Jt (6,12), dJt_v (6,), u (6,) task accelerations. Raises ControlError if the 6x6
-    task-space matrix is
-    ill-conditioned beyond ``max_condition_number``.
+    task-space matrix is ill-conditioned beyond ``max_condition_number``.
     """
     proj = contact_projection(A_inv, Jc)
     Jt_AiNcT = Jt @ proj.A_inv_NcT                            # (6, 12)
@@ -120,22 +119,23 @@ def wbos_torque(A_inv: np.ndarray, h: np.ndarray, Jc: np.ndarray, dJc_v: np.ndar
                            f'{max_condition_number:.3g} (near a kinematic singularity?)')
     rhs = u - dJt_v + Jt @ (proj.Jc_bar @ dJc_v) + Jt_AiNcT @ h
     G_inv = lu.inverse()
-    grf_offset = proj.Jc_bar.T @ h - proj.Lambda_c @ dJc_v
+    grf_offset, grf_per_torque = contact_force_affine(proj, h, dJc_v)
     return WbosSolution(tau=G_inv @ rhs, condition_number=cond, G_inv=G_inv, projection=proj,
-                        grf_offset=grf_offset, grf_per_torque=contact_force_per_torque(proj))
+                        grf_offset=grf_offset, grf_per_torque=grf_per_torque)
+
+
+def contact_force_affine(proj: ContactProjection, h: np.ndarray,
+                         dJc_v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (11), F_c = -(Jbar_c^T [S^T tau - h] + Lambda_c Jdot_c qd), as offset (3,) and
+    d F_c / d tau (3, 6): the force of the ground on the robot is affine in tau."""
+    return proj.Jc_bar.T @ h - proj.Lambda_c @ dJc_v, -proj.Jc_bar[N_BASE:].T
 
 
 def contact_force(proj: ContactProjection, h: np.ndarray, dJc_v: np.ndarray,
                   tau: np.ndarray) -> np.ndarray:
     """Eq. (11) with a precomputed projection; force of the ground on the robot [N]."""
-    generalized = -h.copy()
-    generalized[N_BASE:] += tau
-    return -(proj.Jc_bar.T @ generalized + proj.Lambda_c @ dJc_v)
-
-
-def contact_force_per_torque(proj: ContactProjection) -> np.ndarray:
-    """d F_c / d tau (3, 6) of :func:`contact_force`."""
-    return -proj.Jc_bar[N_BASE:].T
+    offset, per_torque = contact_force_affine(proj, h, dJc_v)
+    return offset + per_torque @ tau
 
 
 def wbos_terms_reference(A: np.ndarray, b: np.ndarray, g: np.ndarray, Jc: np.ndarray,

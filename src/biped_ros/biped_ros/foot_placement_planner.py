@@ -14,7 +14,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from biped_core.config import PlannerConfig
+from biped_core.config import NodeConfig, PlannerConfig
 from biped_core.errors import BipedError
 from biped_core.model import RobotModel
 from biped_core.planner import FootPlacementPlanner, PlannerOutput
@@ -26,7 +26,7 @@ from .cdr import (point_stamped_template, read_joint_state, read_odometry,
 from .convert import StateDecoder, SwingReferenceEncoder, set_stamp
 from .diagnostics import LoopStats
 from .node_tools import run_node, spin_events, urdf_path
-from .params import NodeConfig, declare_config
+from .params import declare_config
 
 
 class FootPlacementPlannerNode(Node):

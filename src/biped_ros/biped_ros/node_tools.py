@@ -10,10 +10,9 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from biped_core.config import NodeConfig
 from biped_core.errors import BipedError
 from biped_core.resources import default_urdf
-
-from .params import NodeConfig
 
 
 def urdf_path(config: NodeConfig) -> Path:

@@ -14,7 +14,6 @@ from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterVal
 from rclpy.node import Node
 
 from biped_core.errors import ConfigError
-from biped_core.config import NodeConfig  # noqa: F401 (re-exported for the nodes)
 from biped_core.params import ParamInfo, build, schema
 
 T = TypeVar('T')

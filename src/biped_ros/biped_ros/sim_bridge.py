@@ -27,7 +27,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
-from biped_core.config import BridgeConfig, SimConfig
+from biped_core.config import PROGRESS_PREFIX, BridgeConfig, NodeConfig, SimConfig
 from biped_core.disturbance import (PushSchedule, SensorNoise, TerrainSchedule, has_fallen,
                                     obstacles)
 from biped_core.errors import BipedError, StateError
@@ -43,10 +43,7 @@ from .cdr import clock_template, imu_template, read_joint_state
 from .convert import StateEncoder, command_torques, stamp_to_ns
 from .diagnostics import LoopStats
 from .node_tools import make_executor, run_node, urdf_path
-from .params import NodeConfig, declare_config
-
-
-PROGRESS_PREFIX = 'biped-progress'      # stdout line read by `biped walk --mode dds`
+from .params import declare_config
 
 
 class SimBridgeNode(Node):

@@ -14,7 +14,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from biped_core.config import ControllerConfig
+from biped_core.config import ControllerConfig, NodeConfig
 from biped_core.controller import ControlOutput, WbosController
 from biped_core.errors import BipedError
 from biped_core.model import RobotModel
@@ -28,7 +28,7 @@ from .cdr import (JointStateData, OdometryData, joint_state_template, odometry_t
 from .convert import CommandEncoder, StateDecoder, swing_reference
 from .diagnostics import LoopStats
 from .node_tools import run_node, spin_events, urdf_path
-from .params import NodeConfig, declare_config
+from .params import declare_config
 
 STATUS_NAMES = ('compute_time_s', 'condition_number', 'stance_is_left', 'saturated',
                 'normal_force_n')
