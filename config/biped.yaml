@@ -6,6 +6,7 @@
     control_period_s: 0.001          # 1 kHz control (issue 2, item 6)
     timing_mode: lockstep            # lockstep | realtime (sim_bridge, controller, planner)
     robot_description_path: ''       # empty: the installed urdf/passive_foot_biped.urdf
+    stats_path: ''                   # loop statistics (JSON) at exit; biped walk sets one per node
 
 sim_bridge:
   ros__parameters:
@@ -58,3 +59,18 @@ foot_placement_planner:
       touchdown_force_n: 20.0
       min_swing_time_s: 0.05
       first_swing: left
+
+recorder:
+  ros__parameters:
+    bag_path: ''                     # empty = bags/rosbag2_<date>-<time>
+    topics: ['/clock', '/joint_states', '/imu', '/odom', '/foot_contact/left',
+             '/foot_contact/right', '/joint_commands', '/planner/swing_reference',
+             '/planner/foot_target', '/planner/touchdown', '/wbos/task_reference',
+             '/wbos/task_state', '/wbos/com', '/wbos/grf', '/wbos/status', '/sim/com',
+             '/sim/push', '/sim/scenario', '/diagnostics', '/rosout']
+    compression: zstd
+    chunk_size_bytes: 1048576
+    flush_interval_s: 1.0            # what a SIGKILL can lose at most
+    discovery_period_s: 0.05
+    queue_depth: 1000
+    batch_period_s: 0.005

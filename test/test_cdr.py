@@ -231,3 +231,22 @@ def test_imu_and_point_templates_decode_to_the_messages(values, sec):
     msg.header.stamp.sec = sec
     msg.point.x, msg.point.y, msg.point.z = values[10:]
     assert_same_message(point.serialize(sec * 10 ** 9), msg)
+
+
+@settings(max_examples=60, deadline=None)
+@given(stamp=stamps, frame=names, child=names, values=st.lists(floats, min_size=7, max_size=7),
+       text=names)
+def test_transform_stamped_and_string(stamp, frame, child, values, text):
+    from geometry_msgs.msg import TransformStamped
+    from std_msgs.msg import String
+    from biped_ros.cdr import read_string, read_transform_stamped
+    msg = stamped(TransformStamped(), stamp, frame)
+    msg.child_frame_id = child
+    t = msg.transform
+    t.translation.x, t.translation.y, t.translation.z = values[:3]
+    t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w = values[3:]
+    got = read_transform_stamped(serialize_message(msg))
+    assert got.stamp_ns == stamp[0] * 1_000_000_000 + stamp[1]
+    assert (got.frame_id, got.child_frame_id) == (frame, child)
+    assert got.translation == tuple(values[:3]) and got.rotation_xyzw == tuple(values[3:])
+    assert read_string(serialize_message(String(data=text))) == text

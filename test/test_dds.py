@@ -28,7 +28,8 @@ _domains = itertools.count(100 + os.getpid() % 50)
 CONTRACT = ('/clock', '/joint_states', '/imu', '/odom', '/foot_contact/left',
             '/foot_contact/right', '/joint_commands', '/planner/swing_reference',
             '/planner/foot_target', '/planner/touchdown', '/wbos/task_reference',
-            '/wbos/task_state', '/wbos/com', '/wbos/grf', '/wbos/status', '/diagnostics')
+            '/wbos/task_state', '/wbos/com', '/wbos/grf', '/wbos/status', '/diagnostics',
+            '/sim/com', '/sim/push', '/sim/scenario')
 
 
 def env(domain: int) -> dict[str, str]:
@@ -66,6 +67,18 @@ def test_three_processes_walk_10_s_in_lockstep_and_equal_the_core_runner(tmp_pat
                                atol=1e-9, rtol=0)
     np.testing.assert_allclose(dds['com_world'], core['com_world'], atol=1e-9, rtol=0)
     assert report['real_time_factor'] > 0
+    # the recorder got every message of every single-publisher topic, from the first one
+    recorder = report['recorder']
+    assert recorder['complete'] and recorder['lost'] == 0, recorder
+    assert {'/joint_states', '/joint_commands', '/wbos/com', '/sim/com'} <= \
+        set(recorder['checked_topics'])
+    # report.json comes from the bag; it agrees with what the bridge booked itself
+    bridge = json.loads((tmp_path / 'dds' / 'bridge_result.json').read_text())
+    for key in ('steps', 'swing_time_s', 'com_height_m', 'fell', 'sim_time_s', 'pushes'):
+        assert report[key] == bridge[key], key
+    from biped_bag.reader import Bag
+    bag = Bag(Path(report['bag']))
+    assert bag.counts['/joint_states'] == 10_000 and bag.counts['/joint_commands'] == 10_000
 
 
 def test_lockstep_runs_publish_identical_joint_states(tmp_path):
@@ -138,3 +151,21 @@ def test_topic_list_and_echo_see_a_running_walk(tmp_path):
     finally:
         walk.send_signal(2)
         walk.wait(timeout=30)
+
+
+def test_report_of_a_bag_writes_figures_snapshots_video_and_html(tmp_path):
+    """`biped report BAG` works from the bag alone (the walk's own outputs deleted)."""
+    report = dds_walk(tmp_path / 'run', 3.0)
+    bag = Path(report['bag'])
+    out = tmp_path / 'report'
+    proc = biped('report', str(bag), '--out', str(out), domain=next(_domains))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    again = json.loads((out / 'report.json').read_text())
+    for key in ('steps', 'swing_time_s', 'com_height_m', 'fell'):
+        assert again[key] == report[key], key
+    assert again['recorder']['complete']
+    names = {'com_phase.png', 'swing_time.png', 'com_z.png', 'snapshots.png', 'walk.mp4',
+             'report.html'}
+    assert names <= {p.name for p in out.iterdir()}
+    html = (out / 'report.html').read_text()
+    assert 'snapshots.png' in html and '<video' in html and 'flat' in html

@@ -11,13 +11,14 @@ ROOT = Path(__file__).resolve().parents[1]
 LAUNCH = ROOT / 'src' / 'biped_ros' / 'launch' / 'walk.launch.py'
 
 
-def test_launch_file_starts_the_three_installed_executables():
+def test_launch_file_starts_the_installed_executables():
     """Checked without launch: the executables it names are the package's entry points."""
     tree = ast.parse(LAUNCH.read_text())
     executables = {kw.value.value for node in ast.walk(tree) if isinstance(node, ast.Call)
                    for kw in node.keywords if kw.arg == 'executable'}
     setup = (ROOT / 'src' / 'biped_ros' / 'setup.py').read_text()
-    assert executables == {'sim_bridge', 'wbos_controller', 'foot_placement_planner'}
+    assert executables == {'sim_bridge', 'wbos_controller', 'foot_placement_planner',
+                           'recorder'}
     for exe in executables:
         assert f"'{exe} = biped_ros.{exe}:main'" in setup
 
@@ -29,4 +30,4 @@ def test_launch_description_builds():
     spec = importlib.util.spec_from_file_location('walk_launch', LAUNCH)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    assert len(module.generate_launch_description().entities) == 5
+    assert len(module.generate_launch_description().entities) == 7

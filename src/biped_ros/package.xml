@@ -9,6 +9,8 @@
   <license>Apache-2.0</license>
 
   <exec_depend>biped_core</exec_depend>
+  <exec_depend>biped_bag</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>

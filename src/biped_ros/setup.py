@@ -23,5 +23,6 @@ setup(
         'sim_bridge = biped_ros.sim_bridge:main',
         'wbos_controller = biped_ros.wbos_controller:main',
         'foot_placement_planner = biped_ros.foot_placement_planner:main',
+        'recorder = biped_ros.recorder:main',
     ]},
 )

@@ -1,5 +1,6 @@
-"""PNG figures of a run, after the paper's Fig. 3 (CoM phase portraits), Fig. 4 (swing time
-per step) and Fig. 5 (CoM height, vertical velocity and acceleration)."""
+"""PNG figures of a run, after the paper's Fig. 3 (CoM phase portraits), Fig. 4/9 (swing time
+per step), Fig. 5 (CoM height, vertical velocity and acceleration) and, for a run with a push,
+Fig. 7 (CoM y phase portrait around the push)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -62,4 +63,32 @@ def write_figures(result: RunResult, out: Path) -> list[Path]:
     fig.tight_layout()
     fig.savefig(paths[2], dpi=120)
     plt.close(fig)
+    if result.pushes:
+        paths.append(push_phase(result, out / 'push_phase.png'))
     return paths
+
+
+PUSH_WINDOW_S = (-1.0, 5.0)     # shown around each push [s]
+
+
+def push_phase(result: RunResult, path: Path) -> Path:
+    """Paper Fig. 7: the lateral CoM phase portrait before and after the push."""
+    arrays = result.trace.arrays()
+    t, com, vel = arrays['time_s'], arrays['com_world'], arrays['com_velocity_world']
+    fig, ax = plt.subplots(figsize=(6, 5))
+    for push in result.pushes:
+        before = (t >= push.time_s + PUSH_WINDOW_S[0]) & (t < push.time_s)
+        after = (t >= push.time_s) & (t < push.time_s + PUSH_WINDOW_S[1])
+        ax.plot(com[before, 1], vel[before, 1], lw=0.6, color='0.5', label='1 s before')
+        ax.plot(com[after, 1], vel[after, 1], lw=0.6, color='C3',
+                label=f'5 s after {push.impulse_Ns:.1f} N s at {push.time_s:.2f} s, '
+                      f'{push.direction_deg:.0f} deg')
+    ax.set_xlabel('y_CoM [m]')
+    ax.set_ylabel('dy_CoM/dt [m/s]')
+    ax.set_title('CoM y phase portrait around the push (paper Fig. 7)')
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -6,7 +6,7 @@ import sys
 
 from biped_core.errors import BipedError
 
-from . import params_cmd, topic, walk
+from . import bag_cmd, params_cmd, report_cmd, topic, walk
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -15,6 +15,10 @@ def build_parser() -> argparse.ArgumentParser:
     walk.add_arguments(sub.add_parser('walk', help='run a walking scenario'))
     params_cmd.add_arguments(sub.add_parser('params', help='list parameters and scenario keys'))
     topic.add_arguments(sub.add_parser('topic', help='list or echo topics (no ros2 CLI needed)'))
+    bag_cmd.add_bag_arguments(sub.add_parser('bag', help='bag info or reindex (recovery)'))
+    bag_cmd.add_play_arguments(sub.add_parser('play', help='republish a bag with its timing'))
+    report_cmd.add_arguments(sub.add_parser('report', help='report.json, figures and '
+                                            'report.html of a bag'))
     return parser
 
 
@@ -27,6 +31,12 @@ def main(argv: list[str] | None = None) -> int:
             return params_cmd.run(args)
         if args.command == 'topic':
             return topic.run(args)
+        if args.command == 'bag':
+            return bag_cmd.run_bag(args)
+        if args.command == 'play':
+            return bag_cmd.run_play(args)
+        if args.command == 'report':
+            return report_cmd.run(args)
     except BipedError as exc:
         print(f'biped {args.command}: error: {exc}', file=sys.stderr)
         return 2

@@ -4,13 +4,13 @@ installs without the ros2 CLI (the PyPI wheels have none). On a full ROS 2 insta
 from __future__ import annotations
 
 import argparse
-import importlib
 import time
 from typing import Any
 
 import yaml
 
 from biped_core.errors import BipedError
+from biped_ros.msgtypes import message_class
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -23,12 +23,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     echo.add_argument('--count', type=int, default=0, help='exit after N messages')
     echo.add_argument('--timeout', type=float, default=10.0,
                       help='give up if the topic is not found within this time [s]')
-
-
-def message_class(type_name: str):
-    """'sensor_msgs/msg/JointState' -> the message class."""
-    package, kind, name = type_name.split('/')
-    return getattr(importlib.import_module(f'{package}.{kind}'), name)
 
 
 def to_plain(msg: Any) -> Any:

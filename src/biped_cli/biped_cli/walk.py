@@ -39,6 +39,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='dds lock-step: do not pin the nodes to CPUs (docs/ros.md)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar')
     parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
+    parser.add_argument('--no-bag', action='store_true',
+                        help='dds mode: do not start the recorder (no bag)')
 
 
 def run(args: argparse.Namespace) -> int:
@@ -58,7 +60,8 @@ def run(args: argparse.Namespace) -> int:
         from .dds import run_dds
         try:
             bridge = run_dds(stack, scenario, out, args.timing, progress.update,
-                             pin_cpus=not args.no_pinning and args.timing == 'lockstep')
+                             pin_cpus=not args.no_pinning and args.timing == 'lockstep',
+                             record=not args.no_bag)
         finally:
             progress.close()
         return finish_dds(args, bridge, time.perf_counter() - wall_start, overrides, stack,
@@ -78,29 +81,52 @@ def run(args: argparse.Namespace) -> int:
 def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
                overrides: dict[str, Any], stack, scenario, out: Path) -> int:
     timing = bridge.pop('timing')
+    bag = bridge.pop('bag', None)
     report: dict[str, Any] = {'mode': args.mode, **bridge, 'timing_mode': args.timing,
                               'wall_time_s': timing['wall_time_s'],
                               'real_time_factor': timing['real_time_factor'],
                               'orchestration_wall_time_s': wall, 'timing': timing}
-    result = load_run(out / 'bridge_result.npz', scenario, report['sim_time_s'],
-                      report['fell'], report['fall_time_s'])
-    return write_report(args, report, result, overrides, stack, out)
+    if bag is None:
+        result = load_run(out / 'bridge_result.npz', scenario, report['sim_time_s'],
+                          report['fell'], report['fall_time_s'])
+        return write_report(args, report, result, overrides, stack, out)
+    from .report_cmd import write_bag_report
+    report = write_bag_report(Path(bag), out, {**report, **context(overrides, stack)},
+                              render_media=not args.no_figures, figures=not args.no_figures)
+    print(_summary_line(report, out / 'report.json'))
+    print(f'bag: {bag}\nhtml: {report["html"]}')
+    return exit_code(report)
+
+
+def context(overrides: dict[str, Any], stack) -> dict[str, Any]:
+    """What a report says about how the run was configured."""
+    return {'overrides': overrides,
+            'parameters': {'sim_bridge': flatten(stack.sim),
+                           'wbos_controller': flatten(stack.controller),
+                           'foot_placement_planner': flatten(stack.planner)}}
+
+
+def exit_code(report: dict[str, Any]) -> int:
+    return 1 if report['fell'] or report.get('fault') else 0
 
 
 def write_report(args: argparse.Namespace, report: dict[str, Any], result: RunResult,
                  overrides: dict[str, Any], stack, out: Path) -> int:
-    """What both modes add to a report, the figures, report.json and the summary line."""
+    """A report without a bag (core mode, or --no-bag): figures, report.json, report.html."""
+    from .html_report import write_html
     report['bag'] = None
-    report['overrides'] = overrides
-    report['parameters'] = {'sim_bridge': flatten(stack.sim),
-                            'wbos_controller': flatten(stack.controller),
-                            'foot_placement_planner': flatten(stack.planner)}
+    report.update(context(overrides, stack))
+    images = []
     if not args.no_figures:
         from .figures import write_figures
-        report['figures'] = [str(p) for p in write_figures(result, out)]
+        images = write_figures(result, out)
+    report['figures'] = [str(p) for p in images]
+    report['html'] = str(out / 'report.html')
     (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
+    write_html(out, report, images, None)
     print(_summary_line(report, out / 'report.json'))
-    return 1 if report['fell'] or report.get('fault') else 0
+    print(f'html: {report["html"]}')
+    return exit_code(report)
 
 
 def _summary_line(report: dict[str, Any], path: Path) -> str:

@@ -165,6 +165,8 @@ class NodeConfig:
                              choices=('lockstep', 'realtime'))
     robot_description_path: str = param('', 'URDF file; empty = the installed '
                                         'passive_foot_biped.urdf')
+    stats_path: str = param('', "write the node's loop statistics (tick count, compute time "
+                            'p50/p99, deadline misses) as JSON here at exit; empty = no')
 
 
 PROGRESS_PREFIX = 'biped-progress'   # sim_bridge stdout line `<prefix> <sim time>`, read by
@@ -182,9 +184,40 @@ class BridgeConfig:
     discovery_settle_s: float = param(1.0, 'extra wait after peers matched, so no early '
                                       'sample is lost (see CONVENTIONS.md)', 0.0, 10.0)
     result_path: str = param('', 'write the run result (JSON) here at the end; empty = no')
+    state_subscribers: int = param(2, 'subscribers of /joint_states to wait for before the '
+                                   'first tick (controller and planner; 3 with a recorder)',
+                                   0, 100)
     realtime_warmup_s: float = param(
         1.0, 'realtime mode: lock-step ticks before following the wall clock (start-up while '
         'the nodes warm up)', 0.0, 60.0)
+
+
+RECORDED_TOPICS = (
+    '/clock', '/joint_states', '/imu', '/odom', '/foot_contact/left', '/foot_contact/right',
+    '/joint_commands', '/planner/swing_reference', '/planner/foot_target', '/planner/touchdown',
+    '/wbos/task_reference', '/wbos/task_state', '/wbos/com', '/wbos/grf', '/wbos/status',
+    '/sim/com', '/sim/push', '/sim/scenario', '/diagnostics', '/rosout')
+
+
+@dataclass(frozen=True)
+class RecorderConfig:
+    """recorder node: what to record and how the bag is written (docs/bags.md)."""
+
+    bag_path: str = param('', 'bag directory to create (must not exist or be empty); empty = '
+                          'bags/rosbag2_<YYYY_MM_DD-HH_MM_SS>')
+    topics: tuple[str, ...] = param(list(RECORDED_TOPICS), 'topics to record (each is '
+                                    'subscribed as soon as a publisher appears)')
+    compression: str = param('zstd', 'MCAP chunk compression', choices=('zstd', 'lz4', 'none'))
+    chunk_size_bytes: int = param(1 << 20, 'MCAP chunk size before compression [bytes]',
+                                  4096, 1 << 30)
+    flush_interval_s: float = param(1.0, 'close a chunk at least this often: what a SIGKILL '
+                                    'can lose at most [s of log time]', 0.01, 60.0)
+    discovery_period_s: float = param(0.05, 'how often to look for publishers of topics not '
+                                      'yet subscribed [s]', 0.001, 10.0)
+    queue_depth: int = param(1000, 'subscription queue depth (keep_last)', 1, 100000)
+    batch_period_s: float = param(0.005, 'after a wake-up, let messages queue this long before '
+                                  'draining every queue (fewer wake-ups, less CPU) [s]',
+                                  0.0, 0.1)
 
 
 # --- the whole stack -----------------------------------------------------------------------
@@ -193,6 +226,7 @@ NODE_SECTIONS: dict[str, type] = {
     'sim_bridge': SimConfig,
     'wbos_controller': ControllerConfig,
     'foot_placement_planner': PlannerConfig,
+    'recorder': RecorderConfig,
 }
 
 
@@ -201,6 +235,7 @@ class StackConfig:
     sim: SimConfig
     controller: ControllerConfig
     planner: PlannerConfig
+    recorder: RecorderConfig = field(default_factory=RecorderConfig)
 
 
 class _Loader(yaml.SafeLoader):
@@ -271,7 +306,8 @@ def load_stack_config(path: Path, overrides: Mapping[str, Any] | None = None) ->
             flat[node][key] = value
     return StackConfig(sim=build(SimConfig, flat['sim_bridge']),
                        controller=build(ControllerConfig, flat['wbos_controller']),
-                       planner=build(PlannerConfig, flat['foot_placement_planner']))
+                       planner=build(PlannerConfig, flat['foot_placement_planner']),
+                       recorder=build(RecorderConfig, flat['recorder']))
 
 
 def stack_keys() -> list[str]:

@@ -23,3 +23,7 @@ class StateError(BipedError):
 
 class ControlError(BipedError):
     """The controller cannot produce a command (e.g. ill-conditioned task space)."""
+
+
+class BagError(BipedError):
+    """A bag cannot be written, read or recovered (missing file, bad metadata, unknown type)."""

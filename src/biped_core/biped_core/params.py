@@ -79,7 +79,7 @@ def _leaf_type(ftype: Any) -> type:
     if ftype in (bool, int, float, str):
         return ftype
     if getattr(ftype, '__origin__', None) is tuple:
-        return tuple
+        return list if ftype.__args__ == (str, ...) else tuple
     raise TypeError(f'unsupported parameter type {ftype!r}')
 
 
@@ -89,6 +89,10 @@ def check_value(info: ParamInfo, value: Any) -> Any:
     Ints are accepted for float parameters (YAML ``1`` for ``1.0``); bools are never numbers.
     """
     name, spec = info.name, info.spec
+    if info.type is list:
+        if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
+            raise ConfigError(f'parameter {name!r}: expected a list of strings, got {value!r}')
+        return tuple(value)
     if info.type is tuple:
         if not isinstance(value, (list, tuple)) or len(value) != len(info.default):
             raise ConfigError(f'parameter {name!r}: expected a list of {len(info.default)} '

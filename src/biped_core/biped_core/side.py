@@ -6,6 +6,10 @@ class Side(Enum):
     LEFT = 'left'
     RIGHT = 'right'
 
+    # Members are singletons: identity hashing is correct, and C-level. Enum's own __hash__
+    # is Python code, and Side keys a dozen dict lookups per control tick.
+    __hash__ = object.__hash__
+
     @property
     def other(self) -> 'Side':
         return Side.RIGHT if self is Side.LEFT else Side.LEFT

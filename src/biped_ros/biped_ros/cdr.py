@@ -158,6 +158,27 @@ def read_wrench_stamped(data: bytes) -> WrenchData:
     return WrenchData(stamp, frame, wrench[:3], wrench[3:])
 
 
+@dataclass(slots=True)
+class TransformData:
+    stamp_ns: int
+    frame_id: str
+    child_frame_id: str
+    translation: tuple[float, float, float]
+    rotation_xyzw: tuple[float, float, float, float]
+
+
+def read_transform_stamped(data: bytes) -> TransformData:
+    r = CdrReader(data)
+    stamp, frame = r.header()
+    child = r.string()
+    return TransformData(stamp, frame, child, r.vec3(), r.vec4())
+
+
+def read_string(data: bytes) -> str:
+    """std_msgs/String."""
+    return CdrReader(data).string()
+
+
 def read_multi_dof_trajectory(data: bytes) -> SwingPointData:
     """The first point of a trajectory_msgs/MultiDOFJointTrajectory."""
     r = CdrReader(data)

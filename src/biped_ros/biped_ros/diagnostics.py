@@ -1,6 +1,8 @@
 """Loop statistics published on /diagnostics (diagnostic_msgs/DiagnosticArray)."""
 from __future__ import annotations
 
+from array import array
+
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
@@ -19,6 +21,7 @@ class LoopStats:
         self._deadline_s = deadline_s
         self._pub = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         self._times: list[float] = []
+        self._all = array('d')          # every compute time, for summary() (no float objects)
         self.ticks = 0
         self.deadline_misses = 0
         self.faults = 0
@@ -27,6 +30,7 @@ class LoopStats:
     def tick(self, compute_s: float, values: dict[str, str] | None = None) -> None:
         self.ticks += 1
         self._times.append(compute_s)
+        self._all.append(compute_s)
         if compute_s > self._deadline_s:
             self.deadline_misses += 1
         if len(self._times) >= self._every:
@@ -50,3 +54,12 @@ class LoopStats:
         msg.header.stamp = self._node.get_clock().now().to_msg()
         self._pub.publish(msg)
         self._times.clear()
+
+    def summary(self) -> dict:
+        """The whole run: ticks, compute time percentiles [us], deadline misses, faults."""
+        t = np.frombuffer(self._all, dtype=float) * 1e6 if self._all else np.zeros(1)
+        return {'node': self._name, 'ticks': self.ticks,
+                'compute_time_us': {'p50': float(np.percentile(t, 50)),
+                                    'p99': float(np.percentile(t, 99)),
+                                    'mean': float(t.mean()), 'max': float(t.max())},
+                'deadline_misses': self.deadline_misses, 'faults': self.faults}

@@ -10,7 +10,6 @@ import time
 
 from geometry_msgs.msg import PointStamped, TransformStamped, WrenchStamped
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -25,21 +24,22 @@ from .cdr import (point_stamped_template, read_joint_state, read_odometry,
                   read_wrench_stamped)
 from .convert import StateDecoder, SwingReferenceEncoder, set_stamp
 from .diagnostics import LoopStats
-from .node_tools import run_node, spin_events, urdf_path
+from .node_tools import StackNode, run_node, spin_events, urdf_path
 from .params import declare_config
 
 
-class FootPlacementPlannerNode(Node):
+class FootPlacementPlannerNode(StackNode):
     def __init__(self) -> None:
         super().__init__('foot_placement_planner')
         node_cfg = declare_config(self, NodeConfig)
+        self.stats_path = node_cfg.stats_path
         self._model = RobotModel(urdf_path(node_cfg))
         self._planner = FootPlacementPlanner(self._model, declare_config(self, PlannerConfig))
         self._decoder = StateDecoder(self._model.joint_names)
         self._lockstep = node_cfg.timing_mode == 'lockstep'
         self._buffers: dict[str, dict[int, object]] = {
             'joints': {}, 'odom': {}, Side.LEFT.value: {}, Side.RIGHT.value: {}}
-        self._stats = LoopStats(self, 'foot_placement_planner')
+        self.loop_stats = LoopStats(self, 'foot_placement_planner')
         qos = topics.stream_qos(node_cfg.timing_mode)
         self.create_subscription(JointState, topics.JOINT_STATES,
                                  lambda d: self._store('joints', read_joint_state, d), qos,
@@ -85,14 +85,14 @@ class FootPlacementPlannerNode(Node):
             plan = self._planner.update(state)
         except BipedError as exc:
             self.get_logger().error(f'no plan for stamp {stamp}: {exc}')
-            self._stats.fault(str(exc))
+            self.loop_stats.fault(str(exc))
             return
         elapsed = time.perf_counter() - start
         self._reference_pub.publish(self._reference.encode(plan.reference(),
                                                            plan.swing_time_s))
         self._publish_extras(plan)
-        self._stats.tick(elapsed, {'stance': plan.stance_side.value,
-                                   'steps': str(plan.step_index)})
+        self.loop_stats.tick(elapsed, {'stance': plan.stance_side.value,
+                                       'steps': str(plan.step_index)})
 
     def _publish_extras(self, plan: PlannerOutput) -> None:
         self._target.set('point', plan.foot_target_world.tolist())

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import gc
+import json
 import sys
 from pathlib import Path
 from typing import Callable
@@ -18,6 +19,20 @@ from biped_core.resources import default_urdf
 def urdf_path(config: NodeConfig) -> Path:
     return Path(config.robot_description_path) if config.robot_description_path \
         else default_urdf()
+
+
+class StackNode(Node):
+    """A node of the stack: it has loop statistics and writes them at exit if
+    ``stats_path`` (NodeConfig) is set."""
+
+    loop_stats = None          # a diagnostics.LoopStats, set by the node
+    stats_path = ''
+
+    def write_stats(self) -> None:
+        if self.stats_path and self.loop_stats is not None:
+            path = Path(self.stats_path)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(self.loop_stats.summary(), indent=2) + '\n')
 
 
 def run_node(name: str, make: Callable[[], Node], spin: Callable[[Node], None],
@@ -37,6 +52,8 @@ def run_node(name: str, make: Callable[[], Node], spin: Callable[[Node], None],
         return 0
     finally:
         if node is not None:
+            if isinstance(node, StackNode):
+                node.write_stats()
             node.destroy_node()
         if rclpy.ok():
             rclpy.try_shutdown()

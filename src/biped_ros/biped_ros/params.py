@@ -44,7 +44,7 @@ def declare_config(node: Node, cls: type[T], prefix: str = '') -> T:
             hint = ' (write floats with a decimal point, e.g. 1.0)' if info.type is float else ''
             raise ConfigError(f'parameter {name!r} of node {node.get_name()!r}: '
                               f'must be {info.spec.allowed()}{hint}; {exc}') from exc
-        values[info.name] = list(value) if info.type is tuple else value
+        values[info.name] = list(value) if info.type in (tuple, list) else value
     try:
         return build(cls, values)
     except ConfigError as exc:

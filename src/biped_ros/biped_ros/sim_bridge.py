@@ -1,8 +1,11 @@
 """sim_bridge node: the MuJoCo simulator behind the topics a real robot's driver would offer.
 
 Publishes /clock, /joint_states, /imu, /odom, /foot_contact/{left,right}; applies
-/joint_commands by joint name. Runs the scenario (duration, seed, noise, push) given as
-``scenario.*`` parameters, and, if ``result_path`` is set, writes the run's result there.
+/joint_commands by joint name. As a simulator it also publishes what only it knows (for the
+bag and the report): /sim/com (ground-truth CoM), /sim/push (the disturbance force, on the
+ticks it acts) and /sim/scenario (the scenario as YAML, latched). Runs the scenario
+(duration, seed, noise, push) given as ``scenario.*`` parameters, and, if ``result_path``
+is set, writes the run's result there.
 
 Timing modes (``timing_mode``):
 - lockstep: publish the state of tick k, wait for the command stamped k (timeout
@@ -21,16 +24,20 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 from geometry_msgs.msg import TransformStamped, WrenchStamped
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
+from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import String
 
 from biped_core.config import PROGRESS_PREFIX, BridgeConfig, NodeConfig, SimConfig
 from biped_core.disturbance import (PushSchedule, SensorNoise, TerrainSchedule, has_fallen,
                                     obstacles)
 from biped_core.errors import BipedError, StateError
+from biped_core.params import flatten
 from biped_core.report import summarize
 from biped_core.runner import RunResult, Touchdown, Trace
 from biped_core.scenario import ScenarioConfig
@@ -39,17 +46,19 @@ from biped_core.sim import MujocoSim
 from biped_core.state import RobotState
 
 from . import topics
-from .cdr import clock_template, imu_template, read_joint_state
+from .cdr import (clock_template, imu_template, odometry_template, read_joint_state,
+                  wrench_stamped_template)
 from .convert import StateEncoder, command_torques, stamp_to_ns
 from .diagnostics import LoopStats
-from .node_tools import make_executor, run_node, urdf_path
+from .node_tools import StackNode, make_executor, run_node, urdf_path
 from .params import declare_config
 
 
-class SimBridgeNode(Node):
+class SimBridgeNode(StackNode):
     def __init__(self) -> None:
         super().__init__('sim_bridge')
         node_cfg = declare_config(self, NodeConfig)
+        self.stats_path = node_cfg.stats_path
         sim_cfg = declare_config(self, SimConfig)
         self._cfg = declare_config(self, BridgeConfig)
         self._scenario = declare_config(self, ScenarioConfig, prefix='scenario.')
@@ -72,6 +81,16 @@ class SimBridgeNode(Node):
                                                       qos) for s in Side}
         self.create_subscription(JointState, topics.JOINT_COMMANDS, self._on_command,
                                  topics.command_qos(), raw=True)
+        self._com_pub = self.create_publisher(Odometry, topics.SIM_COM, qos)
+        self._push_pub = self.create_publisher(WrenchStamped, topics.SIM_PUSH,
+                                               topics.command_qos())
+        self._scenario_pub = self.create_publisher(String, topics.SIM_SCENARIO, QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self._scenario_pub.publish(String(data=yaml.safe_dump(
+            flatten(self._scenario), sort_keys=False)))
+        self._com_msg = odometry_template(topics.ODOM_FRAME, topics.COM_FRAME)
+        self._push_msg = wrench_stamped_template(topics.ODOM_FRAME)
         self._encoder = StateEncoder(self._names)
         self._clock_msg = clock_template()
         self._imu_msg = imu_template(topics.BASE_FRAME)
@@ -83,7 +102,7 @@ class SimBridgeNode(Node):
         self.latencies_s: list[float] = []
         self._touchdowns: list[Touchdown] = []
         self._last_touchdown_s = 0.0
-        self._stats = LoopStats(self, 'sim_bridge', deadline_s=self._period_s)
+        self.loop_stats = LoopStats(self, 'sim_bridge', deadline_s=self._period_s)
         self._torque = np.zeros(len(self._actuated))
         self._joint_digest = hashlib.sha256()    # of every /joint_states payload, in order
 
@@ -126,6 +145,18 @@ class SimBridgeNode(Node):
         self._imu_pub.publish(self._imu(state))
         self._clock_pub.publish(self._clock_msg.serialize(stamp))
 
+    def _publish_truth(self, stamp_ns: int) -> None:
+        """The CoM the trace records for this tick (what the report reads from a bag)."""
+        self._com_msg.set('pose', self._sim.com_world().tolist() + [0.0, 0.0, 0.0, 1.0])
+        self._com_msg.set('twist', self._sim.com_velocity_world().tolist() + [0.0, 0.0, 0.0])
+        self._com_pub.publish(self._com_msg.serialize(stamp_ns))
+
+    def flush(self, timeout_s: float = 2.0) -> None:
+        """Wait until every reliable subscriber (the recorder) has acknowledged."""
+        for pub in (self._joint_pub, self._imu_pub, self._odom_pub, self._com_pub,
+                    self._push_pub, *self._contact_pub.values()):
+            pub.wait_for_all_acked(Duration(seconds=timeout_s))
+
     def _applied_effort(self) -> np.ndarray:
         effort = np.zeros(len(self._names))
         effort[self._actuated_index] = self._torque
@@ -141,13 +172,14 @@ class SimBridgeNode(Node):
     # --- the loop -------------------------------------------------------------------------
     def wait_for_peers(self, executor) -> None:
         deadline = time.monotonic() + self._cfg.peer_timeout_s
-        while (self._joint_pub.get_subscription_count() < 2
+        need = self._cfg.state_subscribers
+        while (self._joint_pub.get_subscription_count() < need
                or self.count_publishers(topics.JOINT_COMMANDS) < 1):
             if time.monotonic() > deadline:
                 raise BipedError(
                     f'no controller/planner after {self._cfg.peer_timeout_s} s: '
                     f'{self._joint_pub.get_subscription_count()} subscriber(s) on '
-                    f'{topics.JOINT_STATES} (need 2), '
+                    f'{topics.JOINT_STATES} (need {need}), '
                     f'{self.count_publishers(topics.JOINT_COMMANDS)} publisher(s) on '
                     f'{topics.JOINT_COMMANDS} (need 1)')
             executor.spin_once(timeout_sec=0.05)
@@ -178,13 +210,18 @@ class SimBridgeNode(Node):
                 next_deadline += self._period_s
                 missed += self._wait_until(executor, next_deadline)
                 self._torque = self._latest_command
-            self._sim.step(self._torque, self._pushes.force_at(self._sim.tick))
+            push = self._pushes.force_at(self._sim.tick)
+            self._sim.step(self._torque, push)
+            if push is not None:
+                self._push_msg.set('wrench', list(push) + [0.0, 0.0, 0.0])
+                self._push_pub.publish(self._push_msg.serialize(truth.stamp_ns))
             following = self._sim.observe()
             self._terrain.update(self._sim, following)
             if k + 1 < n_ticks:
                 self.publish_state(following)     # the controller starts on it now,
             trace.record_truth(truth.time_s, self._sim, self._torque)   # we book-keep
-            self._stats.tick(waits[-1] if waits else 0.0)
+            self._publish_truth(truth.stamp_ns)
+            self.loop_stats.tick(waits[-1] if waits else 0.0)
             if self._sim.tick % 1000 == 0:
                 print(f'{PROGRESS_PREFIX} {self._sim.time_s:.3f}', flush=True)
             if has_fallen(truth, scen):
@@ -247,6 +284,7 @@ def spin_bridge(node: SimBridgeNode) -> None:
     executor = make_executor()
     executor.add_node(node)
     report = node.run(executor)
+    node.flush()
     node.get_logger().info(
         f'done: {report["sim_time_s"]:.1f} s simulated, fell={report["fell"]}, '
         f'steps={report["steps"]}, real-time factor '

@@ -10,7 +10,6 @@ import time
 
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -27,17 +26,18 @@ from .cdr import (JointStateData, OdometryData, joint_state_template, odometry_t
                   wrench_stamped_template)
 from .convert import CommandEncoder, StateDecoder, swing_reference
 from .diagnostics import LoopStats
-from .node_tools import run_node, spin_events, urdf_path
+from .node_tools import StackNode, run_node, spin_events, urdf_path
 from .params import declare_config
 
 STATUS_NAMES = ('compute_time_s', 'condition_number', 'stance_is_left', 'saturated',
                 'normal_force_n')
 
 
-class WbosControllerNode(Node):
+class WbosControllerNode(StackNode):
     def __init__(self) -> None:
         super().__init__('wbos_controller')
         node_cfg = declare_config(self, NodeConfig)
+        self.stats_path = node_cfg.stats_path
         model = RobotModel(urdf_path(node_cfg))
         config = declare_config(self, ControllerConfig)
         self._controller = WbosController(model, config)
@@ -50,7 +50,7 @@ class WbosControllerNode(Node):
         self._refs: dict[int, SwingReference] = {}
         self._last_stamp: int | None = None
         self._ticks = 0
-        self._stats = LoopStats(self, 'wbos_controller')
+        self.loop_stats = LoopStats(self, 'wbos_controller')
         qos = topics.stream_qos(node_cfg.timing_mode)
         for msg_type, topic, decode, buffer in (
                 (JointState, topics.JOINT_STATES, read_joint_state, self._joints),
@@ -108,7 +108,7 @@ class WbosControllerNode(Node):
             out = self._controller.compute(state, ref)
         except BipedError as exc:
             self.get_logger().error(f'no command for stamp {stamp}: {exc}')
-            self._stats.fault(str(exc))
+            self.loop_stats.fault(str(exc))
             self._forget_before(stamp)
             return
         elapsed = time.perf_counter() - start
@@ -117,8 +117,8 @@ class WbosControllerNode(Node):
         self._ticks += 1
         if self._ticks % self._introspection_every == 0:
             self._publish_internals(out, elapsed)
-        self._stats.tick(elapsed, {'stance': out.stance_side.value,
-                                   'condition_number': f'{out.condition_number:.1f}'})
+        self.loop_stats.tick(elapsed, {'stance': out.stance_side.value,
+                                       'condition_number': f'{out.condition_number:.1f}'})
 
     def _forget_before(self, stamp: int) -> None:
         self._last_stamp = stamp

@@ -1,7 +1,9 @@
 """ros2 launch biped_ros walk.launch.py [duration_s:=300.0] [timing_mode:=lockstep]
+                                         [bag_path:=bags/walk]
 
-The three nodes of the stack with config/biped.yaml (installed to share/biped_core/config),
-as `biped walk --mode dds` starts them. Needs a full ROS 2 install (launch, launch_ros).
+The three nodes of the stack and the recorder with config/biped.yaml (installed to
+share/biped_core/config), as `biped walk --mode dds` starts them. Needs a full ROS 2
+install (launch, launch_ros).
 """
 import os
 
@@ -21,10 +23,15 @@ def generate_launch_description():
     bridge = Node(package='biped_ros', executable='sim_bridge', name='sim_bridge',
                   output='screen',
                   parameters=[params, common,
-                              {'scenario.duration_s': LaunchConfiguration('duration_s')}])
+                              {'scenario.duration_s': LaunchConfiguration('duration_s'),
+                               'state_subscribers': 3}])
     return LaunchDescription([
         DeclareLaunchArgument('duration_s', default_value='300.0'),
         DeclareLaunchArgument('timing_mode', default_value='lockstep'),
+        DeclareLaunchArgument('bag_path', default_value=''),
+        Node(package='biped_ros', executable='recorder', name='recorder', output='screen',
+             parameters=[params, {'bag_path': LaunchConfiguration('bag_path'),
+                                  'use_sim_time': True}]),
         Node(package='biped_ros', executable='wbos_controller', name='wbos_controller',
              output='screen', parameters=[params, common]),
         Node(package='biped_ros', executable='foot_placement_planner',

@@ -1,0 +1,65 @@
+"""Benchmark: what recording costs (issue 4; issue 7 item 7).
+
+Two lock-step walks of ``--duration`` s (60 by default), without and with the recorder, each
+``--repeats`` times, alternating. Reports the controller's compute time per tick (p50/p99,
+from the node's own statistics), the real-time factor, and the recorder's account (received,
+lost, missed before start). Writes ``bench/results/recorder.json``. Asserts nothing.
+
+    .venv/bin/python bench/recorder.py [--duration 60] [--repeats 2]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import tempfile
+from pathlib import Path
+
+from core_rtf import machine
+from dds import walk
+
+
+def figures(report: dict) -> dict:
+    ctrl = report['timing']['nodes']['wbos_controller']['compute_time_us']
+    rec = report.get('recorder') or {}
+    return {'controller_p50_us': ctrl['p50'], 'controller_p99_us': ctrl['p99'],
+            'real_time_factor': report['real_time_factor'], 'fell': report['fell'],
+            'received': rec.get('received'), 'lost': rec.get('lost'),
+            'missed_before_start': rec.get('missed_before_start'),
+            'complete': rec.get('complete')}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--duration', type=float, default=60.0)
+    parser.add_argument('--repeats', type=int, default=2)
+    parser.add_argument('--out', type=Path, default=Path('bench/results/recorder.json'))
+    args = parser.parse_args()
+    runs: dict[str, list[dict]] = {'without_recorder': [], 'with_recorder': []}
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(args.repeats):
+            for key, extra in (('without_recorder', ()), ('with_recorder', ('--bag',))):
+                out = Path(tmp) / f'{key}_{i}'
+                runs[key].append(figures(walk(args.duration, 'lockstep', out, 93, *extra)))
+                print(key, runs[key][-1], flush=True)
+    med = {k: {f: statistics.median(r[f] for r in v) for f in ('controller_p50_us',
+                                                               'controller_p99_us',
+                                                               'real_time_factor')}
+           for k, v in runs.items()}
+    change = med['with_recorder']['controller_p50_us'] / \
+        med['without_recorder']['controller_p50_us'] - 1.0
+    result = {'machine': machine(), 'duration_s': args.duration, 'runs': runs,
+              'median': med, 'controller_tick_change': change,
+              'messages_lost': [r['lost'] for r in runs['with_recorder']]}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(result, indent=2) + '\n')
+    print(f"\n{'':22}{'ctrl p50 us':>12}{'ctrl p99 us':>12}{'RTF':>7}")
+    for key, m in med.items():
+        print(f"{key:22}{m['controller_p50_us']:12.1f}{m['controller_p99_us']:12.1f}"
+              f"{m['real_time_factor']:7.2f}")
+    print(f'controller tick change with the recorder: {change * 100:+.1f} %; '
+          f'messages lost: {result["messages_lost"]}')
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,1 @@
+"""rosbag2-compatible MCAP bags without ROS (docs/bags.md)."""

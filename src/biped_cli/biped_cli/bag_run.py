@@ -1,0 +1,115 @@
+"""A run rebuilt from its bag: what ``biped report BAG`` summarises and plots.
+
+Only recorded messages are used (no file the bridge wrote): the scenario from /sim/scenario,
+the ground-truth CoM from /sim/com (the values the bridge's own trace books, tick by tick),
+commanded torques from /joint_commands, touchdowns from /planner/touchdown, pushes from
+/sim/push, base pose (fall detection, rendering) from /odom and joint positions from
+/joint_states. So a report from the bag and the bridge's summary agree (tested).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from biped_bag.reader import Bag
+from biped_core.config import parse_yaml
+from biped_core.disturbance import Push
+from biped_core.errors import BagError
+from biped_core.params import build
+from biped_core.quaternion import tilt_of_xyzw
+from biped_core.runner import RunResult, Touchdown, Trace
+from biped_core.scenario import ScenarioConfig
+from biped_core.side import Side
+from biped_ros.cdr import (read_joint_state, read_odometry, read_string,
+                           read_transform_stamped, read_wrench_stamped)
+
+NEEDED = ('/sim/scenario', '/sim/com')
+
+
+@dataclass(frozen=True)
+class BagRun:
+    result: RunResult
+    base_time_s: np.ndarray               # (N,) of /odom
+    base_position_world: np.ndarray       # (N, 3)
+    base_quat_xyzw: np.ndarray            # (N, 4)
+    joint_names: tuple[str, ...]
+    joint_time_s: np.ndarray              # (M,) of /joint_states
+    joint_position_rad: np.ndarray        # (M, n) measured (noisy in the noise scenario)
+
+
+def _scenario(bag: Bag) -> ScenarioConfig:
+    texts = [read_string(m.data) for m in bag.messages(['/sim/scenario'])]
+    if not texts:
+        raise BagError(f'{bag.directory}: /sim/scenario has no message (was the recorder '
+                       'started before the sim_bridge?)')
+    return build(ScenarioConfig, parse_yaml(texts[0]))
+
+
+def _pushes(bag: Bag, period_s: float) -> list[Push]:
+    ticks = [read_wrench_stamped(m.data) for m in bag.messages(['/sim/push'])]
+    pushes: list[Push] = []
+    group: list = []
+    for w in ticks + [None]:
+        if w is not None and group and w.stamp_ns - group[-1].stamp_ns <= round(period_s * 1e9):
+            group.append(w)
+            continue
+        if group:
+            f = np.array([g.force for g in group])
+            pushes.append(Push(group[0].stamp_ns / 1e9,
+                               float(np.linalg.norm(f, axis=1).sum() * period_s),
+                               math.degrees(math.atan2(f[0, 1], f[0, 0]))))
+        group = [w] if w is not None else []
+    return pushes
+
+
+def load_bag_run(bag: Bag) -> BagRun:
+    missing = [t for t in NEEDED if t not in bag.topics]
+    if missing:
+        raise BagError(f'{bag.directory} lacks {missing}: a report needs a bag of a '
+                       '`biped walk` run (the recorder records them by default)')
+    scenario = _scenario(bag)
+    com = [read_odometry(m.data) for m in bag.messages(['/sim/com'])]
+    if len(com) < 2:
+        raise BagError(f'{bag.directory}: /sim/com has {len(com)} message(s); nothing to report')
+    stamps = np.array([c.stamp_ns for c in com])
+    period_s = float(np.median(np.diff(stamps))) / 1e9
+    torques: dict[int, np.ndarray] = {}
+    if '/joint_commands' in bag.topics:
+        for m in bag.messages(['/joint_commands']):
+            js = read_joint_state(m.data)
+            torques[js.stamp_ns] = js.effort
+    n_act = len(next(iter(torques.values()))) if torques else 6
+    trace = Trace(len(com))
+    trace.extend_truth({
+        'time_s': stamps / 1e9,
+        'com_world': np.array([c.position for c in com]),
+        'com_velocity_world': np.array([c.linear for c in com]),
+        'torque_nm': np.array([torques.get(int(s), np.zeros(n_act)) for s in stamps])})
+    touchdowns, last = [], 0.0
+    if '/planner/touchdown' in bag.topics:
+        for m in bag.messages(['/planner/touchdown']):
+            td = read_transform_stamped(m.data)
+            t = td.stamp_ns / 1e9
+            side = Side.LEFT if td.child_frame_id.startswith('l_') else Side.RIGHT
+            touchdowns.append(Touchdown(t, side, t - last, np.array(td.translation)))
+            last = t
+    odom = [read_odometry(m.data) for m in bag.messages(['/odom'])] \
+        if '/odom' in bag.topics else []
+    base_t = np.array([o.stamp_ns for o in odom]) / 1e9
+    base_p = np.array([o.position for o in odom]).reshape(-1, 3)
+    base_q = np.array([o.orientation_xyzw for o in odom]).reshape(-1, 4)
+    fall_time = None
+    for t, p, q in zip(base_t, base_p, base_q):
+        if p[2] < scenario.fall_base_height_m or tilt_of_xyzw(q) > scenario.fall_tilt_rad:
+            fall_time = float(t)
+            break
+    joints = [read_joint_state(m.data) for m in bag.messages(['/joint_states'])] \
+        if '/joint_states' in bag.topics else []
+    names = tuple(joints[0].name) if joints else ()
+    result = RunResult(scenario, len(com) * period_s, fall_time is not None, fall_time,
+                       touchdowns, _pushes(bag, period_s), trace)
+    return BagRun(result, base_t, base_p, base_q, names,
+                  np.array([j.stamp_ns for j in joints]) / 1e9,
+                  np.array([j.position for j in joints]).reshape(len(joints), len(names)))

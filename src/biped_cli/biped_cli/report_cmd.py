@@ -1,0 +1,106 @@
+"""``biped report BAG``: report.json, the paper's figures, snapshots, an MP4 and report.html,
+all from a bag (``biped walk`` calls it at the end of a DDS run)."""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from biped_bag.reader import Bag
+from biped_core.config import load_stack_config
+from biped_core.disturbance import PARKED_DEPTH_M, obstacles
+from biped_core.report import summarize
+from biped_core.resources import default_config, default_urdf
+from biped_core.sim_model import Box, build_spec
+
+from .bag_run import BagRun, load_bag_run
+
+SNAPSHOTS = 6                    # frames in the snapshot strip
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument('bag', type=Path, help='bag directory of a `biped walk` run')
+    parser.add_argument('--out', type=Path, default=None,
+                        help='output directory (default: the bag directory\'s parent)')
+    parser.add_argument('--no-render', action='store_true',
+                        help='skip the MuJoCo snapshots and the MP4 (the slow part)')
+
+
+def run(args: argparse.Namespace) -> int:
+    out = args.out or Path(args.bag).resolve().parent
+    report = write_bag_report(Path(args.bag), out, {'mode': 'bag'},
+                              render_media=not args.no_render)
+    print(f'report: {out / "report.json"}\nhtml:   {report["html"]}')
+    return 1 if report['fell'] else 0
+
+
+def recorder_summary(bag: Bag) -> dict[str, Any] | None:
+    text = bag.info.custom_data.get('biped.recorder')
+    if not text:
+        return None
+    data = json.loads(text)
+    return {k: data[k] for k in ('received', 'lost', 'missed_before_start', 'complete',
+                                 'checked_topics', 'unchecked_topics')}
+
+
+def snapshot_times(run: BagRun) -> list[float]:
+    """Around the first push (paper Fig. 6), the obstacle (Fig. 8), else the first 2 s of
+    walking after settling."""
+    scen = run.result.scenario
+    end = run.result.sim_time_s
+    if run.result.pushes:
+        start = run.result.pushes[0].time_s - 0.2
+    elif scen.terrain.enabled:
+        start = scen.terrain.time_s
+    else:
+        start = min(scen.settle_time_s, max(0.0, end - 2.0))
+    times = np.linspace(start, min(start + 2.0, end), SNAPSHOTS)
+    return [float(t) for t in times]
+
+
+def render_media_files(run: BagRun, out: Path) -> dict[str, Path]:
+    from .render import qpos_from_state, render_run
+
+    stack = load_stack_config(default_config())
+    # the boxes where they stand once raised (the video and strip start at or after that)
+    boxes = tuple(Box((b.center_world[0], b.center_world[1], b.center_world[2] + PARKED_DEPTH_M),
+                      b.half_size) for b in obstacles(run.result.scenario.terrain))
+    model = build_spec(default_urdf(), stack.sim, boxes).compile()
+    times = run.base_time_s
+    if times.size == 0 or run.joint_time_s.size == 0:
+        return {}
+    fps = 30
+    keep = np.unique(np.searchsorted(times, np.arange(times[0], times[-1], 1.0 / fps)))
+    joint_index = np.minimum(np.searchsorted(run.joint_time_s, times[keep]),
+                             run.joint_time_s.size - 1)
+    qpos = np.array([qpos_from_state(model, run.base_position_world[i], run.base_quat_xyzw[i],
+                                     run.joint_names, run.joint_position_rad[j])
+                     for i, j in zip(keep, joint_index)])
+    return render_run(default_urdf(), stack.sim, boxes, times[keep], qpos, out,
+                      snapshot_times(run), fps=fps, title=run.result.scenario.name)
+
+
+def write_bag_report(bag_path: Path, out: Path, extra: dict[str, Any],
+                     render_media: bool = True, figures: bool = True) -> dict[str, Any]:
+    """Summarise the bag into ``out``: report.json (``extra`` fields first), figures,
+    snapshots + MP4 (``render_media``) and report.html. Returns the report."""
+    from .figures import write_figures
+    from .html_report import write_html
+
+    bag = Bag(bag_path)
+    run = load_bag_run(bag)
+    out.mkdir(parents=True, exist_ok=True)
+    report: dict[str, Any] = {**extra, **summarize(run.result), 'bag': str(bag_path),
+                              'recorder': recorder_summary(bag)}
+    images = write_figures(run.result, out) if figures else []
+    media = render_media_files(run, out) if render_media else {}
+    images += [media['snapshots']] if 'snapshots' in media else []
+    report['figures'] = [str(p) for p in images]
+    report['video'] = str(media['video']) if 'video' in media else None
+    report['html'] = str(out / 'report.html')
+    (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
+    write_html(out, report, images, media.get('video'))
+    return report

@@ -1,0 +1,217 @@
+"""recorder node: the stack's topics into a rosbag2-compatible MCAP bag (docs/bags.md).
+
+Subscribes each topic of ``topics`` as soon as a publisher appears, with the publishers'
+reliability and durability (as rosbag2 adapts its QoS), keeps the serialized CDR bytes, and
+writes them with biped_bag. Log time is the receive time on the node's clock: simulation
+time from ``/clock`` with ``use_sim_time`` (taken from the recorded /clock messages
+themselves), system time otherwise; publish time is the DDS source timestamp.
+
+Messages are taken straight from the subscriptions' queues with one wait set, draining each
+ready queue completely: rclpy's executors call one Python callback per message and only the
+(slow) SingleThreadedExecutor passes the message info that carries the publisher's sequence
+number, which is how the recorder proves it lost nothing (biped_bag.counter).
+SIGINT/SIGTERM close the bag cleanly; after SIGKILL, ``biped bag reindex`` recovers it.
+"""
+from __future__ import annotations
+
+import json
+import resource
+import signal
+import struct
+import time
+from datetime import datetime
+from pathlib import Path
+
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from biped_bag.counter import TopicCount, totals
+from biped_bag.metadata import TopicInfo
+from biped_bag.qos import Qos
+from biped_bag.writer import BagWriter
+from biped_core.config import RecorderConfig
+from biped_core.errors import BagError
+
+from . import topics
+from .msgtypes import message_class
+from .node_tools import run_node
+from .params import declare_config
+
+_CLOCK = struct.Struct('<iI')     # rosgraph_msgs/Clock after the 4-byte CDR header
+
+
+def bag_qos(profile) -> Qos:
+    """A publisher's rclpy QoS as the bag stores it."""
+    def name(policy) -> str:
+        return policy.name.lower()
+    return Qos(history=name(profile.history), depth=profile.depth,
+               reliability=name(profile.reliability), durability=name(profile.durability),
+               deadline_ns=profile.deadline.nanoseconds,
+               lifespan_ns=profile.lifespan.nanoseconds,
+               liveliness=name(profile.liveliness),
+               liveliness_lease_duration_ns=profile.liveliness_lease_duration.nanoseconds,
+               avoid_ros_namespace_conventions=profile.avoid_ros_namespace_conventions)
+
+
+def subscription_qos(offered: list, depth: int) -> QoSProfile:
+    """Reliable only if every publisher is (a reliable reader cannot match a best-effort
+    writer); transient local only if every publisher is (to get latched samples). Reliable
+    topics keep all samples: when the recorder falls behind, DDS flow control holds the
+    samples back instead of overwriting them (keep_last would drop the oldest)."""
+    reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+    latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+    return QoSProfile(depth=depth,
+                      history=HistoryPolicy.KEEP_ALL if reliable else HistoryPolicy.KEEP_LAST,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable
+                      else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                      else DurabilityPolicy.VOLATILE)
+
+
+class _Recorded:
+    __slots__ = ('subscription', 'index', 'count', 'is_clock')
+
+    def __init__(self, subscription, index: int, count: TopicCount, is_clock: bool) -> None:
+        self.subscription = subscription
+        self.index = index
+        self.count = count
+        self.is_clock = is_clock
+
+
+class RecorderNode(Node):
+    def __init__(self) -> None:
+        super().__init__('recorder')
+        self._cfg = declare_config(self, RecorderConfig)
+        path = Path(self._cfg.bag_path) if self._cfg.bag_path else \
+            Path('bags') / datetime.now().strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
+        self._sim_time = bool(self.get_parameter('use_sim_time').value)
+        self.bag = BagWriter(path, compression=self._cfg.compression,
+                             chunk_size_bytes=self._cfg.chunk_size_bytes,
+                             flush_interval_ns=round(self._cfg.flush_interval_s * 1e9))
+        self._pending = list(dict.fromkeys(self._cfg.topics))
+        self._recorded: dict[str, _Recorded] = {}
+        self._clock_ns = 0
+        self._stop = False
+        self.get_logger().info(f'recording {len(self._pending)} topics into {path}')
+
+    @property
+    def path(self) -> Path:
+        return self.bag.directory
+
+    def discover(self) -> None:
+        """Subscribe every wanted topic that now has a publisher."""
+        if not self._pending:
+            return
+        types = dict(self.get_topic_names_and_types())
+        for name in list(self._pending):
+            if name not in types:
+                continue
+            infos = self.get_publishers_info_by_topic(name)
+            if not infos:
+                continue
+            if len(types[name]) != 1:
+                raise BagError(f'topic {name} has several types {types[name]}; cannot record')
+            type_name = types[name][0]
+            msg_type = message_class(type_name)
+            offered = [i.qos_profile for i in infos]
+            sub = self.create_subscription(msg_type, name, lambda _: None,
+                                           subscription_qos(offered, self._cfg.queue_depth),
+                                           raw=True)
+            index = self.bag.add_topic(TopicInfo(name, type_name,
+                                                 tuple(bag_qos(q) for q in offered[:1])))
+            self._recorded[name] = _Recorded(sub, index, TopicCount(publishers=len(infos)),
+                                             name == topics.CLOCK)
+            self._pending.remove(name)
+
+    def _refresh_publisher_counts(self) -> None:
+        for name, rec in self._recorded.items():
+            rec.count.publishers = max(rec.count.publishers, self.count_publishers(name))
+
+    def _log_time(self, info: dict) -> int:
+        if self._sim_time:
+            return self._clock_ns
+        return info['received_timestamp']
+
+    def drain(self, rec: _Recorded) -> int:
+        """Take every queued message of one subscription into the bag."""
+        taken = 0
+        handle = rec.subscription.handle
+        msg_type = rec.subscription.msg_type
+        write = self.bag.write
+        while True:
+            got = handle.take_message(msg_type, True)
+            if got is None:
+                return taken
+            data, info = got
+            if rec.is_clock:
+                sec, nsec = _CLOCK.unpack_from(data, 4)
+                self._clock_ns = max(self._clock_ns, sec * 1_000_000_000 + nsec)
+            seq = info.get('publication_sequence_number')
+            rec.count.add(seq)
+            write(rec.index, self._log_time(info), data, info['source_timestamp'], seq or 0)
+            taken += 1
+
+    def request_stop(self, *_) -> None:
+        self._stop = True
+
+    def spin(self) -> None:
+        """Until SIGINT/SIGTERM: discover, wait, drain. The signals only set a flag (no
+        exception can land in the middle of a bag write); the loop wakes within
+        ``discovery_period_s``."""
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self.request_stop)
+        next_discovery = 0.0
+        context = self.context
+        while context.ok() and not self._stop:
+            now = time.monotonic()
+            if now >= next_discovery:
+                self.discover()
+                self._refresh_publisher_counts()
+                next_discovery = now + self._cfg.discovery_period_s
+            recs = list(self._recorded.values())
+            if not recs:
+                time.sleep(self._cfg.discovery_period_s)
+                continue
+            wait_set = _rclpy.WaitSet(len(recs), 0, 0, 0, 0, 0, context.handle)
+            wait_set.clear_entities()
+            for rec in recs:
+                wait_set.add_subscription(rec.subscription.handle)
+            wait_set.wait(round(self._cfg.discovery_period_s * 1e9))
+            if self._cfg.batch_period_s > 0.0:
+                time.sleep(self._cfg.batch_period_s)      # let the queues fill: fewer wakes
+            for rec in recs:
+                self.drain(rec)
+
+    def finish(self) -> Path:
+        """Drain what is left, put the counts into the bag's custom data, close it."""
+        if self.context.ok():
+            for rec in self._recorded.values():
+                self.drain(rec)
+        counts = {name: rec.count for name, rec in self._recorded.items()}
+        self.bag.set_custom_data('biped.recorder', json.dumps({
+            'topics': {n: c.summary() for n, c in counts.items()},
+            'not_found': list(self._pending), **totals(counts)}))
+        path = self.bag.close()
+        verdict = totals(counts)
+        usage = resource.getrusage(resource.RUSAGE_SELF)
+        print(f'recorder: CPU {usage.ru_utime + usage.ru_stime:.2f} s', flush=True)
+        print(f'recorder: bag {path} closed: {verdict["received"]} messages, lost '
+              f'{verdict["lost"]}, missed before start {verdict["missed_before_start"]}, '
+              f'unchecked topics {verdict["unchecked_topics"]}', flush=True)
+        return path
+
+
+def spin_recorder(node: RecorderNode) -> None:
+    try:
+        node.spin()
+    finally:
+        node.finish()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node('recorder', RecorderNode, spin_recorder, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
