@@ -48,6 +48,8 @@ def _scenario(bag: Bag) -> ScenarioConfig:
 
 
 def _pushes(bag: Bag, period_s: float) -> list[Push]:
+    if '/sim/push' not in bag.topics:
+        return []
     ticks = [read_wrench_stamped(m.data) for m in bag.messages(['/sim/push'])]
     pushes: list[Push] = []
     group: list = []

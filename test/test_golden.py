@@ -1,0 +1,70 @@
+"""Golden-bag regression (issue 4): the recorded inputs of a 2 s lock-step DDS walk, fed
+through the core planner and controller, give the recorded outputs back.
+
+Tolerance 1e-9 (N m for torques, m and m/s for the swing reference): the recording was made
+by the same code on the same libraries, so the outputs are reproduced to round-off; anything
+larger is a change of behaviour. When the change is intended, regenerate the bag with
+``.venv/bin/python test/golden/regenerate.py`` and commit it.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from biped_bag.reader import Bag
+from biped_core.controller import WbosController
+from biped_core.planner import FootPlacementPlanner
+from biped_core.side import Side
+
+pytest.importorskip('rclpy', reason='the CDR readers live in biped_ros')
+
+from biped_ros.cdr import (read_joint_state, read_multi_dof_trajectory,  # noqa: E402
+                           read_odometry, read_wrench_stamped)
+from biped_ros.convert import StateDecoder, swing_reference  # noqa: E402
+
+GOLDEN = Path(__file__).resolve().parent / 'golden' / 'flat_2s'
+TOL = 1e-9
+
+
+def by_stamp(bag: Bag, topic: str, read) -> dict[int, object]:
+    out = {}
+    for m in bag.messages([topic]):
+        msg = read(m.data)
+        out[msg.stamp_ns] = msg
+    return out
+
+
+def test_recorded_inputs_reproduce_the_recorded_commands_and_plans(robot, stack_config):
+    bag = Bag(GOLDEN)
+    joints = by_stamp(bag, '/joint_states', read_joint_state)
+    odom = by_stamp(bag, '/odom', read_odometry)
+    contacts = {s: by_stamp(bag, f'/foot_contact/{s.value}', read_wrench_stamped) for s in Side}
+    commands = by_stamp(bag, '/joint_commands', read_joint_state)
+    plans = by_stamp(bag, '/planner/swing_reference', read_multi_dof_trajectory)
+    assert len(joints) == len(commands) == len(plans) == 2000
+    planner = FootPlacementPlanner(robot, stack_config.planner)
+    controller = WbosController(robot, stack_config.controller)
+    decoder = StateDecoder(robot.joint_names)
+    previous = None
+    worst_torque = worst_plan = 0.0
+    for stamp in sorted(joints):
+        state = decoder.state(joints[stamp], odom[stamp], {s: contacts[s][stamp] for s in Side})
+        recorded_plan = swing_reference(plans[stamp])
+        plan = planner.update(state).reference()
+        assert plan.stance_side is recorded_plan.stance_side, stamp
+        worst_plan = max(worst_plan,
+                         np.abs(plan.swing_position_world - recorded_plan.swing_position_world)
+                         .max(),
+                         np.abs(plan.swing_velocity_world - recorded_plan.swing_velocity_world)
+                         .max())
+        # the controller answers with the previous tick's plan, as in the DDS graph
+        out = controller.compute(decoder.state(joints[stamp], odom[stamp]),
+                                 previous or recorded_plan)
+        recorded = commands[stamp]
+        torque = dict(zip(recorded.name, recorded.effort))
+        worst_torque = max(worst_torque, max(abs(torque[n] - t) for n, t in
+                                             zip(robot.actuated_names, out.torque_nm)))
+        previous = recorded_plan
+    assert worst_plan <= TOL and worst_torque <= TOL, (worst_plan, worst_torque)
