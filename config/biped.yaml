@@ -38,6 +38,9 @@ wbos_controller:
     safety:
       max_condition_number: 1.0e6
       min_normal_force_n: 30.0
+      damping_nm_per_radps: 5.0       # safe mode: tau = -d q_dot (docs/safety.md)
+      recovery_time_s: 0.1
+      planner_timeout_s: 0.05
     introspection:
       publish_every: 1               # /wbos/* internals every tick (figures need them)
 

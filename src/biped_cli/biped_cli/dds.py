@@ -35,12 +35,14 @@ def cpu_sets() -> dict[str, set[int]]:
     """Where each node runs. In lock-step the bridge and the controller take turns on the
     critical path while the planner runs beside the controller: give the controller a CPU of
     its own and let bridge and planner share the rest (measured here: real-time factor 0.84
-    pinned vs 0.76 unpinned). With one CPU, no pinning."""
+    pinned vs 0.76 unpinned). The recorder stays off the controller's CPU too: free to run
+    there it made the controller tick 5.9 % slower at the median and 2.2x at p99
+    (bench/recorder.py). With one CPU, no pinning."""
     cpus = sorted(os.sched_getaffinity(0))
     if len(cpus) < 2:
         return {}
     return {'wbos_controller': {cpus[-1]}, 'foot_placement_planner': set(cpus[:-1]),
-            'sim_bridge': set(cpus[:-1]), 'recorder': set(cpus)}
+            'sim_bridge': set(cpus[:-1]), 'recorder': set(cpus[:-1])}
 
 
 def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,

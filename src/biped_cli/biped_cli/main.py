@@ -6,7 +6,7 @@ import sys
 
 from biped_core.errors import BipedError
 
-from . import bag_cmd, params_cmd, report_cmd, topic, walk
+from . import bag_cmd, params_cmd, report_cmd, sweep_cmd, topic, walk
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -19,6 +19,8 @@ def build_parser() -> argparse.ArgumentParser:
     bag_cmd.add_play_arguments(sub.add_parser('play', help='republish a bag with its timing'))
     report_cmd.add_arguments(sub.add_parser('report', help='report.json, figures and '
                                             'report.html of a bag'))
+    sweep_cmd.add_arguments(sub.add_parser('sweep', help='push-recovery envelope and '
+                                           'unknown-terrain success (issue 5)'))
     return parser
 
 
@@ -37,6 +39,8 @@ def main(argv: list[str] | None = None) -> int:
             return bag_cmd.run_play(args)
         if args.command == 'report':
             return report_cmd.run(args)
+        if args.command == 'sweep':
+            return sweep_cmd.run(args)
     except BipedError as exc:
         print(f'biped {args.command}: error: {exc}', file=sys.stderr)
         return 2

@@ -89,6 +89,13 @@ class SafetyConfig:
     min_normal_force_n: float = param(
         30.0, 'least stance normal force the z_CoM command may ask for (unilateral contact)',
         0.0, 300.0)
+    damping_nm_per_radps: float = param(
+        5.0, 'safe mode: joint damping torque -d q_dot, clipped to the effort limits', 0.0, 1e3)
+    recovery_time_s: float = param(
+        0.1, 'safe mode is left after valid input for this long [s]', 0.0, 60.0)
+    planner_timeout_s: float = param(
+        0.05, 'safe mode when the newest swing reference is older than this (state time) [s]',
+        0.002, 60.0)
 
 
 @dataclass(frozen=True)
@@ -187,6 +194,19 @@ class BridgeConfig:
     state_subscribers: int = param(2, 'subscribers of /joint_states to wait for before the '
                                    'first tick (controller and planner; 3 with a recorder)',
                                    0, 100)
+    stop_on_fall: bool = param(True, 'end the run at a fall (commanding stops); false keeps '
+                               'simulating to the end (e.g. to test a controller restart)')
+    command_source: str = param('wbos_controller', '/joint_commands are accepted only with '
+                                'this header.frame_id (the commanding node); others are '
+                                'rejected and reported')
+    command_watchdog_s: float = param(0.02, 'realtime: safe mode when no valid command came '
+                                      'for this long [s of wall time]', 0.001, 10.0)
+    command_recovery_s: float = param(0.1, 'safe mode is left after valid commands for this '
+                                      'long [s]', 0.0, 60.0)
+    safe_wait_s: float = param(0.005, 'lock-step in safe mode: wait this long for a command '
+                               'before applying the safe torque [s]', 0.0, 10.0)
+    safe_damping_nm_per_radps: float = param(5.0, 'safe mode: joint damping -d q_dot, clipped '
+                                             'to the effort limits', 0.0, 1e3)
     realtime_warmup_s: float = param(
         1.0, 'realtime mode: lock-step ticks before following the wall clock (start-up while '
         'the nodes warm up)', 0.0, 60.0)
@@ -214,7 +234,8 @@ class RecorderConfig:
                                     'can lose at most [s of log time]', 0.01, 60.0)
     discovery_period_s: float = param(0.05, 'how often to look for publishers of topics not '
                                       'yet subscribed [s]', 0.001, 10.0)
-    queue_depth: int = param(1000, 'subscription queue depth (keep_last)', 1, 100000)
+    queue_depth: int = param(1000, 'subscription queue depth of best-effort topics (reliable '
+                             'ones keep all samples)', 1, 100000)
     batch_period_s: float = param(0.005, 'after a wake-up, let messages queue this long before '
                                   'draining every queue (fewer wake-ups, less CPU) [s]',
                                   0.0, 0.1)

@@ -57,7 +57,8 @@ class RobotState:
                 raise StateError(f'{name} has shape {np.shape(value)}, expected ({size},)')
             if not np.all(np.isfinite(value)):
                 raise StateError(f'{name} is not finite: {value}')
-        norm = float(np.linalg.norm(self.base_quat_xyzw))
+        with np.errstate(over='ignore'):
+            norm = float(np.linalg.norm(self.base_quat_xyzw))
         if abs(norm - 1.0) > 1e-3:
             raise StateError(f'base_quat_xyzw has norm {norm:.6f}; a unit quaternion is '
                              'required (|norm - 1| <= 1e-3)')

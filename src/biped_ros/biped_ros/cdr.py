@@ -10,8 +10,10 @@ rclpy.serialization on random messages.
 """
 from __future__ import annotations
 
+import functools
 import struct
 from dataclasses import dataclass
+from typing import Callable, TypeVar
 
 import numpy as np
 
@@ -22,6 +24,26 @@ _I32_U32 = struct.Struct('<iI')
 _F64X3 = struct.Struct('<3d')
 _F64X4 = struct.Struct('<4d')
 _F64X6 = struct.Struct('<6d')
+
+
+T = TypeVar('T')
+
+
+def _checked(read: Callable[[bytes], T]) -> Callable[[bytes], T]:
+    """A reader that fails only with StateError: truncated, oversized or garbled bytes
+    (struct, numpy, UTF-8 errors) are reported as unusable messages, never as a crash of the
+    node that received them."""
+    @functools.wraps(read)
+    def wrapper(data: bytes) -> T:
+        try:
+            return read(data)
+        except StateError:
+            raise
+        except (struct.error, ValueError, UnicodeDecodeError, IndexError, MemoryError,
+                OverflowError) as exc:
+            raise StateError(f'{read.__name__}: malformed {len(data)}-byte message: '
+                             f'{exc}') from None
+    return wrapper
 
 
 class CdrReader:
@@ -55,6 +77,9 @@ class CdrReader:
     def string(self) -> str:
         n = self.u32()
         start = self._pos
+        if start + n > len(self._buf):
+            raise StateError(f'string of {n} bytes at offset {start} runs past the end of '
+                             f'the {len(self._buf)}-byte message')
         self._pos += n
         return bytes(self._buf[start:start + max(n - 1, 0)]).decode('utf-8')
 
@@ -106,6 +131,7 @@ class JointStateData:
     position: np.ndarray
     velocity: np.ndarray
     effort: np.ndarray
+    frame_id: str = ''
 
 
 @dataclass(slots=True)
@@ -135,12 +161,14 @@ class SwingPointData:
     linear_velocities: list[tuple[float, float, float]]
 
 
+@_checked
 def read_joint_state(data: bytes) -> JointStateData:
     r = CdrReader(data)
-    stamp, _ = r.header()
-    return JointStateData(stamp, r.strings(), r.float64s(), r.float64s(), r.float64s())
+    stamp, frame = r.header()
+    return JointStateData(stamp, r.strings(), r.float64s(), r.float64s(), r.float64s(), frame)
 
 
+@_checked
 def read_odometry(data: bytes) -> OdometryData:
     r = CdrReader(data)
     stamp, frame = r.header()
@@ -151,6 +179,7 @@ def read_odometry(data: bytes) -> OdometryData:
     return OdometryData(stamp, frame, child, position, orientation, twist[:3], twist[3:])
 
 
+@_checked
 def read_wrench_stamped(data: bytes) -> WrenchData:
     r = CdrReader(data)
     stamp, frame = r.header()
@@ -167,6 +196,7 @@ class TransformData:
     rotation_xyzw: tuple[float, float, float, float]
 
 
+@_checked
 def read_transform_stamped(data: bytes) -> TransformData:
     r = CdrReader(data)
     stamp, frame = r.header()
@@ -174,11 +204,13 @@ def read_transform_stamped(data: bytes) -> TransformData:
     return TransformData(stamp, frame, child, r.vec3(), r.vec4())
 
 
+@_checked
 def read_string(data: bytes) -> str:
     """std_msgs/String."""
     return CdrReader(data).string()
 
 
+@_checked
 def read_multi_dof_trajectory(data: bytes) -> SwingPointData:
     """The first point of a trajectory_msgs/MultiDOFJointTrajectory."""
     r = CdrReader(data)

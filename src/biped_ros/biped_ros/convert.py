@@ -106,8 +106,11 @@ class StateDecoder:
 
 
 class CommandEncoder:
-    def __init__(self, names: Sequence[str]) -> None:
-        self._template = joint_state_template('', list(names), 0, 0, len(names))
+    """/joint_commands: named efforts; header.frame_id names the commanding node (the
+    bridge accepts commands from its ``command_source`` only)."""
+
+    def __init__(self, names: Sequence[str], source: str = '') -> None:
+        self._template = joint_state_template(source, list(names), 0, 0, len(names))
 
     def encode(self, stamp_ns: int, torque_nm: np.ndarray) -> bytes:
         self._template.set('effort', torque_nm.tolist())

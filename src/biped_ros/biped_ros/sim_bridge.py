@@ -14,6 +14,13 @@ Timing modes (``timing_mode``):
   the freshly started Python processes warm up), physics follows the wall clock at
   1 / control_period_s; each tick applies the newest command, as a robot would; command
   latency and missed deadlines are measured.
+
+Safety (issue 6, docs/safety.md): commands are accepted only from ``command_source``
+(header.frame_id); others, and any foreign publisher on /joint_commands, are rejected and
+reported. Without a valid command (realtime: for ``command_watchdog_s``; lock-step: the wait
+timed out) the bridge applies joint damping, as a robot driver would, reports an ERROR
+diagnostic, keeps simulating, and leaves safe mode after ``command_recovery_s`` of valid
+commands. The run ends at a fall (commanding stops; the report says when).
 """
 from __future__ import annotations
 
@@ -40,6 +47,7 @@ from biped_core.errors import BipedError, StateError
 from biped_core.params import flatten
 from biped_core.report import summarize
 from biped_core.runner import RunResult, Touchdown, Trace
+from biped_core.safety import SafetySupervisor, damping_torque
 from biped_core.scenario import ScenarioConfig
 from biped_core.side import Side
 from biped_core.sim import MujocoSim
@@ -104,22 +112,73 @@ class SimBridgeNode(StackNode):
         self._last_touchdown_s = 0.0
         self.loop_stats = LoopStats(self, 'sim_bridge', deadline_s=self._period_s)
         self._torque = np.zeros(len(self._actuated))
+        self._effort = np.array([self._sim.model.actuator(n).ctrlrange[1] for n in self._actuated])
+        self._safety = SafetySupervisor(round(self._cfg.command_recovery_s * 1e9))
+        self._safety_log: list[dict[str, Any]] = []
+        self._last_command_wall = time.perf_counter()
+        self.rejected: dict[str, int] = {}
+        self.foreign_publishers: set[str] = set()
         self._joint_digest = hashlib.sha256()    # of every /joint_states payload, in order
 
     # --- inputs ---------------------------------------------------------------------------
     def _on_command(self, data: bytes) -> None:
         try:
             msg = read_joint_state(data)
+            if msg.frame_id != self._cfg.command_source:
+                self._reject_source(msg.frame_id)
+                return
             torque = command_torques(msg, self._actuated)
         except StateError as exc:
             self.get_logger().error(f'rejected command: {exc}')
+            self.rejected['invalid'] = self.rejected.get('invalid', 0) + 1
             return
+        self._last_command_wall = time.perf_counter()
         stamp = msg.stamp_ns
         sent = self._published_at.pop(stamp, None)
         if sent is not None:
             self.latencies_s.append(time.perf_counter() - sent)
         self._commands[stamp] = torque
         self._latest_command = torque
+
+    def _reject_source(self, source: str) -> None:
+        first = source not in self.rejected
+        self.rejected[source] = self.rejected.get(source, 0) + 1
+        if first:
+            text = (f'rejected /joint_commands from {source!r}: only '
+                    f'{self._cfg.command_source!r} may command this robot')
+            self.get_logger().error(text)
+            self.loop_stats.fault(text)
+
+    def _check_command_publishers(self) -> None:
+        """A second publisher on /joint_commands is reported (its commands are rejected)."""
+        nodes = {i.node_name for i in self.get_publishers_info_by_topic(topics.JOINT_COMMANDS)}
+        for node in sorted(nodes - {self._cfg.command_source} - self.foreign_publishers):
+            self.foreign_publishers.add(node)
+            text = (f'second publisher on /joint_commands: node {node!r} (only '
+                    f'{self._cfg.command_source!r} is accepted)')
+            self.get_logger().error(text)
+            self.loop_stats.fault(text)
+
+    def _safe_torque(self, truth: RobotState) -> np.ndarray:
+        v = truth.joint_velocity_radps[self._actuated_index]
+        return damping_torque(v, self._cfg.safe_damping_nm_per_radps, self._effort)
+
+    def _fault(self, cause: str, truth: RobotState) -> None:
+        now = time.perf_counter()
+        if self._safety.fault(cause, round(now * 1e9)):
+            since_ms = (now - self._last_command_wall) * 1e3
+            self._safety_log.append({'time_s': truth.time_s, 'entered': True, 'cause': cause,
+                                     'ms_since_last_command': since_ms})
+            self.get_logger().error(f'safe mode (joint damping) at t = {truth.time_s:.3f} s, '
+                                    f'{since_ms:.1f} ms after the last command: {cause}')
+            self.loop_stats.fault(f'safe mode: {cause}')
+
+    def _valid(self, truth: RobotState) -> None:
+        if self._safety.valid(round(time.perf_counter() * 1e9)):
+            self._safety_log.append({'time_s': truth.time_s, 'entered': False,
+                                     'cause': 'commands resumed'})
+            self.get_logger().info(f'safe mode left at t = {truth.time_s:.3f} s')
+            self.loop_stats.publish({'safe_mode': 'False'})
 
     def _on_touchdown(self, msg: TransformStamped) -> None:
         side = Side.LEFT if msg.child_frame_id.startswith('l_') else Side.RIGHT
@@ -203,13 +262,30 @@ class SimBridgeNode(StackNode):
         for k in range(n_ticks):
             if self._mode == 'lockstep' or k < warmup_ticks:
                 waits.append(self._wait_command(executor, truth.stamp_ns))
-                self._torque = self._commands.pop(truth.stamp_ns)
+                command = self._commands.pop(truth.stamp_ns, None)
+                if command is None:
+                    self._fault(f'lock-step: no command for stamp {truth.stamp_ns} ns (t = '
+                                f'{truth.time_s:.3f} s) within {waits[-1]:.3f} s; is '
+                                'wbos_controller running on this ROS_DOMAIN_ID?', truth)
+                else:
+                    self._valid(truth)
             else:
                 if k == warmup_ticks:
                     next_deadline = time.perf_counter()
                 next_deadline += self._period_s
                 missed += self._wait_until(executor, next_deadline)
-                self._torque = self._latest_command
+                command = self._latest_command
+                silent_s = time.perf_counter() - self._last_command_wall
+                if silent_s > self._cfg.command_watchdog_s:
+                    self._fault(f'no valid command for {silent_s * 1e3:.1f} ms (watchdog '
+                                f'{self._cfg.command_watchdog_s * 1e3:.0f} ms)', truth)
+                else:
+                    self._valid(truth)
+            self._torque = self._safe_torque(truth) if self._safety.safe or command is None \
+                else command
+            if k % 1000 == 0:
+                self._check_command_publishers()
+            self._forget_before(truth.stamp_ns)
             push = self._pushes.force_at(self._sim.tick)
             self._sim.step(self._torque, push)
             if push is not None:
@@ -224,9 +300,11 @@ class SimBridgeNode(StackNode):
             self.loop_stats.tick(waits[-1] if waits else 0.0)
             if self._sim.tick % 1000 == 0:
                 print(f'{PROGRESS_PREFIX} {self._sim.time_s:.3f}', flush=True)
-            if has_fallen(truth, scen):
+            if not fell and has_fallen(truth, scen):
                 fell, fall_time = True, truth.time_s
-                break
+                self.get_logger().error(f'fall detected at t = {fall_time:.3f} s')
+                if self._cfg.stop_on_fall:
+                    break
             truth = following
         wall = time.perf_counter() - wall_start
         result = RunResult(scen, self._sim.time_s, fell, fall_time, list(self._touchdowns),
@@ -234,6 +312,9 @@ class SimBridgeNode(StackNode):
         report = summarize(result)
         report['timing'] = self._timing(wall, waits, missed, trace.ticks)
         report['joint_states_sha256'] = self._joint_digest.hexdigest()
+        report['safety'] = {'events': self._safety_log, 'safe_at_end': self._safety.safe,
+                            'rejected_commands': dict(self.rejected),
+                            'foreign_publishers': sorted(self.foreign_publishers)}
         if self._cfg.result_path:
             path = Path(self._cfg.result_path)
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -242,16 +323,27 @@ class SimBridgeNode(StackNode):
         return report
 
     def _wait_command(self, executor, stamp: int) -> float:
+        """Wait for the command of ``stamp`` (``command_timeout_s``; in safe mode only
+        ``safe_wait_s``); returns the time waited. The caller checks whether it came."""
         start = time.perf_counter()
-        deadline = start + self._cfg.command_timeout_s
+        timeout = self._cfg.safe_wait_s if self._safety.safe else self._cfg.command_timeout_s
+        deadline = start + timeout
         while stamp not in self._commands:
             now = time.perf_counter()
             if now > deadline:
-                raise BipedError(f'lock-step: no command for stamp {stamp} ns '
-                                 f'(t = {stamp / 1e9:.3f} s) within {self._cfg.command_timeout_s}'
-                                 f' s; is wbos_controller running on this ROS_DOMAIN_ID?')
+                break
             executor.spin_once(timeout_sec=deadline - now)
         return time.perf_counter() - start
+
+    def _forget_before(self, stamp: int) -> None:
+        """Late commands of past ticks are not kept, nor publications unanswered for 1 s
+        (a latency above 1 s is counted as a missed command, not measured)."""
+        if len(self._commands) > 1:
+            for s in [s for s in self._commands if s < stamp]:
+                del self._commands[s]
+        if len(self._published_at) > 1000:
+            for s in [s for s in self._published_at if s < stamp - 1_000_000_000]:
+                del self._published_at[s]
 
     def _wait_until(self, executor, deadline: float) -> int:
         """Process messages until the wall-clock deadline; 1 if it was already missed."""

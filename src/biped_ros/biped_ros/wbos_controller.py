@@ -3,6 +3,10 @@
 Subscribes /joint_states, /odom, /planner/swing_reference; publishes /joint_commands (named
 efforts, stamped with the state they answer) and the controller's internals. In lock-step
 the command for state k uses the plan for state k-1, exactly as the core runner does.
+Every input goes through biped_core.safety.GuardedController: bad, stale or missing input
+(or a planner silent for ``safety.planner_timeout_s``) commands joint damping, publishes an
+ERROR diagnostic naming the cause, and is left after ``safety.recovery_time_s`` of valid
+input. No non-finite or over-limit torque is ever published.
 """
 from __future__ import annotations
 
@@ -14,10 +18,11 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from biped_core.config import ControllerConfig, NodeConfig
-from biped_core.controller import ControlOutput, WbosController
+from biped_core.controller import ControlOutput
 from biped_core.errors import BipedError
 from biped_core.model import RobotModel
 from biped_core.planner import SwingReference
+from biped_core.safety import GuardedController, GuardedOutput
 from biped_core.tasks import TASK_NAMES
 
 from . import topics
@@ -30,7 +35,7 @@ from .node_tools import StackNode, run_node, spin_events, urdf_path
 from .params import declare_config
 
 STATUS_NAMES = ('compute_time_s', 'condition_number', 'stance_is_left', 'saturated',
-                'normal_force_n')
+                'normal_force_n', 'safe_mode')
 
 
 class WbosControllerNode(StackNode):
@@ -40,7 +45,7 @@ class WbosControllerNode(StackNode):
         self.stats_path = node_cfg.stats_path
         model = RobotModel(urdf_path(node_cfg))
         config = declare_config(self, ControllerConfig)
-        self._controller = WbosController(model, config)
+        self._guard = GuardedController(model, config)
         self._introspection_every = config.introspection.publish_every
         self._names = model.actuated_names
         self._decoder = StateDecoder(model.joint_names)
@@ -61,7 +66,7 @@ class WbosControllerNode(StackNode):
                 msg_type, topic,
                 lambda data, t=topic, f=decode, b=buffer: self._receive(t, f, b, data),
                 qos, raw=True)
-        self._command = CommandEncoder(self._names)
+        self._command = CommandEncoder(self._names, self.get_name())
         self._internals = InternalsEncoder()
         self._command_pub = self.create_publisher(JointState, topics.JOINT_COMMANDS,
                                                   topics.command_qos())
@@ -96,45 +101,53 @@ class WbosControllerNode(StackNode):
                 return
             stamp = ready[0] if self._lockstep else ready[-1]
             ref = self._reference_for(stamp)
-            if ref is None:
-                return
+            if ref is None and self._lockstep:
+                return          # lock-step waits for the plan; real time commands safe mode
             self._tick(stamp, ref)
 
-    def _tick(self, stamp: int, ref: SwingReference) -> None:
+    def _tick(self, stamp: int, ref: SwingReference | None) -> None:
         joints, odom = self._joints.pop(stamp), self._odom.pop(stamp)
         start = time.perf_counter()
         try:
-            state = self._decoder.state(joints, odom)
-            out = self._controller.compute(state, ref)
-        except BipedError as exc:
-            self.get_logger().error(f'no command for stamp {stamp}: {exc}')
-            self.loop_stats.fault(str(exc))
-            self._forget_before(stamp)
-            return
+            guarded = self._guard.compute(self._decoder.state(joints, odom), ref)
+        except BipedError as exc:           # the message itself is unusable
+            guarded = self._guard.reject(stamp, str(exc))
         elapsed = time.perf_counter() - start
-        self._command_pub.publish(self._command.encode(stamp, out.torque_nm))
+        self._command_pub.publish(self._command.encode(stamp, guarded.torque_nm))
         self._forget_before(stamp)
+        self._report_safety(guarded)
         self._ticks += 1
-        if self._ticks % self._introspection_every == 0:
-            self._publish_internals(out, elapsed)
-        self.loop_stats.tick(elapsed, {'stance': out.stance_side.value,
-                                       'condition_number': f'{out.condition_number:.1f}'})
+        out = guarded.control
+        if out is not None and self._ticks % self._introspection_every == 0:
+            self._publish_internals(out, elapsed, guarded.safe)
+        self.loop_stats.tick(elapsed, {'stance': out.stance_side.value if out else '',
+                                       'safe_mode': str(guarded.safe), 'cause': guarded.cause})
+
+    def _report_safety(self, guarded: GuardedOutput) -> None:
+        if guarded.entered:
+            self.get_logger().error(f'safe mode (joint damping) at stamp {guarded.stamp_ns}: '
+                                    f'{guarded.cause}')
+            self.loop_stats.fault(f'safe mode: {guarded.cause}')
+        elif guarded.left:
+            self.get_logger().info(f'safe mode left at stamp {guarded.stamp_ns}')
+            self.loop_stats.publish({'safe_mode': 'False'})
 
     def _forget_before(self, stamp: int) -> None:
         self._last_stamp = stamp
         for buf in (self._joints, self._odom):
             for s in [s for s in buf if s <= stamp]:
                 del buf[s]
-        for s in [s for s in self._refs if s < stamp]:
+        newest = max(self._refs, default=None)     # kept: its age tells a silent planner
+        for s in [s for s in self._refs if s < stamp and s != newest]:
             del self._refs[s]
 
-    def _publish_internals(self, out: ControlOutput, compute_s: float) -> None:
+    def _publish_internals(self, out: ControlOutput, compute_s: float, safe: bool) -> None:
         enc = self._internals
         self._task_ref_pub.publish(enc.task_reference(out))
         self._task_pub.publish(enc.task_state(out))
         self._com_pub.publish(enc.com(out))
         self._grf_pub.publish(enc.grf(out))
-        self._status_pub.publish(enc.status(out, compute_s))
+        self._status_pub.publish(enc.status(out, compute_s, safe))
 
 
 class InternalsEncoder:
@@ -175,10 +188,11 @@ class InternalsEncoder:
         self._grf.set('wrench', out.predicted_grf_world.tolist() + [0.0, 0.0, 0.0])
         return self._grf.serialize(out.stamp_ns)
 
-    def status(self, out: ControlOutput, compute_s: float) -> bytes:
+    def status(self, out: ControlOutput, compute_s: float, safe: bool) -> bytes:
         self._status.set('position', [compute_s, out.condition_number,
                                       float(out.stance_side.value == 'left'),
-                                      float(out.saturated), float(out.predicted_grf_world[2])])
+                                      float(out.saturated), float(out.predicted_grf_world[2]),
+                                      float(safe)])
         return self._status.serialize(out.stamp_ns)
 
 

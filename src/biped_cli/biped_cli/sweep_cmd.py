@@ -1,0 +1,318 @@
+"""``biped sweep push|terrain``: issue 5's sweeps past the paper, on all cores (docs/sweeps.md).
+
+Trials are independent simulations, so they run in a process pool (spawn: each worker builds
+its own CoreLoop per trial). The push sweep advances every case's bisection in rounds: each
+round runs the next trial of every unfinished case, so the cores stay busy.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
+import os
+import platform
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any, Callable, Iterable, TypeVar
+
+from biped_core.config import load_stack_config
+from biped_core.errors import ConfigError
+from biped_core.resources import default_config, default_urdf
+from biped_core.sweep import (PAPER_PUSH_NS, PUSH_TARGET_NS, TERRAIN_TARGET_RATE,
+                              BisectionConfig, DirectionEnvelope, Plant, PushCase,
+                              PushCaseResult, PushCaseRun, PushReference, PushSweepConfig,
+                              PushTrial, TerrainCase, TerrainRate, TerrainSweepConfig,
+                              TerrainTrial, envelope, push_reference, run_push_trial,
+                              run_terrain_trial, terrain_rates)
+
+T = TypeVar('T')
+MAX_HEIGHT_BOUND_M = 0.2        # TerrainConfig.obstacle_height_m's upper bound
+MAX_IMPULSE_NS = 100.0          # PushConfig.impulse_Ns's upper bound
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest='sweep', required=True)
+    push = sub.add_parser('push', help='push-recovery envelope: robust impulse threshold per '
+                          'direction (bisection over phases and seeds)')
+    push.add_argument('--directions', type=int, default=8, help='evenly spaced, 0 = +x')
+    push.add_argument('--phases', type=int, default=4, help='push phases of the swing')
+    push.add_argument('--seeds', type=int, default=2, help='sensor-noise realisations')
+    push.add_argument('--max-impulse', type=float, default=40.0,
+                      help='bisection upper bound [N s]')
+    push.add_argument('--tolerance', type=float, default=0.1, help='bisection tolerance [N s]')
+    push.add_argument('--checks', type=int, default=2,
+                      help='monotonicity spot checks below each case threshold')
+    push.add_argument('--noise-scale', type=float, default=1.0,
+                      help='sensor noise, times the paper level (0 = none)')
+    terrain = sub.add_parser('terrain', help='success rate on random unknown obstacles')
+    terrain.add_argument('--heights', type=float, nargs='+', default=[0.01, 0.02, 0.03],
+                         help='obstacle height bounds [m]; heights are drawn in (0, bound]')
+    terrain.add_argument('--seeds', type=int, default=20, help='obstacles per height bound')
+    terrain.add_argument('--duration', type=float, default=20.0,
+                         help='walking required after the obstacle rises [s]')
+    for name, sweep in (('push', push), ('terrain', terrain)):
+        sweep.add_argument('--jobs', type=int, default=os.cpu_count() or 1,
+                           help='worker processes (default: all cores)')
+        sweep.add_argument('--out', type=Path, default=Path('bags') / f'sweep_{name}',
+                           help=f'output directory (default bags/sweep_{name})')
+        sweep.add_argument('--no-progress', action='store_true', help='no progress bar')
+
+
+def run(args: argparse.Namespace) -> int:
+    _require(args.jobs >= 1, f'--jobs must be >= 1, got {args.jobs}')
+    plant = Plant(default_urdf(), load_stack_config(default_config()))
+    if args.sweep == 'push':
+        return run_push(args, push_config(args), plant)
+    return run_terrain(args, terrain_config(args), plant)
+
+
+def command(args: argparse.Namespace) -> str:
+    """The command line that reproduces this sweep (every option spelled out)."""
+    skip = {'command', 'sweep', 'no_progress', 'out', 'jobs'}
+    options = []
+    for name, value in vars(args).items():
+        if name not in skip:
+            shown = ' '.join(str(v) for v in value) if isinstance(value, list) else value
+            options.append(f'--{name.replace("_", "-")} {shown}')
+    return f'biped sweep {args.sweep} ' + ' '.join(options)
+
+
+def _require(condition: bool, message: str) -> None:
+    if not condition:
+        raise ConfigError(message)
+
+
+def push_config(args: argparse.Namespace) -> PushSweepConfig:
+    for name in ('directions', 'phases', 'seeds'):
+        value = getattr(args, name)
+        _require(value >= 1, f'--{name} must be >= 1, got {value}')
+    _require(0.0 < args.max_impulse <= MAX_IMPULSE_NS,
+             f'--max-impulse must be in (0, {MAX_IMPULSE_NS}] N s, got {args.max_impulse}')
+    _require(0.0 < args.tolerance < args.max_impulse,
+             f'--tolerance must be in (0, --max-impulse), got {args.tolerance}')
+    _require(args.checks >= 0, f'--checks must be >= 0, got {args.checks}')
+    _require(0.0 <= args.noise_scale <= 10.0,
+             f'--noise-scale must be in [0, 10], got {args.noise_scale}')
+    return PushSweepConfig(args.directions, args.phases, args.seeds, args.noise_scale,
+                           BisectionConfig(args.max_impulse, args.tolerance, args.checks))
+
+
+def terrain_config(args: argparse.Namespace) -> TerrainSweepConfig:
+    bad = [h for h in args.heights if not 0.0 < h <= MAX_HEIGHT_BOUND_M]
+    _require(not bad, f'--heights must each be in (0, {MAX_HEIGHT_BOUND_M}] m, got {bad}')
+    _require(args.seeds >= 1, f'--seeds must be >= 1, got {args.seeds}')
+    _require(args.duration > 0.0, f'--duration must be > 0 s, got {args.duration}')
+    return TerrainSweepConfig(tuple(sorted(set(args.heights))), args.seeds, args.duration)
+
+
+# --- running -----------------------------------------------------------------------------
+
+def _pool(jobs: int):
+    return multiprocessing.get_context('spawn').Pool(jobs)
+
+
+def _reference_task(job: tuple[Plant, PushSweepConfig, int]) -> PushReference:
+    return push_reference(*job)
+
+
+def _push_task(job: tuple[int, Plant, PushSweepConfig, PushCase, PushReference,
+                          float]) -> tuple[int, PushTrial]:
+    index, *rest = job
+    return index, run_push_trial(*rest)
+
+
+def _terrain_task(job: tuple[Plant, TerrainSweepConfig, TerrainCase]) -> TerrainTrial:
+    return run_terrain_trial(*job)
+
+
+def _unordered(pool, task: Callable[[Any], T], jobs: list[Any]) -> Iterable[T]:
+    return pool.imap_unordered(task, jobs, chunksize=1)
+
+
+def sweep_push(plant: Plant, config: PushSweepConfig, jobs: int, progress: bool
+               ) -> tuple[list[PushReference], list[PushCaseResult]]:
+    """One reference run per seed, then every case's bisection, in rounds."""
+    with _pool(min(jobs, len(config.cases()))) as pool:
+        references = sorted(pool.map(_reference_task, [(plant, config, s)
+                                                       for s in range(config.seeds)]),
+                            key=lambda r: r.seed)
+        runs = [PushCaseRun(c, references[c.seed], config) for c in config.cases()]
+        with _progress(progress, sum(r.trials_left() for r in runs)) as bar:
+            while batch := [(i, plant, config, r.case, r.reference, impulse)
+                            for i, r in enumerate(runs)
+                            if (impulse := r.next_impulse()) is not None]:
+                for index, trial in _unordered(pool, _push_task, batch):
+                    runs[index].record(trial)
+                    bar.update(1)
+                bar.total = bar.n + sum(r.trials_left() for r in runs)
+                bar.refresh()
+    return references, [r.result() for r in runs]
+
+
+def sweep_terrain(plant: Plant, config: TerrainSweepConfig, jobs: int,
+                  progress: bool) -> list[TerrainTrial]:
+    cases = config.cases()
+    trials = []
+    with _pool(min(jobs, len(cases))) as pool, _progress(progress, len(cases)) as bar:
+        for trial in _unordered(pool, _terrain_task, [(plant, config, c) for c in cases]):
+            trials.append(trial)
+            bar.update(1)
+    return sorted(trials, key=lambda t: (t.case.height_bound_m, t.case.seed))
+
+
+def _progress(enabled: bool, total: int | None = None):
+    """A tqdm bar of finished trials on stderr."""
+    from tqdm import tqdm
+    return tqdm(total=total, unit='trial', file=sys.stderr, dynamic_ncols=True,
+                disable=not enabled)
+
+
+def machine(jobs: int) -> dict[str, Any]:
+    """Where the sweep ran (its wall time means little without it)."""
+    import mujoco
+    import numpy
+    cpu = platform.processor()
+    try:
+        cpu = next((line.split(':', 1)[1].strip() for line in
+                    Path('/proc/cpuinfo').read_text().splitlines()
+                    if line.startswith('model name')), cpu)
+    except OSError:
+        pass
+    return {'platform': platform.platform(), 'cpu': cpu, 'cpu_count': os.cpu_count(),
+            'jobs': jobs, 'load_average_at_start': list(os.getloadavg()),
+            'python': platform.python_version(), 'numpy': numpy.__version__,
+            'mujoco': mujoco.__version__}
+
+
+# --- push --------------------------------------------------------------------------------
+
+def run_push(args: argparse.Namespace, config: PushSweepConfig, plant: Plant) -> int:
+    args.out.mkdir(parents=True, exist_ok=True)
+    info = machine(args.jobs)
+    start = time.perf_counter()
+    references, results = sweep_push(plant, config, args.jobs, not args.no_progress)
+    wall = time.perf_counter() - start
+    directions = envelope(results)
+    report = {
+        'command': command(args),
+        'config': asdict(config), 'paper_push_Ns': PAPER_PUSH_NS, 'target_Ns': PUSH_TARGET_NS,
+        'all_targets_met': all(d.target_met for d in directions),
+        'directions': [asdict(d) for d in directions],
+        'references': [asdict(r) for r in references],
+        'cases': [asdict(r) for r in results],
+        'trials': sum(len(r.trials) for r in results),
+        'wall_time_s': wall, 'machine': info}
+    (args.out / 'sweep_push.json').write_text(json.dumps(report, indent=2) + '\n')
+    push_figure(directions, results, args.out / 'push_envelope.png')
+    print(push_table(directions))
+    print(f'{report["trials"]} trials in {wall:.0f} s wall on {args.jobs} jobs -> '
+          f'{args.out / "sweep_push.json"}, {args.out / "push_envelope.png"}')
+    return 0
+
+
+def push_table(directions: list[DirectionEnvelope]) -> str:
+    rows = ['direction [deg] | robust threshold [N s] | worst phase | worst seed | '
+            f'>= {PUSH_TARGET_NS:.1f} N s']
+    for d in directions:
+        bound = ' (upper bound)' if d.censored else ''
+        flag = '' if d.monotone else ' (non-monotone)'
+        rows.append(f'{d.direction_deg:15.1f} | {d.robust_threshold_Ns:22.2f} | '
+                    f'{d.worst_phase:11.2f} | {d.worst_seed:10d} | '
+                    f'{"yes" if d.target_met else "no"}{bound}{flag}')
+    return '\n'.join(rows)
+
+
+def push_figure(directions: list[DirectionEnvelope], results: list[PushCaseResult],
+                path: Path) -> None:
+    """Polar plot: 0 deg (+x, forward) up, 90 deg (+y, left) to the left, as seen from
+    above; the robust threshold per direction, every case's threshold as dots."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    import numpy as np
+    fig = plt.figure(figsize=(6.5, 6.5))
+    ax = fig.add_subplot(projection='polar')
+    ax.set_theta_zero_location('N')
+    theta = np.radians([d.direction_deg for d in directions] + [directions[0].direction_deg])
+    robust = [d.robust_threshold_Ns for d in directions] + [directions[0].robust_threshold_Ns]
+    circle = np.linspace(0.0, 2.0 * np.pi, 200)
+    ax.plot(circle, np.full_like(circle, PUSH_TARGET_NS), 'g--', lw=1.2,
+            label=f'target {PUSH_TARGET_NS:.1f} N s')
+    ax.plot(circle, np.full_like(circle, PAPER_PUSH_NS), ':', color='0.3', lw=1.2,
+            label=f'paper {PAPER_PUSH_NS:.1f} N s')
+    ax.scatter(np.radians([r.case.direction_deg for r in results]),
+               [r.threshold_Ns for r in results], s=10, color='C0', alpha=0.4,
+               label='cases (phase x seed)')
+    ax.plot(theta, robust, 'o-', color='C3', lw=2, label='robust threshold')
+    ax.set_ylim(0.0, 1.1 * max([PUSH_TARGET_NS] + [r.threshold_Ns for r in results]))
+    ax.set_title('Push-recovery envelope [N s]\n(0 deg = +x forward, 90 deg = +y left)')
+    ax.legend(loc='lower left', bbox_to_anchor=(-0.1, -0.15), fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+# --- terrain -----------------------------------------------------------------------------
+
+def run_terrain(args: argparse.Namespace, config: TerrainSweepConfig, plant: Plant) -> int:
+    args.out.mkdir(parents=True, exist_ok=True)
+    info = machine(args.jobs)
+    start = time.perf_counter()
+    trials = sweep_terrain(plant, config, args.jobs, not args.no_progress)
+    wall = time.perf_counter() - start
+    rates = terrain_rates(trials)
+    report = {
+        'command': command(args),
+        'config': asdict(config), 'target_rate': TERRAIN_TARGET_RATE,
+        'all_targets_met': all(r.target_met for r in rates),
+        'rates': [asdict(r) for r in rates], 'trials': [asdict(t) for t in trials],
+        'wall_time_s': wall, 'machine': info}
+    (args.out / 'sweep_terrain.json').write_text(json.dumps(report, indent=2) + '\n')
+    terrain_figure(rates, trials, config, args.out / 'terrain_success.png')
+    print(terrain_table(rates))
+    print(f'{len(trials)} trials in {wall:.0f} s wall on {args.jobs} jobs -> '
+          f'{args.out / "sweep_terrain.json"}, {args.out / "terrain_success.png"}')
+    return 0
+
+
+def terrain_table(rates: list[TerrainRate]) -> str:
+    rows = [f'height bound [m] | successes | rate | >= {TERRAIN_TARGET_RATE:.0%}']
+    rows += [f'{r.height_bound_m:16.3f} | {r.successes:4d} / {r.trials:<3d} | {r.rate:4.0%} | '
+             f'{"yes" if r.target_met else "no"}' for r in rates]
+    return '\n'.join(rows)
+
+
+def terrain_figure(rates: list[TerrainRate], trials: list[TerrainTrial],
+                   config: TerrainSweepConfig, path: Path) -> None:
+    """Left: success rate per height bound and the 90 % target; right: every trial's drawn
+    height against the time it walked after the box rose."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, (ax, ax_trials) = plt.subplots(1, 2, figsize=(11, 4))
+    labels = [f'{r.height_bound_m * 100:.1f}' for r in rates]
+    ax.bar(labels, [100 * r.rate for r in rates], color='C0')
+    for i, r in enumerate(rates):
+        ax.text(i, 100 * r.rate + 1, f'{r.successes}/{r.trials}', ha='center', fontsize=9)
+    ax.axhline(100 * TERRAIN_TARGET_RATE, color='g', ls='--',
+               label=f'target {TERRAIN_TARGET_RATE:.0%}')
+    ax.set_ylim(0, 110)
+    ax.set_xlabel('obstacle height bound [cm] (heights uniform in (0, bound])')
+    ax.set_ylabel('success [%]')
+    ax.set_title('Unknown obstacle: no fall after it rises')
+    ax.legend(loc='lower left')
+    for success, color, label in ((True, 'C2', 'success'), (False, 'C3', 'fall / fault')):
+        picked = [t for t in trials if t.success is success]
+        ax_trials.scatter([100 * t.obstacle.height_m for t in picked],
+                          [t.walked_s for t in picked], s=14, color=color, label=label)
+    ax_trials.axhline(config.duration_s, color='0.5', lw=0.8)
+    ax_trials.set_ylim(0, 1.05 * config.duration_s)
+    ax_trials.set_xlabel('drawn obstacle height [cm]')
+    ax_trials.set_ylabel('walked after the box rose [s]')
+    ax_trials.set_title('Every trial')
+    ax_trials.legend(loc='lower left')
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

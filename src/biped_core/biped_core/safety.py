@@ -1,0 +1,182 @@
+"""Safe mode (issue 6): what a node commands when its inputs are bad, stale or missing.
+
+The safe command is joint damping, tau = -d * q_dot, clipped to the effort limits, and zero
+for any joint whose velocity is not finite. Zero torque would let the legs fold at full
+speed; damping makes the robot sit down slowly, and it is computable from the joint
+velocities alone (a driver has them even when the controller is gone). A
+:class:`SafetySupervisor` holds the mode: any fault enters it at once; it is left only after
+valid input has been seen continuously for ``recovery_s``. Time is passed in (stamps or a
+node's monotonic clock), never read here.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .config import ControllerConfig
+from .controller import ControlOutput, WbosController
+from .errors import BipedError, ControlError, StateError
+from .model import RobotModel
+from .planner import SwingReference
+from .state import RobotState
+
+
+def damping_torque(joint_velocity_radps: np.ndarray, damping_nm_per_radps: float,
+                   effort_limit_nm: np.ndarray) -> np.ndarray:
+    """Safe-mode torque [N m]: -d q_dot, clipped to +-limit; 0 where q_dot is not finite."""
+    v = np.asarray(joint_velocity_radps, dtype=float)
+    limit = np.asarray(effort_limit_nm, dtype=float)
+    if v.shape != limit.shape:
+        return np.zeros(limit.shape)
+    tau = np.where(np.isfinite(v), -damping_nm_per_radps * np.nan_to_num(v), 0.0)
+    return np.clip(tau, -limit, limit)
+
+
+def command_is_safe(torque_nm: np.ndarray, effort_limit_nm: np.ndarray) -> bool:
+    """A command may be sent: right size, finite, within the limits."""
+    t = np.asarray(torque_nm, dtype=float)
+    return t.shape == np.shape(effort_limit_nm) and bool(np.all(np.isfinite(t))) and \
+        bool(np.all(np.abs(t) <= effort_limit_nm))
+
+
+@dataclass
+class SafetyEvent:
+    time_ns: int
+    entered: bool                 # True: entered safe mode; False: left it
+    cause: str
+
+
+@dataclass
+class SafetySupervisor:
+    """NORMAL <-> SAFE with a recovery time. ``fault`` and ``valid`` take the current time."""
+
+    recovery_ns: int
+    safe: bool = False
+    cause: str = ''
+    events: list[SafetyEvent] = field(default_factory=list)
+    _valid_since_ns: int | None = None
+
+    def fault(self, cause: str, now_ns: int) -> bool:
+        """Enter (or stay in) safe mode; True if this call entered it."""
+        self._valid_since_ns = None
+        entered = not self.safe
+        if entered:
+            self.events.append(SafetyEvent(now_ns, True, cause))
+        self.safe, self.cause = True, cause
+        return entered
+
+    def valid(self, now_ns: int) -> bool:
+        """Valid input seen now; True if this call left safe mode."""
+        if not self.safe:
+            return False
+        if self._valid_since_ns is None:
+            self._valid_since_ns = now_ns
+        if now_ns - self._valid_since_ns < self.recovery_ns:
+            return False
+        self.safe, self._valid_since_ns = False, None
+        self.events.append(SafetyEvent(now_ns, False, f'valid input for '
+                                       f'{self.recovery_ns / 1e9:.3f} s after: {self.cause}'))
+        self.cause = ''
+        return True
+
+
+class Watchdog:
+    """Expires when ``feed`` has not been called for ``timeout_ns``."""
+
+    def __init__(self, timeout_ns: int) -> None:
+        self.timeout_ns = timeout_ns
+        self.last_ns: int | None = None
+
+    def feed(self, now_ns: int) -> None:
+        self.last_ns = now_ns
+
+    def expired(self, now_ns: int) -> bool:
+        return self.last_ns is not None and now_ns - self.last_ns > self.timeout_ns
+
+    def age_ns(self, now_ns: int) -> int | None:
+        return None if self.last_ns is None else now_ns - self.last_ns
+
+
+@dataclass(slots=True)
+class GuardedOutput:
+    stamp_ns: int
+    torque_nm: np.ndarray            # what to send: WBOS torque, or the safe torque
+    safe: bool
+    cause: str                       # why safe ('' when not)
+    entered: bool                    # this tick entered safe mode
+    left: bool                       # this tick left it
+    control: ControlOutput | None    # the WBOS output when it was computed
+
+
+class GuardedController:
+    """The WBOS controller behind input checks and the safe mode (issue 6).
+
+    Checked every tick: the stamp moves forward, the state is finite, of the right size,
+    with a unit quaternion (RobotState.validate), a swing reference exists, is finite and not
+    older than ``planner_timeout_s`` (planner silent), and the WBOS torque is finite and
+    within the limits. Any failure commands the damping torque and enters safe mode, left
+    after ``recovery_time_s`` of valid input. Whatever happens, the torque returned is finite
+    and within the effort limits.
+    """
+
+    def __init__(self, model: RobotModel, config: ControllerConfig) -> None:
+        self.controller = WbosController(model, config)
+        safety = config.safety
+        self._limit = model.limits.effort_nm
+        self._damping = safety.damping_nm_per_radps
+        self._planner_timeout_ns = round(safety.planner_timeout_s * 1e9)
+        self._n_joints = len(model.joint_names)
+        self._actuated = np.array([model.joint_names.index(n) for n in model.actuated_names])
+        self.supervisor = SafetySupervisor(round(safety.recovery_time_s * 1e9))
+        self._last_stamp_ns: int | None = None
+
+    def safe_torque(self, joint_velocity_radps: np.ndarray | None) -> np.ndarray:
+        v = None if joint_velocity_radps is None else np.asarray(joint_velocity_radps, float)
+        if v is None or v.shape != (self._n_joints,):
+            return np.zeros(self._limit.shape)
+        return damping_torque(v[self._actuated], self._damping, self._limit)
+
+    def reject(self, stamp_ns: int, cause: str,
+               joint_velocity_radps: np.ndarray | None = None) -> GuardedOutput:
+        """An input that could not even be decoded: safe torque."""
+        entered = self.supervisor.fault(cause, stamp_ns)
+        return GuardedOutput(stamp_ns, self.safe_torque(joint_velocity_radps), True, cause,
+                             entered, False, None)
+
+    def compute(self, state: RobotState, reference: SwingReference | None) -> GuardedOutput:
+        stamp = state.stamp_ns
+        try:
+            self._check(state, reference)
+            out = self.controller.compute(state, reference)
+            if not command_is_safe(out.torque_nm, self._limit):
+                raise ControlError(f'WBOS torque {out.torque_nm} is not finite or exceeds '
+                                   f'the limits {self._limit}')
+        except BipedError as exc:
+            return self.reject(stamp, str(exc), state.joint_velocity_radps)
+        finally:
+            if self._last_stamp_ns is None or stamp > self._last_stamp_ns:
+                self._last_stamp_ns = stamp
+        left = self.supervisor.valid(stamp)
+        if self.supervisor.safe:
+            return GuardedOutput(stamp, self.safe_torque(state.joint_velocity_radps), True,
+                                 self.supervisor.cause, False, False, out)
+        return GuardedOutput(stamp, out.torque_nm, False, '', False, left, out)
+
+    def _check(self, state: RobotState, reference: SwingReference | None) -> None:
+        last = self._last_stamp_ns
+        if last is not None and state.stamp_ns <= last:
+            raise StateError(f'state stamp {state.stamp_ns} ns does not move forward (last '
+                             f'{last} ns): stale or reordered input')
+        state.validate(self._n_joints)
+        if reference is None:
+            raise StateError('no swing reference from the planner yet')
+        age = state.stamp_ns - reference.stamp_ns
+        if age > self._planner_timeout_ns:
+            raise StateError(f'planner silent: the newest swing reference is {age / 1e6:.1f} '
+                             f'ms older than the state (limit '
+                             f'{self._planner_timeout_ns / 1e6:.1f} ms)')
+        for name in ('swing_position_world', 'swing_velocity_world'):
+            value = getattr(reference, name)
+            if np.shape(value) != (3,) or not np.all(np.isfinite(value)):
+                raise StateError(f'swing reference {name} must be 3 finite values, got {value}')

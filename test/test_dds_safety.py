@@ -1,0 +1,168 @@
+"""Faults over DDS (issue 6): a killed controller or planner, a second commander. Each test
+starts the nodes as separate processes on its own ROS_DOMAIN_ID and kills them for real."""
+from __future__ import annotations
+
+import itertools
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+pytest.importorskip('rclpy', reason='ROS 2 Python (rclpy) is not installed')
+
+import rclpy  # noqa: E402
+from rclpy.context import Context  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from biped_bag.reader import Bag  # noqa: E402
+from biped_cli.dds import params_tree  # noqa: E402
+from biped_core.config import load_stack_config  # noqa: E402
+from biped_core.params import build  # noqa: E402
+from biped_core.resources import default_config  # noqa: E402
+from biped_core.scenario import ScenarioConfig  # noqa: E402
+
+_domains = itertools.count(60 + os.getpid() % 30)
+
+
+class Stack:
+    """The nodes of one run, started one by one so a test can kill and restart them."""
+
+    def __init__(self, tmp: Path, timing: str, duration_s: float, record: bool = False,
+                 **bridge) -> None:
+        self.tmp, self.domain = tmp, next(_domains)
+        self.result = tmp / 'bridge_result.json'
+        self.bag = tmp / 'bag' if record else None
+        tree = params_tree(load_stack_config(default_config()),
+                           build(ScenarioConfig, {'duration_s': duration_s}), timing,
+                           self.result, self.bag)
+        tree['sim_bridge']['ros__parameters'].update(bridge)
+        self.params = tmp / 'params.yaml'
+        self.params.write_text(yaml.safe_dump(tree))
+        self.env = {**os.environ, 'ROS_DOMAIN_ID': str(self.domain),
+                    'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'PYTHONUNBUFFERED': '1'}
+        self.procs: dict[str, subprocess.Popen] = {}
+
+    def start(self, name: str) -> subprocess.Popen:
+        log = open(self.tmp / f'{name}.log', 'a')
+        self.procs[name] = subprocess.Popen(
+            [sys.executable, '-m', f'biped_ros.{name}', '--ros-args', '--params-file',
+             str(self.params)], env=self.env, stdout=log, stderr=subprocess.STDOUT)
+        return self.procs[name]
+
+    def log(self, name: str) -> str:
+        return (self.tmp / f'{name}.log').read_text()
+
+    def wait_for_log(self, name: str, text: str, timeout_s: float) -> None:
+        deadline = time.monotonic() + timeout_s
+        while text not in self.log(name):
+            assert time.monotonic() < deadline, f'{name} never logged {text!r}:\n{self.log(name)}'
+            time.sleep(0.05)
+
+    def bridge_result(self, timeout_s: float = 120) -> dict:
+        code = self.procs['sim_bridge'].wait(timeout=timeout_s)
+        assert code == 0, self.log('sim_bridge')
+        return json.loads(self.result.read_text())
+
+    def stop(self) -> None:
+        for p in self.procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in self.procs.values():
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def start_all(stack: Stack) -> None:
+    names = ['wbos_controller', 'foot_placement_planner', 'sim_bridge']
+    for name in (['recorder'] if stack.bag is not None else []) + names:
+        stack.start(name)
+
+
+def test_killed_controller_in_realtime_bridge_goes_safe_within_50_ms_and_resumes(tmp_path):
+    stack = Stack(tmp_path, 'realtime', 25.0, stop_on_fall=False)
+    start_all(stack)
+    try:
+        stack.wait_for_log('sim_bridge', 'biped-progress 3.000', timeout_s=90)
+        stack.procs['wbos_controller'].send_signal(signal.SIGKILL)
+        stack.wait_for_log('sim_bridge', 'safe mode (joint damping)', timeout_s=10)
+        stack.start('wbos_controller')                    # a restart resumes commanding
+        result = stack.bridge_result()
+    finally:
+        stack.stop()
+    events = result['safety']['events']
+    entered = [e for e in events if e['entered']]
+    assert entered and 'no valid command' in entered[0]['cause']
+    assert entered[0]['ms_since_last_command'] <= 50.0, entered[0]
+    # after the restart, valid commands took the bridge out of safe mode (a loaded machine may
+    # trip the 20 ms watchdog again later: each entry is reported, each is left again)
+    assert any(not e['entered'] and e['time_s'] > entered[0]['time_s'] for e in events), events
+    assert 'ERROR' in stack.log('sim_bridge') or 'safe mode' in stack.log('sim_bridge')
+
+
+def test_killed_controller_in_lockstep_times_out_clearly_and_continues_safe(tmp_path):
+    stack = Stack(tmp_path, 'lockstep', 6.0, record=True, command_timeout_s=0.5)
+    start_all(stack)
+    try:
+        stack.wait_for_log('sim_bridge', 'biped-progress 2.000', timeout_s=90)
+        stack.procs['wbos_controller'].send_signal(signal.SIGKILL)
+        result = stack.bridge_result()
+    finally:
+        stack.stop()
+    entered = [e for e in result['safety']['events'] if e['entered']]
+    assert entered and 'lock-step: no command for stamp' in entered[0]['cause']
+    assert 'wbos_controller running' in entered[0]['cause']
+    assert result['sim_time_s'] > 2.0            # it kept simulating, in safe mode, to a fall
+    bag = Bag(stack.bag)                          # the recorder closed a readable bag
+    assert bag.counts['/joint_states'] > 2000
+
+
+def test_killed_planner_makes_the_controller_report_and_go_safe(tmp_path):
+    stack = Stack(tmp_path, 'realtime', 12.0, stop_on_fall=False)
+    start_all(stack)
+    try:
+        stack.wait_for_log('sim_bridge', 'biped-progress 3.000', timeout_s=90)
+        stack.procs['foot_placement_planner'].send_signal(signal.SIGKILL)
+        stack.wait_for_log('wbos_controller', 'planner silent', timeout_s=10)
+        result = stack.bridge_result()
+    finally:
+        stack.stop()
+    assert 'safe mode (joint damping)' in stack.log('wbos_controller')
+    # the controller kept commanding (damping) after the planner died at t = 3 s
+    stats = json.loads((tmp_path / 'wbos_controller_stats.json').read_text())
+    assert stats['ticks'] > 4000 and stats['faults'] >= 1, stats
+    assert result['sim_time_s'] == 12.0
+
+
+def test_second_publisher_on_joint_commands_is_rejected_and_reported(tmp_path):
+    stack = Stack(tmp_path, 'lockstep', 5.0)
+    start_all(stack)
+    context = Context()
+    rclpy.init(context=context, domain_id=stack.domain)
+    node = rclpy.create_node('intruder', context=context, enable_rosout=False)
+    pub = node.create_publisher(JointState, '/joint_commands', 10)
+    try:
+        stack.wait_for_log('sim_bridge', 'biped-progress 1.000', timeout_s=90)
+        names = ['l_hip_roll', 'l_hip_pitch', 'l_knee', 'r_hip_roll', 'r_hip_pitch', 'r_knee']
+        while stack.procs['sim_bridge'].poll() is None:
+            msg = JointState(name=names, effort=[50.0] * 6)
+            msg.header.frame_id = 'intruder'
+            pub.publish(msg)
+            time.sleep(0.01)
+        result = stack.bridge_result()
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+        stack.stop()
+    safety = result['safety']
+    assert safety['rejected_commands'].get('intruder', 0) > 10
+    assert 'intruder' in safety['foreign_publishers']
+    assert not result['fell']                         # its commands never reached the robot
+    assert "rejected /joint_commands from 'intruder'" in stack.log('sim_bridge')

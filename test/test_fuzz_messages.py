@@ -1,0 +1,75 @@
+"""Fuzzing the message boundary (issue 6): whatever bytes or fields arrive, the readers and
+converters fail only with StateError (a node catches it, logs once and goes safe), never
+with an exception that would kill the node."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+pytest.importorskip('rclpy', reason='ROS 2 Python (rclpy) is not installed')
+
+from rclpy.serialization import serialize_message  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from biped_core.errors import StateError  # noqa: E402
+from biped_ros import cdr  # noqa: E402
+from biped_ros.convert import StateDecoder, command_torques, swing_reference  # noqa: E402
+
+READERS = [cdr.read_joint_state, cdr.read_odometry, cdr.read_wrench_stamped,
+           cdr.read_transform_stamped, cdr.read_string, cdr.read_multi_dof_trajectory]
+ACTUATED = ['l_hip_roll', 'l_hip_pitch', 'l_knee', 'r_hip_roll', 'r_hip_pitch', 'r_knee']
+VALID = serialize_message(JointState(name=ACTUATED, effort=[1.0] * 6))
+
+
+@st.composite
+def garbled(draw) -> bytes:
+    """Random bytes, or a valid message truncated, extended or with bytes flipped."""
+    kind = draw(st.sampled_from(['random', 'truncated', 'flipped', 'header']))
+    if kind == 'random':
+        return draw(st.binary(max_size=300))
+    if kind == 'header':
+        return b'\x00\x01\x00\x00' + draw(st.binary(max_size=300))
+    data = bytearray(VALID)
+    if kind == 'truncated':
+        return bytes(data[:draw(st.integers(0, len(data)))])
+    for _ in range(draw(st.integers(1, 8))):
+        data[draw(st.integers(0, len(data) - 1))] = draw(st.integers(0, 255))
+    return bytes(data)
+
+
+@settings(max_examples=1500, deadline=None)
+@given(data=garbled(), reader=st.sampled_from(READERS))
+def test_readers_fail_only_with_state_error(data, reader):
+    try:
+        reader(data)
+    except StateError:
+        pass
+
+
+finite_or_not = st.floats(allow_nan=True, allow_infinity=True, width=64)
+
+
+@settings(max_examples=1200, deadline=None)
+@given(names=st.lists(st.sampled_from(ACTUATED + ['l_ankle', 'bogus', '']), max_size=9),
+       efforts=st.lists(finite_or_not, max_size=9))
+def test_command_conversion_gives_six_finite_torques_or_state_error(names, efforts):
+    msg = cdr.JointStateData(0, names, np.zeros(0), np.zeros(0), np.array(efforts))
+    try:
+        torque = command_torques(msg, ACTUATED)
+    except StateError:
+        return
+    assert torque.shape == (6,) and np.all(np.isfinite(torque))
+    assert set(names) == set(ACTUATED)
+
+
+@settings(max_examples=1000, deadline=None)
+@given(data=garbled())
+def test_decoding_a_state_or_a_reference_fails_only_with_state_error(data):
+    decoder = StateDecoder(ACTUATED + ['l_ankle', 'r_ankle'])
+    for step in (lambda: decoder.joints(cdr.read_joint_state(data)),
+                 lambda: swing_reference(cdr.read_multi_dof_trajectory(data))):
+        try:
+            step()
+        except StateError:
+            pass

@@ -1,0 +1,158 @@
+"""Issue 5's sweeps: the impulse bisection, the push timing, terrain determinism and the
+``biped sweep`` command line."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from biped_cli.main import main
+from biped_core.side import Side
+from biped_core.sweep import (PUSH_TARGET_NS, BisectionConfig, ImpulseBisection, Plant,
+                              PushCase, PushCaseResult, PushSweepConfig, TerrainCase,
+                              TerrainSweepConfig, bisect, draw_obstacle, envelope,
+                              push_reference, push_scenario, push_time_s, run_terrain_trial,
+                              simulate)
+
+BISECTION = BisectionConfig(max_impulse_Ns=40.0, tolerance_Ns=0.1, checks=2)
+HALVINGS = 9                                  # ceil(log2(40 / 0.1))
+
+
+@pytest.fixture(scope='module')
+def plant(urdf_path, stack_config) -> Plant:
+    return Plant(urdf_path, stack_config)
+
+
+def test_bisection_finds_a_monotone_threshold_to_the_tolerance():
+    true_threshold = 13.37
+    search = bisect(lambda impulse: impulse <= true_threshold, BISECTION)
+    assert true_threshold - BISECTION.tolerance_Ns <= search.threshold_Ns <= true_threshold
+    assert search.monotone and not search.at_upper_bound
+    assert [s.stage for s in search.steps] == ['upper'] + ['bisect'] * HALVINGS + ['check'] * 2
+    checks = [s.impulse_Ns for s in search.steps[-2:]]
+    assert checks == pytest.approx([search.threshold_Ns / 3, 2 * search.threshold_Ns / 3])
+
+
+def test_trials_left_counts_the_trials_of_a_full_search():
+    search = bisect(lambda impulse: impulse <= 5.0, BISECTION)
+    assert ImpulseBisection(BISECTION).trials_left() == len(search.steps) == \
+        1 + HALVINGS + BISECTION.checks
+    assert search.trials_left() == 0 and search.next_impulse() is None
+
+
+def test_recovering_at_the_upper_bound_is_a_censored_threshold():
+    search = bisect(lambda impulse: True, BISECTION)
+    assert search.threshold_Ns == BISECTION.max_impulse_Ns and search.at_upper_bound
+    assert [s.stage for s in search.steps] == ['upper', 'check', 'check']
+
+
+def test_failing_at_the_smallest_impulse_gives_a_zero_threshold():
+    search = bisect(lambda impulse: False, BISECTION)
+    assert search.threshold_Ns == 0.0 and search.monotone
+    assert len(search.steps) == 1 + HALVINGS                  # no checks below zero
+    assert min(s.impulse_Ns for s in search.steps) <= BISECTION.tolerance_Ns
+
+
+def test_a_failure_below_the_bisection_result_lowers_the_threshold():
+    """Non-monotone recovery (a failure pocket around 10 N s): the bisection alone finds
+    about 20 N s; the check at 10 N s fails, so the threshold drops to the check at 5."""
+    config = dataclasses.replace(BISECTION, checks=3)
+    search = bisect(lambda impulse: impulse <= 20.0 and not 9.0 < impulse < 11.0, config)
+    assert not search.monotone
+    assert [s.impulse_Ns for s in search.steps[-3:]] == [5.0, 10.0, 15.0]     # 20 x k / 4
+    assert search.threshold_Ns == 5.0
+
+
+def _case_result(direction: float, phase: float, seed: int, threshold: float) -> PushCaseResult:
+    return PushCaseResult(PushCase(direction, phase, seed), 6.0, threshold, False, True, ())
+
+
+def test_the_robust_threshold_is_the_minimum_over_phases_and_seeds():
+    results = [_case_result(0.0, 0.0, 0, 12.0), _case_result(0.0, 0.5, 1, 9.0),
+               _case_result(0.0, 0.5, 0, 10.0), _case_result(90.0, 0.0, 0, 3.0)]
+    forward, left = envelope(results)
+    assert (forward.direction_deg, forward.robust_threshold_Ns) == (0.0, 9.0)
+    assert (forward.worst_phase, forward.worst_seed) == (0.5, 1)
+    assert forward.target_met == (9.0 >= PUSH_TARGET_NS) and not left.target_met
+
+
+def test_the_push_lands_at_the_requested_phase_of_the_right_swing(plant):
+    config = PushSweepConfig(anchor_after_s=2.0)
+    reference = push_reference(plant, config, seed=0)
+    case = PushCase(direction_deg=90.0, phase=0.5, seed=0)
+    t_push = push_time_s(reference, case.phase)
+    scenario = push_scenario(config, case, reference, impulse_Ns=5.0)
+    _, result = simulate(plant, dataclasses.replace(scenario, duration_s=t_push + 0.05))
+    arrays = result.trace.arrays()
+    # the trace's CoM velocity at time t is the state at t: the push during the tick
+    # [t_push, t_push + T) shows first at t_push + T
+    jump = np.abs(np.diff(arrays['com_velocity_world'][:, 1]))
+    t_jump = arrays['time_s'][1:][jump > 0.05]
+    assert t_jump[0] == pytest.approx(t_push + reference.control_period_s, abs=1e-9)
+    assert (t_push - reference.anchor_touchdown_s) / reference.swing_duration_s == \
+        pytest.approx(0.5, abs=reference.control_period_s / reference.swing_duration_s)
+    last = [td for td in result.touchdowns if td.time_s <= t_push][-1]
+    assert last.side is Side.LEFT and last.time_s == reference.anchor_touchdown_s
+
+
+def test_a_terrain_trial_is_deterministic_for_a_seed(plant):
+    config = TerrainSweepConfig(duration_s=0.3, raise_after_s=1.5, raise_jitter_s=0.2)
+    case = TerrainCase(height_bound_m=0.02, seed=3)
+    first, again = run_terrain_trial(plant, config, case), run_terrain_trial(plant, config, case)
+    assert first == again and first.raised_at_s is not None
+    assert 0.0 < first.obstacle.height_m <= 0.02
+    other = draw_obstacle(config, TerrainCase(0.02, 4))
+    assert other != first.obstacle
+    lower = draw_obstacle(config, TerrainCase(0.01, 3))          # same seed: same draws
+    assert lower.height_m == pytest.approx(first.obstacle.height_m / 2)
+    assert (lower.x_m, lower.y_m, lower.time_s) == \
+        (first.obstacle.x_m, first.obstacle.y_m, first.obstacle.time_s)
+
+
+def test_a_tiny_push_sweep_runs_end_to_end_through_the_cli(tmp_path: Path):
+    out = tmp_path / 'sweep'
+    proc = subprocess.run(
+        [sys.executable, '-m', 'biped_cli.main', 'sweep', 'push', '--directions', '1',
+         '--phases', '1', '--seeds', '1', '--max-impulse', '20', '--tolerance', '10',
+         '--checks', '0', '--jobs', '1', '--out', str(out)],
+        capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads((out / 'sweep_push.json').read_text())
+    assert report['target_Ns'] == 8.4 and report['paper_push_Ns'] == 4.2
+    (case,) = report['cases']
+    assert [t['stage'] for t in case['trials']][0] == 'upper'
+    assert len(case['trials']) in (1, 2)
+    (direction,) = report['directions']
+    assert direction['robust_threshold_Ns'] == case['threshold_Ns']
+    assert direction['target_met'] == (case['threshold_Ns'] >= 8.4)
+    assert report['machine']['cpu_count'] >= 1 and report['command'].startswith('biped sweep')
+    assert (out / 'push_envelope.png').stat().st_size > 1000
+    assert 'robust threshold' in proc.stdout and 'trial' in proc.stderr
+
+
+@pytest.mark.parametrize('argv, named', [
+    (['push', '--tolerance', '0'], '--tolerance'),
+    (['push', '--tolerance', '50'], '--tolerance'),
+    (['push', '--directions', '0'], '--directions'),
+    (['push', '--max-impulse', '500'], '--max-impulse'),
+    (['push', '--jobs', '0'], '--jobs'),
+    (['terrain', '--heights', '0.01', '0.5'], '--heights'),
+    (['terrain', '--seeds', '0'], '--seeds'),
+    (['terrain', '--duration', '-1'], '--duration'),
+])
+def test_bad_arguments_exit_2_naming_the_argument(argv, named, tmp_path, capsys):
+    assert main(['sweep', *argv, '--out', str(tmp_path / 'out')]) == 2
+    err = capsys.readouterr().err
+    assert 'biped sweep: error' in err and named in err
+    assert not (tmp_path / 'out').exists()
+
+
+def test_a_malformed_number_exits_2_naming_the_argument(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(['sweep', 'push', '--max-impulse', 'lots'])
+    assert exit_info.value.code == 2 and '--max-impulse' in capsys.readouterr().err
