@@ -166,3 +166,50 @@ def test_second_publisher_on_joint_commands_is_rejected_and_reported(tmp_path):
     assert 'intruder' in safety['foreign_publishers']
     assert not result['fell']                         # its commands never reached the robot
     assert "rejected /joint_commands from 'intruder'" in stack.log('sim_bridge')
+
+
+def test_runtime_parameter_changes_are_validated_and_applied_between_ticks(tmp_path):
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    from biped_ros.cdr import read_joint_state
+    stack = Stack(tmp_path, 'lockstep', 8.0)
+    start_all(stack)
+    context = Context()
+    rclpy.init(context=context, domain_id=stack.domain)
+    node = rclpy.create_node('operator', context=context, enable_rosout=False)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    heights: list[float] = []
+    node.create_subscription(JointState, '/wbos/task_reference',
+                             lambda d: heights.append(float(read_joint_state(d).position[0])),
+                             10, raw=True)
+    client = AsyncParameterClient(node, 'wbos_controller')
+
+    def set_params(*params: Parameter):
+        future = client.set_parameters(list(params))
+        executor.spin_until_future_complete(future, timeout_sec=30)
+        return future.result().results
+
+    try:
+        stack.wait_for_log('sim_bridge', 'biped-progress 2.000', timeout_s=90)
+        assert client.wait_for_services(timeout_sec=30)
+        bad = set_params(Parameter('gains.kp', Parameter.Type.DOUBLE_ARRAY, [1.0, 2.0]))
+        assert not bad[0].successful and 'gains.kp' in bad[0].reason, bad[0].reason
+        out_of_range = set_params(Parameter('task.com_height_m', Parameter.Type.DOUBLE, 2.0))
+        assert not out_of_range[0].successful
+        read_only = set_params(Parameter('safety.max_condition_number',
+                                         Parameter.Type.DOUBLE, 10.0))
+        assert not read_only[0].successful
+        good = set_params(Parameter('task.com_height_m', Parameter.Type.DOUBLE, 0.88))
+        assert good[0].successful, good[0].reason
+        deadline = time.monotonic() + 30
+        while 0.88 not in heights and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        result = stack.bridge_result()
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+        stack.stop()
+    assert 0.88 in heights and set(heights) <= {0.9, 0.88}      # one value or the other
+    assert not result['fell']

@@ -50,6 +50,12 @@ class WbosController:
     def config(self) -> ControllerConfig:
         return self._config
 
+    def reconfigure(self, config: ControllerConfig) -> None:
+        """A new (validated) config, e.g. changed gains; takes effect at the next tick."""
+        self._config = config
+        self._kp = np.array(config.gains.kp)
+        self._kd = np.array(config.gains.kd)
+
     def compute(self, state: RobotState, reference: SwingReference) -> ControlOutput:
         """One control tick: eq. (6) then eq. (5), saturated to the URDF effort limits."""
         task = self._config.task

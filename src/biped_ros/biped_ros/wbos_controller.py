@@ -32,8 +32,10 @@ from .cdr import (JointStateData, OdometryData, joint_state_template, odometry_t
 from .convert import CommandEncoder, StateDecoder, swing_reference
 from .diagnostics import LoopStats
 from .node_tools import StackNode, run_node, spin_events, urdf_path
-from .params import declare_config
+from .params import allow_runtime_changes, declare_config
 
+RUNTIME_PARAMETERS = frozenset({'gains.kp', 'gains.kd', 'task.com_height_m', 'task.pitch_rad',
+                                'task.roll_rad'})   # settable while walking; the rest read-only
 STATUS_NAMES = ('compute_time_s', 'condition_number', 'stance_is_left', 'saturated',
                 'normal_force_n', 'safe_mode')
 
@@ -44,8 +46,10 @@ class WbosControllerNode(StackNode):
         node_cfg = declare_config(self, NodeConfig)
         self.stats_path = node_cfg.stats_path
         model = RobotModel(urdf_path(node_cfg))
-        config = declare_config(self, ControllerConfig)
+        config = declare_config(self, ControllerConfig, runtime=RUNTIME_PARAMETERS)
         self._guard = GuardedController(model, config)
+        ctrl = self._guard.controller
+        allow_runtime_changes(self, ControllerConfig, lambda: ctrl.config, ctrl.reconfigure)
         self._introspection_every = config.introspection.publish_every
         self._names = model.actuated_names
         self._decoder = StateDecoder(model.joint_names)
