@@ -5,6 +5,7 @@ Quaternions here are (x, y, z, w), the order of geometry_msgs and Pinocchio. MuJ
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,26 +44,45 @@ class RobotState:
         return self.stamp_ns / 1e9
 
     def validate(self, n_joints: int) -> None:
-        """Raise StateError naming the first unusable field."""
-        fields = {
-            'base_position_world': (self.base_position_world, 3),
-            'base_quat_xyzw': (self.base_quat_xyzw, 4),
-            'base_linear_velocity_body': (self.base_linear_velocity_body, 3),
-            'base_angular_velocity_body': (self.base_angular_velocity_body, 3),
-            'joint_position_rad': (self.joint_position_rad, n_joints),
-            'joint_velocity_radps': (self.joint_velocity_radps, n_joints),
-        }
+        """Raise StateError naming the first unusable field. Fast when the state is fine (a
+        few microseconds: it runs every tick): one dot product with zeros is NaN exactly when
+        some value is NaN or infinite."""
+        arrays = (self.base_position_world, self.base_quat_xyzw,
+                  self.base_linear_velocity_body, self.base_angular_velocity_body,
+                  self.joint_position_rad, self.joint_velocity_radps,
+                  *self.foot_force_sole.values())
+        try:
+            shaped = (arrays[0].shape == (3,) and arrays[1].shape == (4,)
+                      and arrays[2].shape == (3,) and arrays[3].shape == (3,)
+                      and arrays[4].shape == (n_joints,) and arrays[5].shape == (n_joints,)
+                      and all(f.shape == (3,) for f in arrays[6:]))
+        except AttributeError:
+            shaped = False
+        if not shaped:
+            self._explain(n_joints)
+        values = np.concatenate(arrays)
+        if math.isnan(float(values @ np.zeros(values.size))):
+            self._explain(n_joints)
+        q = self.base_quat_xyzw
+        norm = math.sqrt(float(q @ q))
+        if abs(norm - 1.0) > 1e-3:
+            raise StateError(f'base_quat_xyzw has norm {norm:.6f}; a unit quaternion is '
+                             'required (|norm - 1| <= 1e-3)')
+
+    def _explain(self, n_joints: int) -> None:
+        """The slow path: which field is wrong."""
+        fields = {'base_position_world': (self.base_position_world, 3),
+                  'base_quat_xyzw': (self.base_quat_xyzw, 4),
+                  'base_linear_velocity_body': (self.base_linear_velocity_body, 3),
+                  'base_angular_velocity_body': (self.base_angular_velocity_body, 3),
+                  'joint_position_rad': (self.joint_position_rad, n_joints),
+                  'joint_velocity_radps': (self.joint_velocity_radps, n_joints),
+                  **{f'foot_force_sole[{side.value}]': (force, 3)
+                     for side, force in self.foot_force_sole.items()}}
         for name, (value, size) in fields.items():
             if np.shape(value) != (size,):
                 raise StateError(f'{name} has shape {np.shape(value)}, expected ({size},)')
             if not np.all(np.isfinite(value)):
                 raise StateError(f'{name} is not finite: {value}')
-        with np.errstate(over='ignore'):
-            norm = float(np.linalg.norm(self.base_quat_xyzw))
-        if abs(norm - 1.0) > 1e-3:
-            raise StateError(f'base_quat_xyzw has norm {norm:.6f}; a unit quaternion is '
-                             'required (|norm - 1| <= 1e-3)')
-        for side, force in self.foot_force_sole.items():
-            if np.shape(force) != (3,) or not np.all(np.isfinite(force)):
-                raise StateError(f'foot_force_sole[{side.value}] must be 3 finite values, '
-                                 f'got {force}')
+            if not isinstance(value, np.ndarray):
+                raise StateError(f'{name} must be a numpy array, got {type(value).__name__}')
