@@ -39,18 +39,29 @@ class BagRun:
     joint_position_rad: np.ndarray        # (M, n) measured (noisy in the noise scenario)
 
 
-def _scenario(bag: Bag) -> ScenarioConfig:
-    texts = [read_string(m.data) for m in bag.messages(['/sim/scenario'])]
+READERS = {'/sim/scenario': read_string, '/sim/com': read_odometry,
+           '/joint_commands': read_joint_state, '/planner/touchdown': read_transform_stamped,
+           '/sim/push': read_wrench_stamped, '/odom': read_odometry,
+           '/joint_states': read_joint_state}
+
+
+def _read_all(bag: Bag) -> dict[str, list]:
+    """Every message of the topics a report needs, decoded, in one pass over the bag."""
+    topics = [t for t in READERS if t in bag.topics]
+    out: dict[str, list] = {t: [] for t in READERS}
+    for m in bag.messages(topics):
+        out[m.topic].append(READERS[m.topic](m.data))
+    return out
+
+
+def _scenario(bag: Bag, texts: list[str]) -> ScenarioConfig:
     if not texts:
         raise BagError(f'{bag.directory}: /sim/scenario has no message (was the recorder '
                        'started before the sim_bridge?)')
     return build(ScenarioConfig, parse_yaml(texts[0]))
 
 
-def _pushes(bag: Bag, period_s: float) -> list[Push]:
-    if '/sim/push' not in bag.topics:
-        return []
-    ticks = [read_wrench_stamped(m.data) for m in bag.messages(['/sim/push'])]
+def _pushes(ticks: list, period_s: float) -> list[Push]:
     pushes: list[Push] = []
     group: list = []
     for w in ticks + [None]:
@@ -71,17 +82,14 @@ def load_bag_run(bag: Bag) -> BagRun:
     if missing:
         raise BagError(f'{bag.directory} lacks {missing}: a report needs a bag of a '
                        '`biped walk` run (the recorder records them by default)')
-    scenario = _scenario(bag)
-    com = [read_odometry(m.data) for m in bag.messages(['/sim/com'])]
+    msgs = _read_all(bag)
+    scenario = _scenario(bag, msgs['/sim/scenario'])
+    com = msgs['/sim/com']
     if len(com) < 2:
         raise BagError(f'{bag.directory}: /sim/com has {len(com)} message(s); nothing to report')
     stamps = np.array([c.stamp_ns for c in com])
     period_s = float(np.median(np.diff(stamps))) / 1e9
-    torques: dict[int, np.ndarray] = {}
-    if '/joint_commands' in bag.topics:
-        for m in bag.messages(['/joint_commands']):
-            js = read_joint_state(m.data)
-            torques[js.stamp_ns] = js.effort
+    torques = {js.stamp_ns: js.effort for js in msgs['/joint_commands']}
     n_act = len(next(iter(torques.values()))) if torques else 6
     trace = Trace(len(com))
     trace.extend_truth({
@@ -90,15 +98,12 @@ def load_bag_run(bag: Bag) -> BagRun:
         'com_velocity_world': np.array([c.linear for c in com]),
         'torque_nm': np.array([torques.get(int(s), np.zeros(n_act)) for s in stamps])})
     touchdowns, last = [], 0.0
-    if '/planner/touchdown' in bag.topics:
-        for m in bag.messages(['/planner/touchdown']):
-            td = read_transform_stamped(m.data)
-            t = td.stamp_ns / 1e9
-            side = Side.LEFT if td.child_frame_id.startswith('l_') else Side.RIGHT
-            touchdowns.append(Touchdown(t, side, t - last, np.array(td.translation)))
-            last = t
-    odom = [read_odometry(m.data) for m in bag.messages(['/odom'])] \
-        if '/odom' in bag.topics else []
+    for td in msgs['/planner/touchdown']:
+        t = td.stamp_ns / 1e9
+        side = Side.LEFT if td.child_frame_id.startswith('l_') else Side.RIGHT
+        touchdowns.append(Touchdown(t, side, t - last, np.array(td.translation)))
+        last = t
+    odom = msgs['/odom']
     base_t = np.array([o.stamp_ns for o in odom]) / 1e9
     base_p = np.array([o.position for o in odom]).reshape(-1, 3)
     base_q = np.array([o.orientation_xyzw for o in odom]).reshape(-1, 4)
@@ -107,11 +112,10 @@ def load_bag_run(bag: Bag) -> BagRun:
         if p[2] < scenario.fall_base_height_m or tilt_of_xyzw(q) > scenario.fall_tilt_rad:
             fall_time = float(t)
             break
-    joints = [read_joint_state(m.data) for m in bag.messages(['/joint_states'])] \
-        if '/joint_states' in bag.topics else []
+    joints = msgs['/joint_states']
     names = tuple(joints[0].name) if joints else ()
     result = RunResult(scenario, len(com) * period_s, fall_time is not None, fall_time,
-                       touchdowns, _pushes(bag, period_s), trace)
+                       touchdowns, _pushes(msgs['/sim/push'], period_s), trace)
     return BagRun(result, base_t, base_p, base_q, names,
                   np.array([j.stamp_ns for j in joints]) / 1e9,
                   np.array([j.position for j in joints]).reshape(len(joints), len(names)))

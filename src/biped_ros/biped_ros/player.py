@@ -14,6 +14,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable
 
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -113,4 +114,12 @@ class PlayerNode(Node):
                 if on_message is not None:
                     on_message(msg.log_time_ns - start_ns)
             if not opts.loop:
+                self.flush()
                 return dict(self.published)
+
+    def flush(self, timeout_s: float = 30.0) -> None:
+        """Wait until every reliable subscriber has acknowledged every sample: a burst is
+        still in flight when the last publish returns, and leaving then would lose it."""
+        for pub in self._pubs.values():
+            if pub.qos_profile.reliability == ReliabilityPolicy.RELIABLE:
+                pub.wait_for_all_acked(Duration(seconds=timeout_s))
