@@ -32,8 +32,7 @@ test: setup
 	$(PY) -m pytest -q
 
 bench: setup
-	$(PY) bench/core_rtf.py
-	$(PY) bench/dds.py
+	$(PY) bench/all.py
 
 colcon: setup
 	source $(VENV)/bin/activate && colcon build --base-paths src --build-base /tmp/biped_colcon/build --install-base /tmp/biped_colcon/install

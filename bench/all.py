@@ -1,0 +1,110 @@
+"""The whole benchmark in one command (issue 7), under 10 minutes on this machine.
+
+Runs, in this order, each as its own script so each can also run alone: the controller
+benchmarks on identical recorded states (WBOS vs the Pinocchio floor vs the QP baseline,
+planner tick: bench/qp_vs_wbos.py), the core closed loop (bench/core_rtf.py), the bare rclpy
+ping-pong (bench/pingpong.py), DDS lock-step and realtime walks (bench/dds.py), and the
+recorder's cost (bench/recorder.py). Prints one table with machine information and each
+target of issue 7, writes ``bench/results/all.json``. Asserts nothing.
+
+    .venv/bin/python bench/all.py        (or: make bench)
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from core_rtf import machine
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / 'results'
+STEPS = [
+    ('qp_vs_wbos', ['qp_vs_wbos.py']),
+    ('core_rtf', ['core_rtf.py', '--duration', '20', '--repeats', '3']),
+    ('pingpong', ['pingpong.py', '--count', '10000']),
+    ('dds', ['dds.py', '--lockstep-duration', '60', '--realtime-duration', '30']),
+    ('recorder', ['recorder.py', '--duration', '30', '--repeats', '1']),
+]
+
+
+def run_steps() -> dict[str, dict]:
+    out = {}
+    for name, cmd in STEPS:
+        start = time.perf_counter()
+        print(f'== {name}: {" ".join(cmd)}', flush=True)
+        subprocess.run([sys.executable, str(HERE / cmd[0]), *cmd[1:]], check=True,
+                       cwd=HERE.parent)
+        out[name] = json.loads((RESULTS / f'{name}.json').read_text())
+        out[name]['bench_wall_s'] = time.perf_counter() - start
+    return out
+
+
+def table(r: dict[str, dict]) -> list[tuple[str, str, str, bool | None]]:
+    t = r['qp_vs_wbos']['timing_us']
+    ratios = r['qp_vs_wbos']['ratios']
+    lock = r['dds']['lockstep']
+    real = r['dds']['realtime']
+    ping = r['pingpong']
+    rt_ratio = lock['round_trip_s']['p50'] * 1e3 / ping['p50_ms']
+    lat = real['command_latency_s']
+    rec = r['recorder']
+    agreement = r['qp_vs_wbos']['agreement']['max_relative_torque_difference']
+    rows = [
+        ('WBOS tick median / p99 [us]', f"{t['wbos']['median']:.0f} / {t['wbos']['p99']:.0f}",
+         '<= 50 median', t['wbos']['median'] <= 50),
+        ('WBOS / Pinocchio floor (median)', f"{ratios['wbos_over_floor_median']:.1f}x "
+         f"(floor {t['floor']['median']:.0f} us)", '<= 15x',
+         ratios['wbos_over_floor_median'] <= 15),
+        ('QP / WBOS (median, p99)', f"{ratios['qp_over_wbos_median']:.2f}x, "
+         f"{ratios['qp_over_wbos_p99']:.2f}x", '>= 3x', ratios['qp_over_wbos_median'] >= 3),
+        ('p99/median spread WBOS vs QP', f"{t['wbos']['p99_over_median']:.2f} vs "
+         f"{t['qp']['p99_over_median']:.2f}", 'WBOS smaller',
+         t['wbos']['p99_over_median'] < t['qp']['p99_over_median']),
+        ('QP = WBOS where no inequality is active', f'{agreement:.1e} relative', '<= 1e-6',
+         agreement <= 1e-6),
+        ('planner tick median / p99 [us]',
+         f"{t['planner']['median']:.0f} / {t['planner']['p99']:.0f}", '', None),
+        ('core closed loop real-time factor (median)',
+         f"{r['core_rtf']['real_time_factor']['median']:.2f}x", '>= 10x',
+         r['core_rtf']['real_time_factor']['median'] >= 10),
+        ('DDS lock-step real-time factor', f"{lock['real_time_factor']:.2f}x", '>= 1.0x',
+         lock['real_time_factor'] >= 1.0),
+        ('lock-step round trip / bare ping-pong (p50)',
+         f"{lock['round_trip_s']['p50'] * 1e3:.2f} / {ping['p50_ms']:.2f} ms = "
+         f"{rt_ratio:.1f}x", '<= 1.5x', rt_ratio <= 1.5),
+        ('realtime missed deadlines', f"{real['missed_deadline_rate'] * 100:.2f} %", '<= 1 %',
+         real['missed_deadline_rate'] <= 0.01),
+        ('realtime latency p50 / p99 [ms]', f"{lat['p50'] * 1e3:.2f} / {lat['p99'] * 1e3:.2f}",
+         'p99 <= 1 ms', lat['p99'] <= 0.001),
+        ('recorder: controller tick change', f"{rec['controller_tick_change'] * 100:+.1f} %",
+         '<= 5 %', rec['controller_tick_change'] <= 0.05),
+        ('recorder: messages lost', str(rec['messages_lost']), '0',
+         all(n == 0 for n in rec['messages_lost'])),
+    ]
+    return rows
+
+
+def main() -> None:
+    start = time.perf_counter()
+    results = run_steps()
+    rows = table(results)
+    m = machine()
+    summary = {'machine': m, 'wall_time_s': time.perf_counter() - start,
+               'rows': [{'figure': a, 'value': b, 'target': c, 'met': d} for a, b, c, d in rows],
+               'results': results}
+    (RESULTS / 'all.json').write_text(json.dumps(summary, indent=2) + '\n')
+    print(f"\nmachine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, "
+          f"{summary['wall_time_s']:.0f} s in all")
+    print(f"| {'figure':46} | {'value':34} | {'target':13} | met |")
+    print(f"|{'-' * 48}|{'-' * 36}|{'-' * 15}|-----|")
+    for a, b, c, d in rows:
+        met = '' if d is None else ('yes' if d else 'NO')
+        print(f'| {a:46} | {b:34} | {c:13} | {met:3} |')
+    print(f'-> {RESULTS / "all.json"}')
+
+
+if __name__ == '__main__':
+    main()
