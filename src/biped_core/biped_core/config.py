@@ -199,9 +199,10 @@ class BridgeConfig:
     command_source: str = param('wbos_controller', '/joint_commands are accepted only with '
                                 'this header.frame_id (the commanding node); others are '
                                 'rejected and reported')
-    command_watchdog_s: float = param(0.02, 'realtime: safe mode when no valid command came '
-                                      'for this long [s of wall time]', 0.001, 10.0)
-    command_recovery_s: float = param(0.1, 'safe mode is left after valid commands for this '
+    command_watchdog_s: float = param(0.03, 'realtime: safe mode when no valid command came '
+                                      'for this long [s of wall time]; shorter gaps keep the '
+                                      'last command (a biped falls in damping)', 0.001, 10.0)
+    command_recovery_s: float = param(0.02, 'safe mode is left after valid commands for this '
                                       'long [s]', 0.0, 60.0)
     safe_wait_s: float = param(0.005, 'lock-step in safe mode: wait this long for a command '
                                'before applying the safe torque [s]', 0.0, 10.0)
