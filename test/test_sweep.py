@@ -12,12 +12,14 @@ import numpy as np
 import pytest
 
 from biped_cli.main import main
+from biped_core.runner import RunResult, Touchdown, Trace
+from biped_core.scenario import ScenarioConfig
 from biped_core.side import Side
 from biped_core.sweep import (PUSH_TARGET_NS, BisectionConfig, ImpulseBisection, Plant,
                               PushCase, PushCaseResult, PushSweepConfig, TerrainCase,
                               TerrainSweepConfig, bisect, draw_obstacle, envelope,
                               push_reference, push_scenario, push_time_s, run_terrain_trial,
-                              simulate)
+                              simulate, steps_on_box)
 
 BISECTION = BisectionConfig(max_impulse_Ns=40.0, tolerance_Ns=0.1, checks=2)
 HALVINGS = 9                                  # ceil(log2(40 / 0.1))
@@ -112,6 +114,17 @@ def test_a_terrain_trial_is_deterministic_for_a_seed(plant):
     assert lower.height_m == pytest.approx(first.obstacle.height_m / 2)
     assert (lower.x_m, lower.y_m, lower.time_s) == \
         (first.obstacle.x_m, first.obstacle.y_m, first.obstacle.time_s)
+
+
+def test_only_touchdowns_up_on_the_box_count_as_steps_on_it():
+    def right(time_s: float, z: float) -> Touchdown:
+        return Touchdown(time_s, Side.RIGHT, 0.2, np.array([0.06, -0.07, z]))
+    touchdowns = [right(5.6, 0.046), right(6.0, 0.046),                 # before the box
+                  Touchdown(6.2, Side.LEFT, 0.2, np.array([0.06, 0.07, 0.046])),
+                  right(6.4, 0.047), right(6.8, 0.066), right(7.2, 0.065)]
+    result = RunResult(ScenarioConfig(), 8.0, False, None, touchdowns, [], Trace(0))
+    assert steps_on_box(result, raised_at_s=6.1, height_m=0.02) == (3, 2)
+    assert steps_on_box(result, raised_at_s=None, height_m=0.02) == (0, 0)
 
 
 def test_a_tiny_push_sweep_runs_end_to_end_through_the_cli(tmp_path: Path):

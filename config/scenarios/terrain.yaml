@@ -1,8 +1,8 @@
 # Paper V.B, Figs. 8-9: an obstacle box the controller and planner know nothing about (only
 # the simulator has it). It rises at t >= time_s, while the right foot is in the air, where
 # that foot lands when stepping in place; the robot steps on it and keeps walking, and the
-# swings that end on the box are shorter (early landing). 1.5 cm: no fall; 2 cm: falls
-# about 4 s later (issue 5 continues).
+# swings that end on the box are shorter (early landing). 1.5, 2 and 3 cm: no fall in 60 s
+# (docs/scenarios.md).
 duration_s: 60.0
 seed: 0
 settle_time_s: 5.0

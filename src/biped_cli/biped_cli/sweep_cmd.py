@@ -278,9 +278,10 @@ def run_terrain(args: argparse.Namespace, config: TerrainSweepConfig, plant: Pla
 
 
 def terrain_table(rates: list[TerrainRate]) -> str:
-    rows = [f'height bound [m] | successes | rate | >= {TERRAIN_TARGET_RATE:.0%}']
+    rows = [f'height bound [m] | successes | rate | >= {TERRAIN_TARGET_RATE:.0%} | '
+            'right steps on the box']
     rows += [f'{r.height_bound_m:16.3f} | {r.successes:4d} / {r.trials:<3d} | {r.rate:4.0%} | '
-             f'{"yes" if r.target_met else "no"}' for r in rates]
+             f'{"yes" if r.target_met else "no":5s} | {r.box_step_fraction:.0%}' for r in rates]
     return '\n'.join(rows)
 
 

@@ -127,7 +127,8 @@ class MujocoSim:
             foot_force_sole=self.foot_forces_sole())
 
     def raise_obstacle(self, index: int, by_m: float) -> None:
-        """Move obstacle ``index`` up by ``by_m`` (static geoms may move between steps)."""
+        """Move obstacle ``index`` up by ``by_m`` (static geoms may move between steps; the
+        model is built with the mid-phase check off so the moved box collides, sim_model)."""
         gid = self.model.geom(f'obstacle_{index}').id
         self.model.geom_pos[gid, 2] += by_m
 

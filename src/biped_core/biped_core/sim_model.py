@@ -51,6 +51,12 @@ def build_spec(urdf_path: Path, config: SimConfig, obstacles: tuple[Box, ...] = 
     world = spec.worldbody
     world.add_geom(name=FLOOR_NAME, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
                    friction=friction, condim=4, solref=solref, rgba=[0.8, 0.8, 0.8, 1])
+    if obstacles:
+        # The obstacles move at run time (raise_obstacle): MuJoCo's mid-phase collision
+        # check would keep using the bounding volumes compiled where they were parked, and
+        # a foot could pass into a raised box without any contact (found by the terrain
+        # sweep, docs/sweeps.md). Without obstacles the option is left alone.
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
     for i, box in enumerate(obstacles):
         world.add_geom(name=f'obstacle_{i}', type=mujoco.mjtGeom.mjGEOM_BOX,
                        pos=list(box.center_world), size=list(box.half_size),

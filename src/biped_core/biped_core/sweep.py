@@ -15,7 +15,8 @@ the whole circle.
 
 Terrain sweep. A trial walks onto one box that only the simulator knows (TerrainConfig),
 whose height, position and raise time are drawn from the seed; success is no fall (and no
-controller fault) within ``duration_s`` after the box rises.
+controller fault) within ``duration_s`` after the box rises. Each trial also counts the right
+touchdowns that stood on the box, so a box the foot never meets shows in the result.
 
 Pure core: no ROS, no processes, no clock. The CLI (biped_cli.sweep_cmd) runs trials in
 parallel by driving :class:`PushCaseRun` objects.
@@ -56,6 +57,8 @@ class Plant:
 
 
 def simulate(plant: Plant, scenario: ScenarioConfig) -> tuple[CoreLoop, RunResult]:
+    """One run on a fresh CoreLoop (the loop too: the terrain schedule says when the box
+    rose)."""
     loop = CoreLoop(plant.urdf_path, plant.stack, scenario)
     return loop, loop.run()
 
@@ -376,6 +379,8 @@ class TerrainTrial:
     fall_time_s: float | None
     fault: str | None
     walked_s: float                 # on its feet after the box rose, up to duration_s [s]
+    right_steps: int                # right touchdowns after the box rose
+    steps_on_box: int               # of which with the foot up on the box
     success: bool
 
 
@@ -396,7 +401,23 @@ def run_terrain_trial(plant: Plant, config: TerrainSweepConfig,
     success = raised is not None and \
         walked >= config.duration_s - 0.5 * plant.stack.sim.control_period_s
     return TerrainTrial(case, obstacle, raised, result.fell, result.fall_time_s,
-                        result.fault, walked, success)
+                        result.fault, walked, *steps_on_box(result, raised, obstacle.height_m),
+                        success)
+
+
+def steps_on_box(result: RunResult, raised_at_s: float | None,
+                 height_m: float) -> tuple[int, int]:
+    """(right touchdowns after the box rose, those with the ankle at least half the box
+    height above the last right touchdown before it: the foot stood on the box, not beside
+    it or sunk into it)."""
+    right = [td for td in result.touchdowns if td.side is Side.RIGHT]
+    if raised_at_s is None:
+        return 0, 0
+    before = [td.position_world[2] for td in right if td.time_s < raised_at_s]
+    after = [td.position_world[2] for td in right if td.time_s >= raised_at_s]
+    if not before:
+        return len(after), 0
+    return len(after), sum(1 for z in after if z > before[-1] + 0.5 * height_m)
 
 
 @dataclass(frozen=True)
@@ -406,13 +427,17 @@ class TerrainRate:
     successes: int
     rate: float
     target_met: bool                # rate >= TERRAIN_TARGET_RATE
+    box_step_fraction: float        # right touchdowns after the rise that were on the box
 
 
 def terrain_rates(trials: list[TerrainTrial]) -> list[TerrainRate]:
     """Success rate per height bound, in increasing bound."""
     out = []
     for bound in sorted({t.case.height_bound_m for t in trials}):
-        ok = [t.success for t in trials if t.case.height_bound_m == bound]
-        rate = sum(ok) / len(ok)
-        out.append(TerrainRate(bound, len(ok), sum(ok), rate, rate >= TERRAIN_TARGET_RATE))
+        picked = [t for t in trials if t.case.height_bound_m == bound]
+        successes = sum(t.success for t in picked)
+        rate = successes / len(picked)
+        right_steps = sum(t.right_steps for t in picked)
+        out.append(TerrainRate(bound, len(picked), successes, rate, rate >= TERRAIN_TARGET_RATE,
+                               sum(t.steps_on_box for t in picked) / max(right_steps, 1)))
     return out
