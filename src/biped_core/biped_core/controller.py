@@ -10,13 +10,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import ControllerConfig
-from .dynamics import compute_terms
+from .config import ControllerConfig, TaskConfig
+from .dynamics import WholeBodyTerms, compute_terms
 from .model import RobotModel
 from .planner import SwingReference
 from .side import Side
 from .state import RobotState
-from .tasks import walking_task_space
+from .tasks import TaskSpace, walking_task_space
 from .wbos import WbosSolution, wbos_torque
 
 
@@ -36,6 +36,34 @@ class ControlOutput:
     predicted_grf_world: np.ndarray  # (3,) stance force predicted by eq. (11) [N]
     com_position_world: np.ndarray   # (3,)
     com_velocity_world: np.ndarray   # (3,)
+
+
+@dataclass(slots=True)
+class TaskCommand:
+    """Eqs. (6)-(7) for one state: the whole-body terms, the task space and the commanded
+    task accelerations. Shared by the WBOS controller and the QP baseline (same tasks, same
+    gains), so the two solve the same problem."""
+
+    terms: WholeBodyTerms
+    task_space: TaskSpace
+    reference: np.ndarray            # (6,) r_des
+    velocity_reference: np.ndarray   # (6,) r_dot_des
+    error: np.ndarray                # (6,) e = r_des - r_act, eq. (7)
+    acceleration: np.ndarray         # (6,) u of eq. (6)
+
+
+def task_command(model: RobotModel, task: TaskConfig, kp: np.ndarray, kd: np.ndarray,
+                 state: RobotState, reference: SwingReference) -> TaskCommand:
+    """PD task law (6) on r = [z_CoM, pitch, roll, swing foot xyz] (eq. 4)."""
+    q, v = model.configuration(state)
+    terms = compute_terms(model, q, v)
+    ts = walking_task_space(terms, reference.stance_side.other)
+    r_des = np.concatenate([[task.com_height_m, task.pitch_rad, task.roll_rad],
+                            reference.swing_position_world])
+    rd_des = np.concatenate([np.zeros(3), reference.swing_velocity_world])
+    error = r_des - ts.r                                                   # eq. (7)
+    u = kp * error + kd * (rd_des - ts.r_dot)                              # eq. (6)
+    return TaskCommand(terms, ts, r_des, rd_des, error, u)
 
 
 class WbosController:
@@ -58,16 +86,11 @@ class WbosController:
 
     def compute(self, state: RobotState, reference: SwingReference) -> ControlOutput:
         """One control tick: eq. (6) then eq. (5), saturated to the URDF effort limits."""
-        task = self._config.task
-        q, v = self._model.configuration(state)
-        terms = compute_terms(self._model, q, v)
+        cmd = task_command(self._model, self._config.task, self._kp, self._kd, state,
+                           reference)
+        terms, ts, u = cmd.terms, cmd.task_space, cmd.acceleration
+        r_des, rd_des, error = cmd.reference, cmd.velocity_reference, cmd.error
         stance = reference.stance_side
-        ts = walking_task_space(terms, stance.other)
-        r_des = np.concatenate([[task.com_height_m, task.pitch_rad, task.roll_rad],
-                                reference.swing_position_world])
-        rd_des = np.concatenate([np.zeros(3), reference.swing_velocity_world])
-        error = r_des - ts.r                                               # eq. (7)
-        u = self._kp * error + self._kd * (rd_des - ts.r_dot)              # eq. (6)
         contact = terms.feet[stance]
         sol = wbos_torque(terms.A_inv, terms.h, contact.jacobian, contact.drift, ts.jacobian,
                           ts.drift, u, self._config.safety.max_condition_number)

@@ -24,14 +24,13 @@ import numpy as np
 import proxsuite
 
 from .config import ControllerConfig
-from .dynamics import compute_terms
+from .controller import task_command
 from .errors import ControlError
 from .model import RobotModel
 from .params import param
 from .planner import SwingReference
 from .side import Side
 from .state import RobotState
-from .tasks import walking_task_space
 
 N_V = 12                           # v_dot: free-flyer (6) + actuated joints (6)
 N_F = 3                            # point-contact force
@@ -125,16 +124,10 @@ class QpController:
 
     def compute(self, state: RobotState, reference: SwingReference) -> QpOutput:
         """One control tick: eq. (6), then the QP of the module docstring."""
-        task = self._config.task
-        q, v = self._model.configuration(state)
-        terms = compute_terms(self._model, q, v)
+        cmd = task_command(self._model, self._config.task, self._kp, self._kd, state,
+                           reference)
+        terms, ts, u = cmd.terms, cmd.task_space, cmd.acceleration
         stance = reference.stance_side
-        ts = walking_task_space(terms, stance.other)
-        r_des = np.concatenate([[task.com_height_m, task.pitch_rad, task.roll_rad],
-                                reference.swing_position_world])
-        rd_des = np.concatenate([np.zeros(3), reference.swing_velocity_world])
-        error = r_des - ts.r                                               # eq. (7)
-        u = self._kp * error + self._kd * (rd_des - ts.r_dot)              # eq. (6)
         contact = terms.feet[stance]
         Jt = ts.jacobian                                                   # (6, 12)
         self._H[:N_V, :N_V] = Jt.T @ Jt
@@ -151,7 +144,7 @@ class QpController:
         active = (slack - self._lower <= tol) | (self._upper - slack <= tol)
         return QpOutput(
             stamp_ns=state.stamp_ns, torque_nm=tau.copy(), stance_side=stance,
-            task_error=error, task_acceleration_command=u,
+            task_error=cmd.error, task_acceleration_command=u,
             task_acceleration=Jt @ v_dot + ts.drift, contact_force_world=force.copy(),
             active=active, iterations=int(self._qp.results.info.iter))
 
