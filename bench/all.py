@@ -8,9 +8,11 @@ recorder's cost (bench/recorder.py). Prints one table with machine information a
 target of issue 7, writes ``bench/results/all.json``. Asserts nothing.
 
     .venv/bin/python bench/all.py        (or: make bench)
+    .venv/bin/python bench/all.py --smoke --results DIR   (seconds-long runs: proves it runs)
 """
 from __future__ import annotations
 
+import argparse
 import json
 import subprocess
 import sys
@@ -28,16 +30,25 @@ STEPS = [
     ('dds', ['dds.py', '--lockstep-duration', '60', '--realtime-duration', '30']),
     ('recorder', ['recorder.py', '--duration', '30', '--repeats', '1']),
 ]
+SMOKE = {                       # the same steps, seconds long (CI: it runs, nothing asserted)
+    'qp_vs_wbos': ['--duration', '1.0', '--passes', '1'],
+    'core_rtf': ['--duration', '1', '--repeats', '1'],
+    'pingpong': ['--count', '100', '--warmup', '10'],
+    'dds': ['--lockstep-duration', '1', '--realtime-duration', '1.5'],
+    'recorder': ['--duration', '1', '--repeats', '1'],
+}
 
 
-def run_steps() -> dict[str, dict]:
+def run_steps(results: Path, smoke: bool) -> dict[str, dict]:
     out = {}
     for name, cmd in STEPS:
         start = time.perf_counter()
-        print(f'== {name}: {" ".join(cmd)}', flush=True)
-        subprocess.run([sys.executable, str(HERE / cmd[0]), *cmd[1:]], check=True,
+        args = [cmd[0], *(SMOKE[name] if smoke else cmd[1:]), '--out',
+                str(results / f'{name}.json')]
+        print(f'== {name}: {" ".join(args)}', flush=True)
+        subprocess.run([sys.executable, str(HERE / args[0]), *args[1:]], check=True,
                        cwd=HERE.parent)
-        out[name] = json.loads((RESULTS / f'{name}.json').read_text())
+        out[name] = json.loads((results / f'{name}.json').read_text())
         out[name]['bench_wall_s'] = time.perf_counter() - start
     return out
 
@@ -88,14 +99,19 @@ def table(r: dict[str, dict]) -> list[tuple[str, str, str, bool | None]]:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--smoke', action='store_true', help='seconds-long runs of every step')
+    parser.add_argument('--results', type=Path, default=RESULTS, help='where the JSON go')
+    args = parser.parse_args()
+    args.results.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    results = run_steps()
+    results = run_steps(args.results, args.smoke)
     rows = table(results)
     m = machine()
     summary = {'machine': m, 'wall_time_s': time.perf_counter() - start,
                'rows': [{'figure': a, 'value': b, 'target': c, 'met': d} for a, b, c, d in rows],
                'results': results}
-    (RESULTS / 'all.json').write_text(json.dumps(summary, indent=2) + '\n')
+    (args.results / 'all.json').write_text(json.dumps(summary, indent=2) + '\n')
     print(f"\nmachine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, "
           f"{summary['wall_time_s']:.0f} s in all")
     print(f"| {'figure':46} | {'value':34} | {'target':13} | met |")
@@ -103,7 +119,7 @@ def main() -> None:
     for a, b, c, d in rows:
         met = '' if d is None else ('yes' if d else 'NO')
         print(f'| {a:46} | {b:34} | {c:13} | {met:3} |')
-    print(f'-> {RESULTS / "all.json"}')
+    print(f'-> {args.results / "all.json"}')
 
 
 if __name__ == '__main__':

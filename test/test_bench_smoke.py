@@ -1,0 +1,26 @@
+"""The benchmark still runs (issue 7): every step of bench/all.py, seconds long. Nothing is
+asserted about speed (benchmarks report figures; tests assert behaviour)."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip('rclpy', reason='the DDS steps need ROS 2 Python (rclpy)')
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_the_whole_benchmark_runs_and_writes_its_table(tmp_path):
+    proc = subprocess.run([sys.executable, str(ROOT / 'bench' / 'all.py'), '--smoke',
+                           '--results', str(tmp_path)], cwd=ROOT, capture_output=True,
+                          text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    summary = json.loads((tmp_path / 'all.json').read_text())
+    figures = {row['figure'] for row in summary['rows']}
+    assert {'WBOS tick median / p99 [us]', 'DDS lock-step real-time factor',
+            'recorder: messages lost'} <= figures
+    assert summary['machine']['cores'] >= 1 and '| figure' in proc.stdout
