@@ -116,6 +116,7 @@ class SimBridgeNode(StackNode):
         self._safety = SafetySupervisor(round(self._cfg.command_recovery_s * 1e9))
         self._safety_log: list[dict[str, Any]] = []
         self._last_command_wall = time.perf_counter()
+        self._last_command_sim_s = 0.0
         self.rejected: dict[str, int] = {}
         self.foreign_publishers: set[str] = set()
         self._joint_digest = hashlib.sha256()    # of every /joint_states payload, in order
@@ -133,6 +134,7 @@ class SimBridgeNode(StackNode):
             self.rejected['invalid'] = self.rejected.get('invalid', 0) + 1
             return
         self._last_command_wall = time.perf_counter()
+        self._last_command_sim_s = self._sim.time_s
         stamp = msg.stamp_ns
         sent = self._published_at.pop(stamp, None)
         if sent is not None:
@@ -167,8 +169,10 @@ class SimBridgeNode(StackNode):
         now = time.perf_counter()
         if self._safety.fault(cause, round(now * 1e9)):
             since_ms = (now - self._last_command_wall) * 1e3
-            self._safety_log.append({'time_s': truth.time_s, 'entered': True, 'cause': cause,
-                                     'ms_since_last_command': since_ms})
+            self._safety_log.append({
+                'time_s': truth.time_s, 'entered': True, 'cause': cause,
+                'ms_since_last_command': since_ms,           # wall clock
+                'sim_ms_since_last_command': (truth.time_s - self._last_command_sim_s) * 1e3})
             self.get_logger().error(f'safe mode (joint damping) at t = {truth.time_s:.3f} s, '
                                     f'{since_ms:.1f} ms after the last command: {cause}')
             self.loop_stats.fault(f'safe mode: {cause}')
