@@ -26,25 +26,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    commands = {'walk': walk.run, 'params': params_cmd.run, 'topic': topic.run,
+                'bag': bag_cmd.run_bag, 'play': bag_cmd.run_play, 'report': report_cmd.run,
+                'sweep': sweep_cmd.run}
     try:
-        if args.command == 'walk':
-            return walk.run(args)
-        if args.command == 'params':
-            return params_cmd.run(args)
-        if args.command == 'topic':
-            return topic.run(args)
-        if args.command == 'bag':
-            return bag_cmd.run_bag(args)
-        if args.command == 'play':
-            return bag_cmd.run_play(args)
-        if args.command == 'report':
-            return report_cmd.run(args)
-        if args.command == 'sweep':
-            return sweep_cmd.run(args)
+        return commands[args.command](args)
     except BipedError as exc:
         print(f'biped {args.command}: error: {exc}', file=sys.stderr)
         return 2
-    return 2
 
 
 if __name__ == '__main__':

@@ -87,6 +87,11 @@ class Trace:
     def time_s(self) -> np.ndarray:
         return self._data['time_s'][:self.ticks]
 
+    def last_com(self) -> tuple[np.ndarray, np.ndarray]:
+        """(com_world, com_velocity_world) of the last recorded tick (views; do not modify)."""
+        k = self.ticks - 1
+        return self._data['com_world'][k], self._data['com_velocity_world'][k]
+
     def arrays(self) -> dict[str, np.ndarray]:
         out = {name: self._data[name][:self.ticks] for name in self.TRUTH}
         out.update({name: self._data[name][:self.internal_ticks] for name in self.INTERNALS})

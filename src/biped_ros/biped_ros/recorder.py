@@ -161,14 +161,16 @@ class RecorderNode(Node):
         ``discovery_period_s``."""
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self.request_stop)
-        next_discovery = 0.0
+        next_discovery = next_count = 0.0
         context = self.context
         while context.ok() and not self._stop:
             now = time.monotonic()
             if now >= next_discovery:
                 self.discover()
-                self._refresh_publisher_counts()
                 next_discovery = now + self._cfg.discovery_period_s
+            if now >= next_count:          # graph queries: once a second is plenty
+                self._refresh_publisher_counts()
+                next_count = now + 1.0
             recs = list(self._recorded.values())
             if not recs:
                 time.sleep(self._cfg.discovery_period_s)

@@ -208,10 +208,11 @@ class SimBridgeNode(StackNode):
         self._imu_pub.publish(self._imu(state))
         self._clock_pub.publish(self._clock_msg.serialize(stamp))
 
-    def _publish_truth(self, stamp_ns: int) -> None:
-        """The CoM the trace records for this tick (what the report reads from a bag)."""
-        self._com_msg.set('pose', self._sim.com_world().tolist() + [0.0, 0.0, 0.0, 1.0])
-        self._com_msg.set('twist', self._sim.com_velocity_world().tolist() + [0.0, 0.0, 0.0])
+    def _publish_truth(self, stamp_ns: int, trace: Trace) -> None:
+        """The CoM the trace recorded for this tick (what the report reads from a bag)."""
+        com, velocity = trace.last_com()
+        self._com_msg.set('pose', com.tolist() + [0.0, 0.0, 0.0, 1.0])
+        self._com_msg.set('twist', velocity.tolist() + [0.0, 0.0, 0.0])
         self._com_pub.publish(self._com_msg.serialize(stamp_ns))
 
     def flush(self, timeout_s: float = 2.0) -> None:
@@ -300,7 +301,7 @@ class SimBridgeNode(StackNode):
             if k + 1 < n_ticks:
                 self.publish_state(following)     # the controller starts on it now,
             trace.record_truth(truth.time_s, self._sim, self._torque)   # we book-keep
-            self._publish_truth(truth.stamp_ns)
+            self._publish_truth(truth.stamp_ns, trace)
             self.loop_stats.tick(waits[-1] if waits else 0.0)
             if self._sim.tick % 1000 == 0:
                 print(f'{PROGRESS_PREFIX} {self._sim.time_s:.3f}', flush=True)
@@ -342,12 +343,8 @@ class SimBridgeNode(StackNode):
     def _forget_before(self, stamp: int) -> None:
         """Late commands of past ticks are not kept, nor publications unanswered for 1 s
         (a latency above 1 s is counted as a missed command, not measured)."""
-        if len(self._commands) > 1:
-            for s in [s for s in self._commands if s < stamp]:
-                del self._commands[s]
-        if len(self._published_at) > 1000:
-            for s in [s for s in self._published_at if s < stamp - 1_000_000_000]:
-                del self._published_at[s]
+        _drop_oldest(self._commands, stamp)
+        _drop_oldest(self._published_at, stamp - 1_000_000_000)
 
     def _wait_until(self, executor, deadline: float) -> int:
         """Process messages until the wall-clock deadline; 1 if it was already missed."""
@@ -374,6 +371,16 @@ class SimBridgeNode(StackNode):
             'lockstep_wait_s': ({'p50': float(np.percentile(w, 50)),
                                  'p99': float(np.percentile(w, 99))} if w.size else None),
         }
+
+
+def _drop_oldest(book: dict[int, Any], before: int) -> None:
+    """Remove entries with stamps < ``before`` from a dict filled in stamp order (dicts keep
+    insertion order): only the front is looked at, O(removed) per tick."""
+    while book:
+        oldest = next(iter(book))
+        if oldest >= before:
+            return
+        del book[oldest]
 
 
 def spin_bridge(node: SimBridgeNode) -> None:
