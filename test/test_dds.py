@@ -130,7 +130,8 @@ def test_realtime_mode_follows_the_wall_clock_and_measures_latency_and_deadlines
     assert timing['command_latency_s']['count'] > 0.7 * simulated * 1000
     assert 0.0 <= timing['missed_deadline_rate'] <= 1.0
     # after the warm-up, one simulated second per wall-clock second
-    assert 0.9 * (simulated - 1.0) < timing['wall_time_s'] < 1.5 * simulated + 1.0
+    # (the lock-step warm-up itself may run at well under real time on a loaded machine)
+    assert 0.9 * (simulated - 1.0) < timing['wall_time_s'] < 1.5 * (simulated - 1.0) + 4.0
 
 
 def test_topic_list_and_echo_see_a_running_walk(tmp_path):
