@@ -216,3 +216,34 @@ def test_runtime_parameter_changes_are_validated_and_applied_between_ticks(tmp_p
         stack.stop()
     assert 0.88 in heights and set(heights) <= {0.9, 0.88}      # one value or the other
     assert not result['fell']
+
+
+def test_a_plan_that_never_comes_does_not_stall_the_lockstep():
+    """Lock-step: the controller waits for the plan of the previous state, but once the
+    planner has answered a later state that plan will never come (e.g. it was published
+    before the subscription matched); the tick then goes through the guard without a plan
+    (safe mode, reported) instead of waiting forever."""
+    from biped_core.planner import SwingReference
+    from biped_core.side import Side
+    from biped_ros.wbos_controller import WbosControllerNode
+    import numpy as np
+    rclpy.init(domain_id=next(_domains))
+    try:
+        node = WbosControllerNode()
+        ticks: list[tuple[int, object]] = []
+
+        def tick(stamp, ref):
+            ticks.append((stamp, ref))
+            node._joints.pop(stamp)
+            node._odom.pop(stamp)
+        node._tick = tick
+        node._joints[0], node._odom[0] = object(), object()
+        node._try_tick()
+        assert ticks == []                          # the plan may still come: wait
+        later = SwingReference(1_000_000, Side.LEFT, np.zeros(3), np.zeros(3))
+        node._refs[later.stamp_ns] = later
+        node._try_tick()
+        assert ticks == [(0, None)]                 # it will not: a safe tick, no stall
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()

@@ -45,6 +45,14 @@ def cpu_sets() -> dict[str, set[int]]:
             'sim_bridge': set(cpus[:-1]), 'recorder': set(cpus[:-1])}
 
 
+# Off the lock-step's critical path, so lower priority (a positive nice needs no privilege):
+# the plan for state k is needed only at tick k + 1, and the recorder may lag by its queue.
+# On the shared CPU the bridge then gets the CPU first when a command arrives (measured
+# without a bag: real-time factor 0.74 -> 0.82 with the planner at nice 5-10). Not more:
+# at nice 15 the recorder fell behind and lost samples (docs/ros.md).
+NICENESS = {'foot_placement_planner': 5, 'recorder': 5}
+
+
 def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
                 result_path: Path, bag: Path | None) -> dict[str, Any]:
     stats = {name: {'stats_path': str(result_path.parent / f'{name}_stats.json')}
@@ -103,6 +111,8 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
             cpus = cpu_sets().get(name) if pin_cpus else None
             if cpus:
                 os.sched_setaffinity(procs[name].pid, cpus)
+            if pin_cpus and name in NICENESS:
+                os.setpriority(os.PRIO_PROCESS, procs[name].pid, NICENESS[name])
         bridge = procs['sim_bridge']
         assert bridge.stdout is not None
         for line in bridge.stdout:

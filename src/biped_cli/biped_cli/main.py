@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import argparse
+import faulthandler
+import signal
 import sys
 
 from biped_core.errors import BipedError
@@ -26,6 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    faulthandler.register(signal.SIGUSR1)   # `kill -USR1 PID`: every thread's stack to stderr
     commands = {'walk': walk.run, 'params': params_cmd.run, 'topic': topic.run,
                 'bag': bag_cmd.run_bag, 'play': bag_cmd.run_play, 'report': report_cmd.run,
                 'sweep': sweep_cmd.run}

@@ -94,20 +94,22 @@ class WbosController:
         contact = terms.feet[stance]
         sol = wbos_torque(terms.A_inv, terms.h, contact.jacobian, contact.drift, ts.jacobian,
                           ts.drift, u, self._config.safety.max_condition_number)
-        tau_wbos, u = self._keep_contact_unilateral(sol, terms.h, contact.drift, u)
+        tau_wbos, u, grf = self._keep_contact_unilateral(sol, u)
         tau = np.minimum(np.maximum(tau_wbos, -self._effort), self._effort)
-        grf = sol.contact_force(tau)
+        saturated = bool((tau != tau_wbos).any())
+        if saturated:
+            grf = sol.contact_force(tau)
         return ControlOutput(
             stamp_ns=state.stamp_ns, torque_nm=tau, torque_unsaturated_nm=tau_wbos,
-            saturated=bool((tau != tau_wbos).any()), stance_side=stance,
+            saturated=saturated, stance_side=stance,
             task_reference=r_des, task_velocity_reference=rd_des, task_velocity=ts.r_dot,
             task_error=error, task_acceleration=u,
             condition_number=sol.condition_number,
             predicted_grf_world=grf, com_position_world=terms.com.position_world,
             com_velocity_world=terms.com.velocity_world)
 
-    def _keep_contact_unilateral(self, sol: WbosSolution, h: np.ndarray, dJc_v: np.ndarray,
-                                 u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _keep_contact_unilateral(self, sol: WbosSolution, u: np.ndarray
+                                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Raise the CoM-height acceleration command until the stance normal force >= f_min.
 
         Eq. (1) treats the contact as bilateral; the ground can only push. When the tasks ask
@@ -119,12 +121,13 @@ class WbosController:
         f_min = self._config.safety.min_normal_force_n
         grf = sol.contact_force(sol.tau)
         if grf[2] >= f_min:
-            return sol.tau, u
-        dtau_du0 = sol.G_inv[:, 0]
+            return sol.tau, u, grf
+        dtau_du0 = sol.torque_per_task_acceleration(0)
         slope = float(sol.grf_per_torque[2] @ dtau_du0)                       # [kg]
         if slope <= 0.0:
-            return sol.tau, u
+            return sol.tau, u, grf
         delta = (f_min - grf[2]) / slope
         u_new = u.copy()
         u_new[0] += delta
-        return sol.tau + delta * dtau_du0, u_new
+        tau = sol.tau + delta * dtau_du0
+        return tau, u_new, sol.contact_force(tau)

@@ -48,10 +48,21 @@ class WbosSolution:
     tau: np.ndarray              # (6,) [N m], unsaturated
     condition_number: float      # 1-norm condition number (LAPACK-style estimate) of
     #                              G = J_t A^-1 N_c^T S^T (6x6)
-    G_inv: np.ndarray            # (6, 6) d tau / d u
+    lu: eigenpy.PartialPivLU     # of G; d tau / d u = G^-1
     projection: ContactProjection
     grf_offset: np.ndarray       # (3,) stance force at tau = 0 (eq. 11, force on the robot)
     grf_per_torque: np.ndarray   # (3, 6) d F_c / d tau
+
+    @property
+    def G_inv(self) -> np.ndarray:
+        """(6, 6) d tau / d u (formed on demand: the controller needs one column at most)."""
+        return self.lu.inverse()
+
+    def torque_per_task_acceleration(self, task: int) -> np.ndarray:
+        """(6,) d tau / d u[task], column ``task`` of G^-1, by one triangular solve."""
+        unit = np.zeros(self.tau.shape[0])
+        unit[task] = 1.0
+        return self.lu.solve(unit)
 
     def contact_force(self, tau: np.ndarray) -> np.ndarray:
         """Eq. (11) for torque ``tau`` (affine in tau; force of the ground on the robot)."""
@@ -117,10 +128,9 @@ def wbos_torque(A_inv: np.ndarray, h: np.ndarray, Jc: np.ndarray, dJc_v: np.ndar
     if not np.isfinite(cond) or cond > max_condition_number:
         raise ControlError(f'task space is ill-conditioned: cond = {cond:.3g} > '
                            f'{max_condition_number:.3g} (near a kinematic singularity?)')
-    rhs = u - dJt_v + Jt @ (proj.Jc_bar @ dJc_v) + Jt_AiNcT @ h
-    G_inv = lu.inverse()
+    rhs = u - dJt_v + Jt @ (proj.Jc_bar @ dJc_v + proj.A_inv_NcT @ h)
     grf_offset, grf_per_torque = contact_force_affine(proj, h, dJc_v)
-    return WbosSolution(tau=G_inv @ rhs, condition_number=cond, G_inv=G_inv, projection=proj,
+    return WbosSolution(tau=lu.solve(rhs), condition_number=cond, lu=lu, projection=proj,
                         grf_offset=grf_offset, grf_per_torque=grf_per_torque)
 
 

@@ -41,15 +41,17 @@ class FootPlacementPlannerNode(StackNode):
             'joints': {}, 'odom': {}, Side.LEFT.value: {}, Side.RIGHT.value: {}}
         self.loop_stats = LoopStats(self, 'foot_placement_planner')
         qos = topics.stream_qos(node_cfg.timing_mode)
+        sub_qos = topics.stream_subscription_qos(node_cfg.timing_mode)
         self.create_subscription(JointState, topics.JOINT_STATES,
-                                 lambda d: self._store('joints', read_joint_state, d), qos,
+                                 lambda d: self._store('joints', read_joint_state, d), sub_qos,
                                  raw=True)
         self.create_subscription(Odometry, topics.ODOM,
-                                 lambda d: self._store('odom', read_odometry, d), qos, raw=True)
+                                 lambda d: self._store('odom', read_odometry, d), sub_qos,
+                                 raw=True)
         for side in Side:
             self.create_subscription(
                 WrenchStamped, topics.FOOT_CONTACT[side],
-                lambda d, key=side.value: self._store(key, read_wrench_stamped, d), qos,
+                lambda d, key=side.value: self._store(key, read_wrench_stamped, d), sub_qos,
                 raw=True)
         self._reference = SwingReferenceEncoder()
         self._target = point_stamped_template(topics.ODOM_FRAME)
@@ -57,7 +59,7 @@ class FootPlacementPlannerNode(StackNode):
                                                     topics.SWING_REFERENCE, qos)
         self._target_pub = self.create_publisher(PointStamped, topics.FOOT_TARGET, qos)
         self._touchdown_pub = self.create_publisher(TransformStamped, topics.TOUCHDOWN,
-                                                    topics.command_qos())
+                                                    topics.event_qos())
 
     def _store(self, key: str, read, data: bytes) -> None:
         try:

@@ -88,10 +88,10 @@ class SimBridgeNode(StackNode):
         self._contact_pub = {s: self.create_publisher(WrenchStamped, topics.FOOT_CONTACT[s],
                                                       qos) for s in Side}
         self.create_subscription(JointState, topics.JOINT_COMMANDS, self._on_command,
-                                 topics.command_qos(), raw=True)
+                                 topics.command_subscription_qos(), raw=True)
         self._com_pub = self.create_publisher(Odometry, topics.SIM_COM, qos)
         self._push_pub = self.create_publisher(WrenchStamped, topics.SIM_PUSH,
-                                               topics.command_qos())
+                                               topics.event_qos())
         self._scenario_pub = self.create_publisher(String, topics.SIM_SCENARIO, QoSProfile(
             depth=1, reliability=ReliabilityPolicy.RELIABLE,
             durability=DurabilityPolicy.TRANSIENT_LOCAL))
@@ -103,7 +103,7 @@ class SimBridgeNode(StackNode):
         self._clock_msg = clock_template()
         self._imu_msg = imu_template(topics.BASE_FRAME)
         self.create_subscription(TransformStamped, topics.TOUCHDOWN, self._on_touchdown,
-                                 topics.command_qos())
+                                 topics.event_qos())
         self._commands: dict[int, np.ndarray] = {}
         self._latest_command = np.zeros(len(self._actuated))
         self._published_at: dict[int, float] = {}
@@ -234,18 +234,29 @@ class SimBridgeNode(StackNode):
         return t.serialize(state.stamp_ns)
 
     # --- the loop -------------------------------------------------------------------------
+    def _peers_missing(self) -> list[str]:
+        """What the first tick still waits for: every state topic matched by its consumers
+        (controller and planner, plus the recorder: ``state_subscribers``), the planner's
+        swing reference seen by the controller, and a command publisher. A state published
+        before all are matched is lost to them, and lock-step would start on a hole."""
+        need = self._cfg.state_subscribers
+        checks = [(topics.JOINT_STATES, self._joint_pub.get_subscription_count(), need),
+                  (topics.ODOM, self._odom_pub.get_subscription_count(), need),
+                  *((topics.FOOT_CONTACT[s], self._contact_pub[s].get_subscription_count(),
+                     need - 1) for s in Side),
+                  (f'{topics.SWING_REFERENCE} (publishers)',
+                   self.count_publishers(topics.SWING_REFERENCE), min(need - 1, 1)),
+                  (f'{topics.JOINT_COMMANDS} (publishers)',
+                   self.count_publishers(topics.JOINT_COMMANDS), 1)]
+        return [f'{topic}: {have} of {want}' for topic, have, want in checks if have < want]
+
     def wait_for_peers(self, executor) -> None:
         deadline = time.monotonic() + self._cfg.peer_timeout_s
-        need = self._cfg.state_subscribers
-        while (self._joint_pub.get_subscription_count() < need
-               or self.count_publishers(topics.JOINT_COMMANDS) < 1):
+        while missing := self._peers_missing():
             if time.monotonic() > deadline:
                 raise BipedError(
-                    f'no controller/planner after {self._cfg.peer_timeout_s} s: '
-                    f'{self._joint_pub.get_subscription_count()} subscriber(s) on '
-                    f'{topics.JOINT_STATES} (need {need}), '
-                    f'{self.count_publishers(topics.JOINT_COMMANDS)} publisher(s) on '
-                    f'{topics.JOINT_COMMANDS} (need 1)')
+                    f'no controller/planner after {self._cfg.peer_timeout_s} s: matched '
+                    f'subscribers/publishers {", ".join(missing)}')
             executor.spin_once(timeout_sec=0.05)
         settle = time.monotonic() + self._cfg.discovery_settle_s
         while time.monotonic() < settle:
@@ -266,7 +277,7 @@ class SimBridgeNode(StackNode):
         warmup_ticks = round(self._cfg.realtime_warmup_s / self._period_s)
         for k in range(n_ticks):
             if self._mode == 'lockstep' or k < warmup_ticks:
-                waits.append(self._wait_command(executor, truth.stamp_ns))
+                waits.append(self._wait_command(executor, truth.stamp_ns, first=k == 0))
                 command = self._commands.pop(truth.stamp_ns, None)
                 if command is None:
                     self._fault(f'lock-step: no command for stamp {truth.stamp_ns} ns (t = '
@@ -327,11 +338,16 @@ class SimBridgeNode(StackNode):
             path.write_text(json.dumps(report, indent=2) + '\n')
         return report
 
-    def _wait_command(self, executor, stamp: int) -> float:
+    def _wait_command(self, executor, stamp: int, first: bool = False) -> float:
         """Wait for the command of ``stamp`` (``command_timeout_s``; in safe mode only
-        ``safe_wait_s``); returns the time waited. The caller checks whether it came."""
+        ``safe_wait_s``; the first command ``peer_timeout_s``: it also waits for controller
+        and planner to discover each other, which the bridge cannot see and which can take
+        seconds on a loaded machine); returns the time waited. The caller checks whether it
+        came."""
         start = time.perf_counter()
         timeout = self._cfg.safe_wait_s if self._safety.safe else self._cfg.command_timeout_s
+        if first:
+            timeout = max(timeout, self._cfg.peer_timeout_s)
         deadline = start + timeout
         while stamp not in self._commands:
             now = time.perf_counter()

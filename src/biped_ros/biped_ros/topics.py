@@ -32,14 +32,48 @@ COM_FRAME = 'com'
 RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
+RELIABLE_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                              reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def stream_qos(timing_mode: str) -> QoSProfile:
-    """QoS of the 1 kHz streams. Lock-step must lose nothing (reliable, deep queue);
-    real time wants the newest sample (sensor-data profile: best effort, keep last 5)."""
+    """QoS the 1 kHz streams are published with. Lock-step must lose nothing: reliable, a
+    deep queue, and transient local, so a transient-local subscription that matches a
+    moment late (the recorder, or the controller a moment after the planner's first plan:
+    discovery between two nodes can take seconds on a loaded machine and the bridge cannot
+    see it) still receives every sample from the first. Real time wants the newest sample
+    (sensor-data profile: best effort, keep last 5)."""
+    return RELIABLE_LATCHED if timing_mode == 'lockstep' else qos_profile_sensor_data
+
+
+def stream_subscription_qos(timing_mode: str) -> QoSProfile:
+    """QoS the nodes subscribe to the state streams with: volatile, so any driver's or
+    player's publisher matches (a transient-local subscription rejects a volatile
+    publisher). The bridge starts only when these subscriptions are matched."""
     return RELIABLE if timing_mode == 'lockstep' else qos_profile_sensor_data
 
 
-def command_qos() -> QoSProfile:
-    """Commands are always reliable: a lost command is a missed tick."""
+def plan_subscription_qos(timing_mode: str) -> QoSProfile:
+    """The controller's subscription to /planner/swing_reference: in lock-step transient
+    local, to receive the first plan even if it matched the planner late (the bridge cannot
+    see that match); its publisher is always the planner."""
+    return stream_qos(timing_mode)
+
+
+def command_qos(timing_mode: str) -> QoSProfile:
+    """QoS /joint_commands are published with: always reliable (a lost command is a missed
+    tick); in lock-step also transient local, as the streams (the recorder gets the first
+    ones); in real time volatile (a restarted driver must not get old commands)."""
+    return RELIABLE_LATCHED if timing_mode == 'lockstep' else RELIABLE
+
+
+def command_subscription_qos() -> QoSProfile:
+    """The driver's subscription to /joint_commands: reliable and volatile, so it matches
+    every commander (and a foreign one is seen and rejected, not silently incompatible)."""
+    return RELIABLE
+
+
+def event_qos() -> QoSProfile:
+    """Rare events (touchdowns, pushes): reliable."""
     return RELIABLE

@@ -61,19 +61,23 @@ class WbosControllerNode(StackNode):
         self._ticks = 0
         self.loop_stats = LoopStats(self, 'wbos_controller')
         qos = topics.stream_qos(node_cfg.timing_mode)
-        for msg_type, topic, decode, buffer in (
-                (JointState, topics.JOINT_STATES, read_joint_state, self._joints),
-                (Odometry, topics.ODOM, read_odometry, self._odom),
+        mode = node_cfg.timing_mode
+        for msg_type, topic, decode, buffer, sub_qos in (
+                (JointState, topics.JOINT_STATES, read_joint_state, self._joints,
+                 topics.stream_subscription_qos(mode)),
+                (Odometry, topics.ODOM, read_odometry, self._odom,
+                 topics.stream_subscription_qos(mode)),
                 (MultiDOFJointTrajectory, topics.SWING_REFERENCE,
-                 lambda d: swing_reference(read_multi_dof_trajectory(d)), self._refs)):
+                 lambda d: swing_reference(read_multi_dof_trajectory(d)), self._refs,
+                 topics.plan_subscription_qos(mode))):
             self.create_subscription(
                 msg_type, topic,
                 lambda data, t=topic, f=decode, b=buffer: self._receive(t, f, b, data),
-                qos, raw=True)
+                sub_qos, raw=True)
         self._command = CommandEncoder(self._names, self.get_name())
         self._internals = InternalsEncoder()
         self._command_pub = self.create_publisher(JointState, topics.JOINT_COMMANDS,
-                                                  topics.command_qos())
+                                                  topics.command_qos(node_cfg.timing_mode))
         self._task_ref_pub = self.create_publisher(JointState, topics.TASK_REFERENCE, qos)
         self._task_pub = self.create_publisher(JointState, topics.TASK_STATE, qos)
         self._com_pub = self.create_publisher(Odometry, topics.COM, qos)
@@ -105,9 +109,17 @@ class WbosControllerNode(StackNode):
                 return
             stamp = ready[0] if self._lockstep else ready[-1]
             ref = self._reference_for(stamp)
-            if ref is None and self._lockstep:
+            if ref is None and self._lockstep and not self._plan_lost(stamp):
                 return          # lock-step waits for the plan; real time commands safe mode
             self._tick(stamp, ref)
+
+    def _plan_lost(self, stamp: int) -> bool:
+        """Lock-step: the plan this state needs will not come (the planner has answered a
+        later state, e.g. the plan was published before we matched). The tick then goes
+        through the guard without a plan (safe mode, an ERROR naming it) instead of
+        stalling the lock-step forever."""
+        wanted = self._last_stamp if self._last_stamp is not None else stamp
+        return any(s > wanted for s in self._refs)
 
     def _tick(self, stamp: int, ref: SwingReference | None) -> None:
         joints, odom = self._joints.pop(stamp), self._odom.pop(stamp)
