@@ -186,7 +186,8 @@ class BridgeConfig:
 
     command_timeout_s: float = param(2.0, 'lock-step: longest wait for a command [s]',
                                      0.01, 600.0)
-    peer_timeout_s: float = param(30.0, 'longest wait for controller and planner to appear',
+    peer_timeout_s: float = param(30.0, 'longest wait for controller and planner to appear, '
+                                  'and for the first command (their discovery of each other)',
                                   0.1, 600.0)
     discovery_settle_s: float = param(1.0, 'extra wait after peers matched, so no early '
                                       'sample is lost (see CONVENTIONS.md)', 0.0, 10.0)
