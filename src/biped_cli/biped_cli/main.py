@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import faulthandler
+import io
 import signal
 import sys
 
@@ -28,7 +29,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    faulthandler.register(signal.SIGUSR1)   # `kill -USR1 PID`: every thread's stack to stderr
+    try:            # `kill -USR1 PID`: every thread's stack to stderr (a hang's diagnosis)
+        faulthandler.register(signal.SIGUSR1)
+    except (io.UnsupportedOperation, AttributeError, ValueError):
+        pass        # stderr is not a file (biped called in-process, e.g. by pytest)
     commands = {'walk': walk.run, 'params': params_cmd.run, 'topic': topic.run,
                 'bag': bag_cmd.run_bag, 'play': bag_cmd.run_play, 'report': report_cmd.run,
                 'sweep': sweep_cmd.run}
