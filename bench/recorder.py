@@ -3,7 +3,9 @@
 Two lock-step walks of ``--duration`` s (60 by default), without and with the recorder, each
 ``--repeats`` times, alternating. Reports the controller's compute time per tick (p50/p99,
 from the node's own statistics), the real-time factor, and the recorder's account (received,
-lost, missed before start). Writes ``bench/results/recorder.json``. Asserts nothing.
+lost, missed before start), plus the change per alternating pair and the run-to-run spread
+of the runs without the recorder (this machine's noise floor for the figure). Writes
+``bench/results/recorder.json``. Asserts nothing.
 
     .venv/bin/python bench/recorder.py [--duration 60] [--repeats 2]
 """
@@ -48,8 +50,15 @@ def main() -> None:
            for k, v in runs.items()}
     change = med['with_recorder']['controller_p50_us'] / \
         med['without_recorder']['controller_p50_us'] - 1.0
+    # the noise floor: how much the same configuration differs from run to run here
+    without = [r['controller_p50_us'] for r in runs['without_recorder']]
+    noise = (max(without) - min(without)) / statistics.median(without)
+    pairs = [w['controller_p50_us'] / o['controller_p50_us'] - 1.0
+             for w, o in zip(runs['with_recorder'], runs['without_recorder'])]
     result = {'machine': machine(), 'duration_s': args.duration, 'runs': runs,
               'median': med, 'controller_tick_change': change,
+              'controller_tick_change_per_pair': pairs,
+              'controller_tick_spread_without_recorder': noise,
               'messages_lost': [r['lost'] for r in runs['with_recorder']]}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + '\n')
@@ -57,7 +66,9 @@ def main() -> None:
     for key, m in med.items():
         print(f"{key:22}{m['controller_p50_us']:12.1f}{m['controller_p99_us']:12.1f}"
               f"{m['real_time_factor']:7.2f}")
-    print(f'controller tick change with the recorder: {change * 100:+.1f} %; '
+    print(f'controller tick change with the recorder: {change * 100:+.1f} % (median of '
+          f'medians; per alternating pair: {", ".join(f"{p * 100:+.1f}" for p in pairs)} %); '
+          f'run-to-run spread without the recorder: {noise * 100:.1f} %; '
           f'messages lost: {result["messages_lost"]}')
 
 
