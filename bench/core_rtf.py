@@ -22,6 +22,7 @@ from biped_core.config import load_stack_config
 from biped_core.params import build
 from biped_core.resources import default_config, default_urdf
 from biped_core.runner import CoreLoop
+from biped_cli.walk import freeze_heap
 from biped_core.scenario import ScenarioConfig
 
 
@@ -76,6 +77,7 @@ def main() -> None:
     for _ in range(args.repeats):
         scenario = build(ScenarioConfig, {'duration_s': args.duration})
         loop = CoreLoop(default_urdf(), stack, scenario)
+        freeze_heap()                      # as `biped walk --mode core` does
         start = time.perf_counter()
         result = loop.run()
         wall = time.perf_counter() - start

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import sys
 import time
@@ -67,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
         return finish_dds(args, bridge, time.perf_counter() - wall_start, overrides, stack,
                           scenario, out)
     loop = CoreLoop(default_urdf(), stack, scenario)
+    freeze_heap()
     result = loop.run(on_progress=progress.update)
     wall = time.perf_counter() - wall_start
     progress.close()
@@ -96,6 +98,16 @@ def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
     print(_summary_line(report, out / 'report.json'))
     print(f'bag: {bag}\nhtml: {report["html"]}')
     return exit_code(report)
+
+
+def freeze_heap() -> None:
+    """Collect, then move every object alive now (modules, models, the preallocated trace)
+    out of the garbage collector's generations, as the nodes do at start-up: the loop's
+    collections then look at the per-tick objects only (interleaved 10 s A/B runs in
+    session 3: 3.6-4.8x real time without, 4.2-5.3x with; this VM's run-to-run noise is of
+    the same order, so the gain is indicative)."""
+    gc.collect()
+    gc.freeze()
 
 
 def context(overrides: dict[str, Any], stack) -> dict[str, Any]:
