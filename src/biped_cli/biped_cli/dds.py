@@ -46,11 +46,11 @@ def cpu_sets() -> dict[str, set[int]]:
 
 
 # Off the lock-step's critical path, so lower priority (a positive nice needs no privilege):
-# the plan for state k is needed only at tick k + 1, and the recorder may lag by its queue.
-# On the shared CPU the bridge then gets the CPU first when a command arrives (measured
-# without a bag: real-time factor 0.74 -> 0.82 with the planner at nice 5-10). Not more:
-# at nice 15 the recorder fell behind and lost samples (docs/ros.md).
-NICENESS = {'foot_placement_planner': 5, 'recorder': 5}
+# the plan for state k is needed only at tick k + 1. On the shared CPU the bridge then gets
+# the CPU first when a command arrives (measured without a bag: real-time factor 0.74 ->
+# 0.82 with the planner at nice 5-10). Not the recorder: at nice 15 it lost samples, and at
+# nice 5 its discovery of the controller's topics lagged by 0.6 s once (docs/ros.md).
+NICENESS = {'foot_placement_planner': 5}
 
 
 def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
@@ -62,6 +62,7 @@ def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
         'sim_bridge': {'ros__parameters': {
             **flatten(stack.sim), 'result_path': str(result_path), **stats['sim_bridge'],
             'state_subscribers': 3 if bag is not None else 2,
+            'recorded_topics': list(stack.recorder.topics) if bag is not None else [],
             **{f'scenario.{k}': v for k, v in flatten(scenario).items()}}},
         'wbos_controller': {'ros__parameters': {**flatten(stack.controller),
                                                 **stats['wbos_controller']}},

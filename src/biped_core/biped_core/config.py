@@ -195,6 +195,10 @@ class BridgeConfig:
     state_subscribers: int = param(2, 'subscribers of /joint_states to wait for before the '
                                    'first tick (controller and planner; 3 with a recorder)',
                                    0, 100)
+    recorded_topics: tuple[str, ...] = param(
+        (), 'topics the recorder (node `recorder`) must have subscribed before the first tick, '
+        'those that have a publisher (biped walk sets its recorder\'s topics); empty = no '
+        'recorder to wait for')
     stop_on_fall: bool = param(True, 'end the run at a fall (commanding stops); false keeps '
                                'simulating to the end (e.g. to test a controller restart)')
     command_source: str = param('wbos_controller', '/joint_commands are accepted only with '

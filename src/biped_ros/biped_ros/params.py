@@ -10,6 +10,7 @@ from typing import Any, Callable, TypeVar
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
+from rclpy.parameter import Parameter
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterException)
 from rclpy.node import Node
@@ -41,9 +42,13 @@ def declare_config(node: Node, cls: type[T], prefix: str = '',
     for info in schema(cls):
         name = prefix + info.name
         default = list(info.default) if isinstance(info.default, tuple) else info.default
+        if default == []:             # an empty list has no type: the config's lists are of
+            default = Parameter.Type.STRING_ARRAY            # strings (topic names)
         try:
             value = node.declare_parameter(name, default,
                                            descriptor(info, info.name not in runtime)).value
+            if value is None:         # a typed declaration without a value: the empty default
+                value = []
         except (InvalidParameterValueException, InvalidParameterTypeException,
                 ParameterException) as exc:
             hint = ' (write floats with a decimal point, e.g. 1.0)' if info.type is float else ''

@@ -248,7 +248,13 @@ class SimBridgeNode(StackNode):
                    self.count_publishers(topics.SWING_REFERENCE), min(need - 1, 1)),
                   (f'{topics.JOINT_COMMANDS} (publishers)',
                    self.count_publishers(topics.JOINT_COMMANDS), 1)]
-        return [f'{topic}: {have} of {want}' for topic, have, want in checks if have < want]
+        missing = [f'{topic}: {have} of {want}' for topic, have, want in checks if have < want]
+        for topic in self._cfg.recorded_topics:      # the recorder subscribes as it discovers
+            if self.count_publishers(topic) and not any(
+                    i.node_name == topics.RECORDER_NODE
+                    for i in self.get_subscriptions_info_by_topic(topic)):
+                missing.append(f'{topic}: not yet subscribed by the {topics.RECORDER_NODE}')
+        return missing
 
     def wait_for_peers(self, executor) -> None:
         deadline = time.monotonic() + self._cfg.peer_timeout_s

@@ -25,6 +25,8 @@ SIM_COM = '/sim/com'
 SIM_PUSH = '/sim/push'
 SIM_SCENARIO = '/sim/scenario'
 
+RECORDER_NODE = 'recorder'
+
 ODOM_FRAME = 'odom'
 BASE_FRAME = 'base_link'
 COM_FRAME = 'com'

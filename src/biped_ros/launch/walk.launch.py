@@ -15,6 +15,8 @@ from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from biped_core.config import RECORDED_TOPICS
+
 
 def generate_launch_description():
     params = os.path.join(get_package_share_directory('biped_core'), 'config', 'biped.yaml')
@@ -24,7 +26,8 @@ def generate_launch_description():
                   output='screen',
                   parameters=[params, common,
                               {'scenario.duration_s': LaunchConfiguration('duration_s'),
-                               'state_subscribers': 3}])
+                               'state_subscribers': 3,
+                               'recorded_topics': list(RECORDED_TOPICS)}])
     return LaunchDescription([
         DeclareLaunchArgument('duration_s', default_value='300.0'),
         DeclareLaunchArgument('timing_mode', default_value='lockstep'),
