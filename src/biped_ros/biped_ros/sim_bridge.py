@@ -236,9 +236,10 @@ class SimBridgeNode(StackNode):
     # --- the loop -------------------------------------------------------------------------
     def _peers_missing(self) -> list[str]:
         """What the first tick still waits for: every state topic matched by its consumers
-        (controller and planner, plus the recorder: ``state_subscribers``), the planner's
-        swing reference seen by the controller, and a command publisher. A state published
-        before all are matched is lost to them, and lock-step would start on a hole."""
+        (controller and planner, plus the recorder: ``state_subscribers``), a publisher of
+        the swing reference and of commands, and, with a recorder, its subscription of every
+        recorded topic that has a publisher. A state published before all are matched is
+        lost to them, and lock-step would start on a hole."""
         need = self._cfg.state_subscribers
         checks = [(topics.JOINT_STATES, self._joint_pub.get_subscription_count(), need),
                   (topics.ODOM, self._odom_pub.get_subscription_count(), need),
