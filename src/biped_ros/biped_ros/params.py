@@ -42,8 +42,9 @@ def declare_config(node: Node, cls: type[T], prefix: str = '',
     for info in schema(cls):
         name = prefix + info.name
         default = list(info.default) if isinstance(info.default, tuple) else info.default
-        if default == []:             # an empty list has no type: the config's lists are of
-            default = Parameter.Type.STRING_ARRAY            # strings (topic names)
+        if default == []:             # an empty list carries no type: the schema's does
+            default = (Parameter.Type.STRING_ARRAY if info.type is list
+                       else Parameter.Type.DOUBLE_ARRAY)
         try:
             value = node.declare_parameter(name, default,
                                            descriptor(info, info.name not in runtime)).value

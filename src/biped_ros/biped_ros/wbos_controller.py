@@ -62,11 +62,10 @@ class WbosControllerNode(StackNode):
         self.loop_stats = LoopStats(self, 'wbos_controller')
         qos = topics.stream_qos(node_cfg.timing_mode)
         mode = node_cfg.timing_mode
+        state_qos = topics.stream_subscription_qos(mode)
         for msg_type, topic, decode, buffer, sub_qos in (
-                (JointState, topics.JOINT_STATES, read_joint_state, self._joints,
-                 topics.stream_subscription_qos(mode)),
-                (Odometry, topics.ODOM, read_odometry, self._odom,
-                 topics.stream_subscription_qos(mode)),
+                (JointState, topics.JOINT_STATES, read_joint_state, self._joints, state_qos),
+                (Odometry, topics.ODOM, read_odometry, self._odom, state_qos),
                 (MultiDOFJointTrajectory, topics.SWING_REFERENCE,
                  lambda d: swing_reference(read_multi_dof_trajectory(d)), self._refs,
                  topics.plan_subscription_qos(mode))):
@@ -95,8 +94,8 @@ class WbosControllerNode(StackNode):
         self._try_tick()
 
     def _reference_for(self, stamp: int) -> SwingReference | None:
-        if self._lockstep:      # the plan of the previous state (of this state, first tick)
-            return self._refs.get(self._last_stamp if self._last_stamp is not None else stamp)
+        if self._lockstep:
+            return self._refs.get(self._wanted_plan_stamp(stamp))
         usable = [s for s in self._refs if s <= stamp]
         return self._refs[max(usable)] if usable else None
 
@@ -118,8 +117,12 @@ class WbosControllerNode(StackNode):
         later state, e.g. the plan was published before we matched). The tick then goes
         through the guard without a plan (safe mode, an ERROR naming it) instead of
         stalling the lock-step forever."""
-        wanted = self._last_stamp if self._last_stamp is not None else stamp
+        wanted = self._wanted_plan_stamp(stamp)
         return any(s > wanted for s in self._refs)
+
+    def _wanted_plan_stamp(self, stamp: int) -> int:
+        """Lock-step: the plan of the previous state (of this state, on the first tick)."""
+        return self._last_stamp if self._last_stamp is not None else stamp
 
     def _tick(self, stamp: int, ref: SwingReference | None) -> None:
         joints, odom = self._joints.pop(stamp), self._odom.pop(stamp)
