@@ -9,8 +9,8 @@ from biped_core.dynamics import compute_terms, gravity_vector
 from biped_core.errors import ControlError
 from biped_core.side import Side
 from biped_core.tasks import walking_task_space
-from biped_core.wbos import (constrained_dynamics, contact_force, ground_reaction_force,
-                             wbos_terms_reference, wbos_torque)
+from biped_core.wbos import (constrained_dynamics, contact_force, contact_projection,
+                             ground_reaction_force, wbos_terms_reference, wbos_torque)
 
 from conftest import mirror_joints, mirror_q, mirror_v, random_configuration
 
@@ -30,7 +30,7 @@ def problem(robot, seed: int, stance: Side):
 
 def solve(terms, ts, contact, u, max_condition_number=1e12):
     """The fast WBOS torque for a stance contact and task space."""
-    return wbos_torque(terms.A_inv, terms.h, contact.jacobian, contact.drift, ts.jacobian,
+    return wbos_torque(terms.A, terms.h, contact.jacobian, contact.drift, ts.jacobian,
                        ts.drift, u, max_condition_number=max_condition_number)
 
 
@@ -66,8 +66,10 @@ def test_eq_11_grf_equals_constraint_force_of_the_same_solution(robot, seed, sta
     _, force = constrained_dynamics(terms.A, terms.h, contact.jacobian, contact.drift, sol.tau)
     np.testing.assert_allclose(ground_reaction_force(terms.A, terms.h, contact.jacobian,
                                                      contact.drift, sol.tau), force, atol=1e-8)
-    np.testing.assert_allclose(contact_force(sol.projection, terms.h, contact.drift, sol.tau),
+    np.testing.assert_allclose(contact_force(contact_projection(terms.A_inv, contact.jacobian),
+                                             terms.h, contact.drift, sol.tau),
                                force, atol=1e-8)
+    np.testing.assert_allclose(sol.grf, force, atol=1e-8)        # the solver's own F_c
 
 
 def test_static_grf_carries_the_robot_weight(robot):
@@ -80,7 +82,7 @@ def test_static_grf_carries_the_robot_weight(robot):
     c = terms.feet[Side.RIGHT]
     u = np.zeros(6)
     sol = solve(terms, ts, c, u)
-    force = contact_force(sol.projection, terms.h, c.drift, sol.tau)
+    force = sol.grf
     # CoM z acceleration is zero, so F_z = m g exactly (eq. 12 with z_dd = 0).
     assert force[2] == pytest.approx(robot.total_mass_kg * 9.81, rel=1e-9)
 
@@ -107,19 +109,21 @@ def test_left_stance_solution_mirrors_right_stance_solution(robot, seed):
 def test_ill_conditioned_task_space_is_refused_with_its_condition_number(robot):
     q, _, u, terms, ts, contact = problem(robot, 11, Side.LEFT)
     with pytest.raises(ControlError, match=r'ill-conditioned: cond = .* > 10'):
-        wbos_torque(terms.A_inv, terms.h, contact.jacobian, contact.drift, ts.jacobian,
+        wbos_torque(terms.A, terms.h, contact.jacobian, contact.drift, ts.jacobian,
                     ts.drift, u, max_condition_number=10.0)
     singular = ts.jacobian.copy()
     singular[5] = singular[4]
     with pytest.raises(ControlError):
-        wbos_torque(terms.A_inv, terms.h, contact.jacobian, contact.drift, singular,
+        wbos_torque(terms.A, terms.h, contact.jacobian, contact.drift, singular,
                     ts.drift, u)
 
 
 def test_condition_number_is_the_one_norm_condition_of_the_task_matrix(robot):
     _, _, u, terms, ts, contact = problem(robot, 5, Side.RIGHT)
     sol = solve(terms, ts, contact, u)
-    G = np.linalg.inv(sol.G_inv)
+    # G = J_t A^-1 N_c^T S^T from the explicit projection, independently of the solver
+    G = (ts.jacobian @ contact_projection(terms.A_inv, contact.jacobian).A_inv_NcT)[:, 6:]
+    np.testing.assert_allclose(sol.G_inv @ G, np.eye(6), atol=1e-9)
     assert sol.condition_number == pytest.approx(np.linalg.cond(G, 1), rel=1e-9)
 
 
@@ -131,5 +135,6 @@ def test_solution_grf_is_eq_11_for_any_torque(robot, seed, stance):
     sol = solve(terms, ts, contact, u)
     tau = np.random.default_rng(seed).normal(0.0, 30.0, 6)
     np.testing.assert_allclose(sol.contact_force(tau),
-                               contact_force(sol.projection, terms.h, contact.drift, tau),
+                               contact_force(contact_projection(terms.A_inv, contact.jacobian),
+                                             terms.h, contact.drift, tau),
                                atol=1e-8)

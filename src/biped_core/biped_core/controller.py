@@ -58,9 +58,9 @@ def task_command(model: RobotModel, task: TaskConfig, kp: np.ndarray, kd: np.nda
     q, v = model.configuration(state)
     terms = compute_terms(model, q, v)
     ts = walking_task_space(terms, reference.stance_side.other)
-    r_des = np.concatenate([[task.com_height_m, task.pitch_rad, task.roll_rad],
-                            reference.swing_position_world])
-    rd_des = np.concatenate([np.zeros(3), reference.swing_velocity_world])
+    r_des = np.array([task.com_height_m, task.pitch_rad, task.roll_rad,
+                      *reference.swing_position_world.tolist()])
+    rd_des = np.array([0.0, 0.0, 0.0, *reference.swing_velocity_world.tolist()])
     error = r_des - ts.r                                                   # eq. (7)
     u = kp * error + kd * (rd_des - ts.r_dot)                              # eq. (6)
     return TaskCommand(terms, ts, r_des, rd_des, error, u)
@@ -92,11 +92,11 @@ class WbosController:
         r_des, rd_des, error = cmd.reference, cmd.velocity_reference, cmd.error
         stance = reference.stance_side
         contact = terms.feet[stance]
-        sol = wbos_torque(terms.A_inv, terms.h, contact.jacobian, contact.drift, ts.jacobian,
+        sol = wbos_torque(terms.A, terms.h, contact.jacobian, contact.drift, ts.jacobian,
                           ts.drift, u, self._config.safety.max_condition_number)
         tau_wbos, u, grf = self._keep_contact_unilateral(sol, u)
         tau = np.minimum(np.maximum(tau_wbos, -self._effort), self._effort)
-        saturated = bool((tau != tau_wbos).any())
+        saturated = tau.tolist() != tau_wbos.tolist()      # (lists: a fraction of numpy's cost)
         if saturated:
             grf = sol.contact_force(tau)
         return ControlOutput(
@@ -119,15 +119,14 @@ class WbosController:
         F_z = f_min is exact. The other tasks keep their commanded accelerations.
         """
         f_min = self._config.safety.min_normal_force_n
-        grf = sol.contact_force(sol.tau)
+        grf = sol.grf
         if grf[2] >= f_min:
             return sol.tau, u, grf
-        dtau_du0 = sol.torque_per_task_acceleration(0)
-        slope = float(sol.grf_per_torque[2] @ dtau_du0)                       # [kg]
+        slope = float(sol.grf_per_task_acceleration[2, 0])                    # [kg]
         if slope <= 0.0:
             return sol.tau, u, grf
         delta = (f_min - grf[2]) / slope
         u_new = u.copy()
         u_new[0] += delta
-        tau = sol.tau + delta * dtau_du0
-        return tau, u_new, sol.contact_force(tau)
+        tau = sol.tau + delta * sol.torque_per_task_acceleration(0)
+        return tau, u_new, grf + delta * sol.grf_per_task_acceleration[:, 0]

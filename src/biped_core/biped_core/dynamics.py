@@ -15,6 +15,7 @@ from .model import RobotModel
 from .side import Side
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_ACCELERATION = pin.KinematicLevel.ACCELERATION
 
 
 @dataclass(slots=True)
@@ -32,12 +33,17 @@ class WholeBodyTerms:
     q: np.ndarray                          # (13,)
     v: np.ndarray                          # (12,)
     A: np.ndarray                          # (12, 12) mass matrix
-    A_inv: np.ndarray                      # (12, 12)
     h: np.ndarray                          # (12,) b + g
     com: PointKinematics
     base_rotation_world: np.ndarray        # (3, 3)
     base_angular_velocity_world: np.ndarray  # (3,)
     feet: dict[Side, PointKinematics]      # ankle points, the contact points of the model
+
+    @property
+    def A_inv(self) -> np.ndarray:
+        """(12, 12) inverse mass matrix, formed on demand (the controller does not need it:
+        wbos_torque solves one linear system instead)."""
+        return np.linalg.inv(self.A)
 
 
 def compute_terms(model: RobotModel, q: np.ndarray, v: np.ndarray) -> WholeBodyTerms:
@@ -45,23 +51,23 @@ def compute_terms(model: RobotModel, q: np.ndarray, v: np.ndarray) -> WholeBodyT
 
     The torso is the free-flyer body, so its world angular velocity is R v[3:6], its angular
     Jacobian is [0, R, 0] and its angular drift is zero (d/dt (R w) = R w_dot, w x w = 0):
-    no frame queries are needed for it.
+    no frame queries are needed for it. This runs every tick: each Pinocchio accessor costs
+    about a microsecond from Python, so values are taken from the calls that return them.
     """
     m, d = model.model, model.data
     pin.computeAllTerms(m, d, q, v)                 # M, nle, joint Jacobians, CoM, J_com
     A = d.M.copy()                                  # symmetric (checked by a test)
     h = d.nle.copy()
     J_com = d.Jcom.copy()
-    A_inv = pin.computeMinverse(m, d, q).copy()
     pin.forwardKinematics(m, d, q, v, model.zero_velocity)   # accelerations with v_dot = 0
-    pin.updateFramePlacements(m, d)
-    pin.centerOfMass(m, d, pin.KinematicLevel.ACCELERATION, False)
-    com = PointKinematics(d.com[0].copy(), d.vcom[0].copy(), J_com, d.acom[0].copy())
-    feet = {side: _point(model, model.contact_frame_id[side], v) for side in Side}
+    com = PointKinematics(pin.centerOfMass(m, d, _ACCELERATION, False).copy(),
+                          d.vcom[0].copy(), J_com, d.acom[0].copy())
+    left, right = model.contact_frame_id[Side.LEFT], model.contact_frame_id[Side.RIGHT]
     rotation = d.oMi[1].rotation.copy()
-    return WholeBodyTerms(q=q, v=v, A=A, A_inv=A_inv, h=h, com=com,
-                          base_rotation_world=rotation,
-                          base_angular_velocity_world=rotation @ v[3:6], feet=feet)
+    return WholeBodyTerms(q=q, v=v, A=A, h=h, com=com, base_rotation_world=rotation,
+                          base_angular_velocity_world=rotation @ v[3:6],
+                          feet={Side.LEFT: _point(m, d, left, v),
+                                Side.RIGHT: _point(m, d, right, v)})
 
 
 def gravity_vector(model: RobotModel, q: np.ndarray) -> np.ndarray:
@@ -69,14 +75,13 @@ def gravity_vector(model: RobotModel, q: np.ndarray) -> np.ndarray:
     return pin.computeGeneralizedGravity(model.model, model.data, q).copy()
 
 
-def _point(model: RobotModel, frame_id: int, v: np.ndarray) -> PointKinematics:
-    m, d = model.model, model.data
+def _point(m: pin.Model, d: pin.Data, frame_id: int, v: np.ndarray) -> PointKinematics:
     jacobian = pin.getFrameJacobian(m, d, frame_id, _LWA)[:3]    # a fresh matrix
     return PointKinematics(
-        position_world=d.oMf[frame_id].translation.copy(),   # a view into data otherwise
+        position_world=pin.updateFramePlacement(m, d, frame_id).translation,   # a copy
         velocity_world=jacobian @ v,
         jacobian=jacobian,
-        drift=pin.getFrameClassicalAcceleration(m, d, frame_id, _LWA).linear.copy())
+        drift=pin.getFrameClassicalAcceleration(m, d, frame_id, _LWA).linear)  # a copy
 
 
 def com_and_feet(model: RobotModel, q: np.ndarray,
@@ -84,7 +89,7 @@ def com_and_feet(model: RobotModel, q: np.ndarray,
     """Light kinematics for the planner: (com_world (3,), com_velocity_world (3,),
     {side: ankle_world (3,)})."""
     m, d = model.model, model.data
-    pin.centerOfMass(m, d, q, v, False)
-    pin.updateFramePlacements(m, d)
-    feet = {side: d.oMf[model.contact_frame_id[side]].translation.copy() for side in Side}
-    return d.com[0].copy(), d.vcom[0].copy(), feet
+    com = pin.centerOfMass(m, d, q, v, False)       # a copy (forward kinematics to velocity)
+    feet = {side: pin.updateFramePlacement(m, d, frame).translation      # copies
+            for side, frame in model.contact_frame_id.items()}
+    return com, d.vcom[0].copy(), feet

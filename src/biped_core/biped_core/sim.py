@@ -5,6 +5,7 @@ through :meth:`observe` (the measured state, as a robot's sensors and estimator 
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import mujoco
@@ -32,8 +33,10 @@ class MujocoSim:
         self._dof_adr = np.array([m.jnt_dofadr[m.joint(n).id] for n in self.joint_names])
         self.actuated_names = actuated_joint_names()
         self._actuator_ids = np.array([m.actuator(n).id for n in self.actuated_names])
+        self._zero_torque = np.zeros(len(self._actuator_ids))
         self._foot_geom = {s: m.geom(foot_geom_name(s)).id for s in Side}
         self._foot_body = {s: m.body(s.prefix + 'foot').id for s in Side}
+        self._foot_bodies = np.array(list(self._foot_body.values()))      # same order
         self._base_body = m.body('base_link').id
         self._accelerometer = m.sensor(IMU_ACCELEROMETER).id
         self._period_ns = round(config.control_period_s * 1e9)
@@ -86,7 +89,9 @@ class MujocoSim:
         """Apply actuated torques (actuated_joint_names() order) for one control period, and
         optionally a world force on the torso's centre of mass during that period."""
         torque_nm = np.asarray(torque_nm, dtype=float)
-        if torque_nm.shape != (len(self._actuator_ids),) or not np.all(np.isfinite(torque_nm)):
+        # x @ 0 is NaN exactly when some x is NaN or infinite (cheaper than np.isfinite)
+        if torque_nm.shape != (len(self._actuator_ids),) or \
+                math.isnan(float(torque_nm @ self._zero_torque)):
             raise StateError(f'torque must be {len(self._actuator_ids)} finite values, got '
                              f'{torque_nm}')
         self.data.ctrl[self._actuator_ids] = torque_nm
@@ -106,9 +111,11 @@ class MujocoSim:
         the sole frame has the foot body's orientation (URDF ``*_sole_fixed`` has no rotation).
         """
         mujoco.mj_rnePostConstraint(self.model, self.data)
-        ext, xmat = self.data.cfrc_ext, self.data.xmat
-        return {side: xmat[body].reshape(3, 3).T @ ext[body, 3:6]
-                for side, body in self._foot_body.items()}
+        bodies = self._foot_bodies
+        rotation_world_sole = self.data.xmat[bodies].reshape(-1, 3, 3)
+        force_world = self.data.cfrc_ext[bodies, 3:6, None]
+        force_sole = (rotation_world_sole.transpose(0, 2, 1) @ force_world)[:, :, 0]
+        return dict(zip(self._foot_body, force_sole))
 
     def observe(self) -> RobotState:
         """Ground-truth state (MuJoCo conventions converted in biped_core.quaternion)."""
@@ -122,8 +129,8 @@ class MujocoSim:
             base_quat_xyzw=quat_xyzw,
             base_linear_velocity_body=rotation.T @ d.qvel[0:3],
             base_angular_velocity_body=d.qvel[3:6].copy(),
-            joint_position_rad=d.qpos[self._qpos_adr].copy(),
-            joint_velocity_radps=d.qvel[self._dof_adr].copy(),
+            joint_position_rad=d.qpos[self._qpos_adr],        # (fancy indexing copies)
+            joint_velocity_radps=d.qvel[self._dof_adr],
             foot_force_sole=self.foot_forces_sole())
 
     def raise_obstacle(self, index: int, by_m: float) -> None:

@@ -29,16 +29,17 @@ class TaskSpace:
     drift: np.ndarray     # (6,)
 
 
-def posture_task(
-        terms: WholeBodyTerms) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(r, r_dot, J (2, 12), drift (2,)) for [pitch, roll] in the heading frame.
+def posture_rows(terms: WholeBodyTerms, jacobian_rows: np.ndarray
+                 ) -> tuple[float, float, float, float, float, float]:
+    """[pitch, roll] in the heading frame: writes their Jacobian (2, 12) into
+    ``jacobian_rows`` and returns (pitch, roll, pitch_dot, roll_dot, pitch_drift,
+    roll_drift). Scalar math: this runs every tick.
 
     The torso's angular Jacobian is [0, R, 0] and its angular drift is zero (free-flyer
     body), so J_h = R_z^T [0, R, 0] and the drift comes only from the heading rotation:
     d/dt omega_h = R_z^T omega_dot - yaw_dot e_z x omega_h.
     """
-    R = terms.base_rotation_world
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = terms.base_rotation_world.tolist()
     pitch = math.asin(min(1.0, max(-1.0, -r20)))
     roll = math.atan2(r21, r22)
     yaw = math.atan2(r10, r00)
@@ -51,25 +52,31 @@ def posture_task(
     pitch_dot = wy
     roll_dot = wx / cos_p
     yaw_dot = wz + roll_dot * sin_p
-    J = np.zeros((2, terms.v.shape[0]))
+    jacobian_rows[:, :3] = 0.0
+    jacobian_rows[:, 6:] = 0.0
     # rows of R_z^T R: heading x row and heading y row
-    J[0, 3:6] = (-sy * r00 + cy * r10, -sy * r01 + cy * r11, -sy * r02 + cy * r12)
-    J[1, 3:6] = ((cy * r00 + sy * r10) / cos_p, (cy * r01 + sy * r11) / cos_p,
-                 (cy * r02 + sy * r12) / cos_p)
-    drift = np.array([-yaw_dot * wx,
-                      yaw_dot * wy / cos_p + wx * sin_p * pitch_dot / cos_p ** 2])
-    return np.array([pitch, roll]), np.array([pitch_dot, roll_dot]), J, drift
+    jacobian_rows[0, 3:6] = (-sy * r00 + cy * r10, -sy * r01 + cy * r11, -sy * r02 + cy * r12)
+    jacobian_rows[1, 3:6] = ((cy * r00 + sy * r10) / cos_p, (cy * r01 + sy * r11) / cos_p,
+                             (cy * r02 + sy * r12) / cos_p)
+    return (pitch, roll, pitch_dot, roll_dot, -yaw_dot * wx,
+            yaw_dot * wy / cos_p + wx * sin_p * pitch_dot / cos_p ** 2)
 
 
 def walking_task_space(terms: WholeBodyTerms, swing_side: Side) -> TaskSpace:
     """Stack the tasks of eq. (4): J_walking = [J_zCoM; J_posture; J_foot]."""
-    r_post, rd_post, J_post, dr_post = posture_task(terms)
+    jacobian = np.empty((6, terms.v.shape[0]))
+    pitch, roll, pitch_dot, roll_dot, pitch_drift, roll_drift = posture_rows(terms,
+                                                                             jacobian[1:3])
     foot = terms.feet[swing_side]
     com = terms.com
-    r, r_dot, drift = np.empty(6), np.empty(6), np.empty(6)
-    jacobian = np.empty((6, terms.v.shape[0]))
-    r[0], r[1:3], r[3:] = com.position_world[2], r_post, foot.position_world
-    r_dot[0], r_dot[1:3], r_dot[3:] = com.velocity_world[2], rd_post, foot.velocity_world
-    drift[0], drift[1:3], drift[3:] = com.drift[2], dr_post, foot.drift
-    jacobian[0], jacobian[1:3], jacobian[3:] = com.jacobian[2], J_post, foot.jacobian
-    return TaskSpace(r=r, r_dot=r_dot, jacobian=jacobian, drift=drift)
+    jacobian[0] = com.jacobian[2]
+    jacobian[3:] = foot.jacobian
+    fx, fy, fz = foot.position_world.tolist()
+    vx, vy, vz = foot.velocity_world.tolist()
+    ax, ay, az = foot.drift.tolist()
+    return TaskSpace(r=np.array([float(com.position_world[2]), pitch, roll, fx, fy, fz]),
+                     r_dot=np.array([float(com.velocity_world[2]), pitch_dot, roll_dot,
+                                     vx, vy, vz]),
+                     jacobian=jacobian,
+                     drift=np.array([float(com.drift[2]), pitch_drift, roll_drift,
+                                     ax, ay, az]))

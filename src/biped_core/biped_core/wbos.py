@@ -17,8 +17,14 @@ Lambda* J_t Jbar_c Jdot_c qd that eq. (1) contributes; the form above is the one
 from eq. (1) and is checked by tests (task accelerations equal u to 1e-8).
 
 Fast path. Here n_task = n = 6, so J* and Phi are square and invertible away from
-singularities; then tau = J*^T Lambda* (...) = (J_t A^-1 N_c^T S^T)^-1 (u + mu*/Lambda* ...),
-one 6x6 solve. Both forms are implemented; tests prove they agree.
+singularities, and tau of eq. (5) is the unique torque with r_dd = u under eq. (1): tau =
+G^-1 (u - Jdot_t qd + J_t Jbar_c Jdot_c qd + J_t A^-1 N_c^T h) with G = J_t A^-1 N_c^T S^T
+(= J* Phi). The same tau, with the stance force and d tau / d u = G^-1, comes from one LU of
+the 15 x 15 system of eq. (1)'s six unactuated rows, the stance constraint and the tasks,
+in v_dot (12) and the stance force F_c (3):
+    A_base v_dot + h_base = J_c,base^T F_c,   J_c v_dot = -Jdot_c qd,   J_t v_dot = u - Jdot_t qd
+then tau = A_act v_dot + h_act - J_c,act^T F_c (the actuated rows). No A^-1 is formed. Both
+forms are implemented; tests prove they agree (docs/wbos.md).
 """
 from __future__ import annotations
 
@@ -31,6 +37,7 @@ import numpy as np
 from .errors import ControlError
 
 N_BASE = 6
+_EYE_TASK = np.eye(6)                    # the unit task accelerations
 
 
 @dataclass(slots=True)
@@ -48,25 +55,20 @@ class WbosSolution:
     tau: np.ndarray              # (6,) [N m], unsaturated
     condition_number: float      # 1-norm condition number (LAPACK-style estimate) of
     #                              G = J_t A^-1 N_c^T S^T (6x6)
-    lu: eigenpy.PartialPivLU     # of G; d tau / d u = G^-1
-    projection: ContactProjection
-    grf_offset: np.ndarray       # (3,) stance force at tau = 0 (eq. 11, force on the robot)
-    grf_per_torque: np.ndarray   # (3, 6) d F_c / d tau
-
-    @property
-    def G_inv(self) -> np.ndarray:
-        """(6, 6) d tau / d u (formed on demand: the controller needs one column at most)."""
-        return self.lu.inverse()
+    G_inv: np.ndarray            # (6, 6) d tau / d u
+    grf: np.ndarray              # (3,) stance force at tau (eq. 11, force on the robot) [N]
+    grf_per_task_acceleration: np.ndarray   # (3, 6) d F_c / d u [kg]
+    lu_G_inv: eigenpy.PartialPivLU          # of G_inv, for d F_c / d tau = (d F_c / d u) G
 
     def torque_per_task_acceleration(self, task: int) -> np.ndarray:
-        """(6,) d tau / d u[task], column ``task`` of G^-1, by one triangular solve."""
-        unit = np.zeros(self.tau.shape[0])
-        unit[task] = 1.0
-        return self.lu.solve(unit)
+        """(6,) d tau / d u[task], column ``task`` of G^-1."""
+        return self.G_inv[:, task]
 
     def contact_force(self, tau: np.ndarray) -> np.ndarray:
-        """Eq. (11) for torque ``tau`` (affine in tau; force of the ground on the robot)."""
-        return self.grf_offset + self.grf_per_torque @ tau
+        """Eq. (11) for torque ``tau``: the force is affine in tau, and tau = tau_0 + G^-1
+        (u - u_0) covers every torque (G is invertible), so F_c(tau) = F_c(tau_0)
+        + (d F_c / d u) G (tau - tau_0). Force of the ground on the robot [N]."""
+        return self.grf + self.grf_per_task_acceleration @ self.lu_G_inv.solve(tau - self.tau)
 
 
 @dataclass(frozen=True)
@@ -110,28 +112,44 @@ def contact_projection(A_inv: np.ndarray, Jc: np.ndarray) -> ContactProjection:
     return ContactProjection(A_inv, Lambda_c, Jc_bar, A_inv_NcT)
 
 
-def wbos_torque(A_inv: np.ndarray, h: np.ndarray, Jc: np.ndarray, dJc_v: np.ndarray,
+def wbos_torque(A: np.ndarray, h: np.ndarray, Jc: np.ndarray, dJc_v: np.ndarray,
                 Jt: np.ndarray, dJt_v: np.ndarray, u: np.ndarray,
                 max_condition_number: float = 1e8) -> WbosSolution:
-    """tau such that task accelerations equal u under the stance constraint (eqs. 1-5).
+    """tau such that task accelerations equal u under the stance constraint (eqs. 1-5, 11).
 
-    A_inv (12,12) inverse mass matrix, h = b + g (12,), Jc (3,12), dJc_v = Jdot_c v (3,),
-    Jt (6,12), dJt_v (6,), u (6,) task accelerations. Raises ControlError if the 6x6
-    task-space matrix is ill-conditioned beyond ``max_condition_number``.
+    A (12,12) mass matrix, h = b + g (12,), Jc (3,12), dJc_v = Jdot_c v (3,), Jt (6,12),
+    dJt_v (6,), u (6,) task accelerations. One LU of the 15 x 15 system of the module
+    docstring, solved for u and for the six unit task accelerations at once (giving G^-1).
+    Raises ControlError if the system is singular or G is ill-conditioned beyond
+    ``max_condition_number``.
     """
-    proj = contact_projection(A_inv, Jc)
-    Jt_AiNcT = Jt @ proj.A_inv_NcT                            # (6, 12)
-    G = Jt_AiNcT[:, N_BASE:]                                   # (6, 6) = J* Phi
-    lu = _lu(G, 'task space')
-    rcond = lu.rcond()                                         # 1 / cond_1(G), estimated
+    nv, nt, nc = A.shape[0], Jt.shape[0], Jc.shape[0]
+    if nt != nv - N_BASE:
+        raise ControlError(f'the fast path needs as many tasks as actuated joints '
+                           f'({nv - N_BASE}), got {nt}')
+    n = nv + nc                                               # 15: v_dot, F_c
+    K = np.zeros((n, n))
+    K[:N_BASE, :nv] = A[:N_BASE]
+    K[:N_BASE, nv:] = -Jc[:, :N_BASE].T
+    K[N_BASE:N_BASE + nt, :nv] = Jt
+    K[N_BASE + nt:, :nv] = Jc
+    rhs = np.zeros((n, 1 + nt))
+    rhs[:N_BASE, 0] = -h[:N_BASE]
+    rhs[N_BASE:N_BASE + nt, 0] = u - dJt_v
+    rhs[N_BASE + nt:, 0] = -dJc_v
+    rhs[N_BASE:N_BASE + nt, 1:] = _EYE_TASK
+    x = _lu(K, 'stance and task').solve(rhs)                  # [v_dot; F_c] per column
+    T = A[N_BASE:] @ x[:nv] - Jc[:, N_BASE:].T @ x[nv:]      # actuated rows of eq. (1)
+    G_inv = T[:, 1:]
+    lu_G_inv = _lu(G_inv, 'task space')
+    rcond = lu_G_inv.rcond()                   # 1 / cond_1(G^-1) = 1 / cond_1(G), estimated
     cond = 1.0 / rcond if rcond > 0.0 else float('inf')
     if not np.isfinite(cond) or cond > max_condition_number:
         raise ControlError(f'task space is ill-conditioned: cond = {cond:.3g} > '
                            f'{max_condition_number:.3g} (near a kinematic singularity?)')
-    rhs = u - dJt_v + Jt @ (proj.Jc_bar @ dJc_v + proj.A_inv_NcT @ h)
-    grf_offset, grf_per_torque = contact_force_affine(proj, h, dJc_v)
-    return WbosSolution(tau=lu.solve(rhs), condition_number=cond, lu=lu, projection=proj,
-                        grf_offset=grf_offset, grf_per_torque=grf_per_torque)
+    return WbosSolution(tau=T[:, 0] + h[N_BASE:], condition_number=cond, G_inv=G_inv,
+                        grf=x[nv:, 0], grf_per_task_acceleration=x[nv:, 1:],
+                        lu_G_inv=lu_G_inv)
 
 
 def contact_force_affine(proj: ContactProjection, h: np.ndarray,
