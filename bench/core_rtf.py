@@ -1,7 +1,9 @@
 """Benchmark: real-time factor of the core closed loop (simulator + planner + controller).
 
 Runs the flat scenario ``--repeats`` times for ``--duration`` simulated seconds and prints the
-median and best real-time factor and per-component tick times, with machine information.
+median and best real-time factor and per-component tick times, with machine information
+and, per run, the share of CPU time the hypervisor stole (this VM's speed varies about 2x
+from minute to minute; the bare MuJoCo step time, ``physics_step``, shows the phase too).
 Writes ``bench/results/core_rtf.json``. Not a test: it asserts nothing.
 
     .venv/bin/python bench/core_rtf.py [--duration 30] [--repeats 3]
@@ -39,6 +41,21 @@ def machine() -> dict[str, object]:
             'platform': platform.platform()}
 
 
+def cpu_ticks() -> tuple[int, int]:
+    """(steal, total) jiffies of all CPUs from /proc/stat: steal is the time the hypervisor
+    ran something else while this VM wanted the CPU. (0, 0) where unavailable."""
+    try:
+        fields = [int(x) for x in Path('/proc/stat').read_text().split('\n', 1)[0].split()[1:]]
+    except (OSError, ValueError):
+        return 0, 0
+    return (fields[7] if len(fields) > 7 else 0), sum(fields[:8])
+
+
+def steal_fraction(before: tuple[int, int], after: tuple[int, int]) -> float | None:
+    total = after[1] - before[1]
+    return (after[0] - before[0]) / total if total > 0 else None
+
+
 def component_times(duration_s: float) -> dict[str, float]:
     """Median tick time of each component inside the closed loop [us]."""
     loop = CoreLoop(default_urdf(), load_stack_config(default_config()),
@@ -73,18 +90,26 @@ def main() -> None:
     parser.add_argument('--out', type=Path, default=Path('bench/results/core_rtf.json'))
     args = parser.parse_args()
     stack = load_stack_config(default_config())
-    rtfs = []
+    rtfs: list[float] = []
+    steals: list[float | None] = []
     for _ in range(args.repeats):
         scenario = build(ScenarioConfig, {'duration_s': args.duration})
         loop = CoreLoop(default_urdf(), stack, scenario)
         freeze_heap()                      # as `biped walk --mode core` does
-        start = time.perf_counter()
+        ticks = cpu_ticks()
+        start, cpu_start = time.perf_counter(), time.process_time()
         result = loop.run()
-        wall = time.perf_counter() - start
+        wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
         rtfs.append(result.sim_time_s / wall)
+        steal = steal_fraction(ticks, cpu_ticks())
+        steals.append(steal)
+        print(f'  run {len(rtfs)}: {rtfs[-1]:.2f}x real time ({wall:.1f} s wall, process CPU '
+              f'{cpu / wall * 100:.0f} % of it, VM steal '
+              f'{"n/a" if steal is None else f"{steal * 100:.1f} %"})', flush=True)
     result = {'machine': machine(), 'duration_s': args.duration, 'repeats': args.repeats,
               'real_time_factor': {'median': statistics.median(rtfs), 'best': max(rtfs),
                                    'worst': min(rtfs), 'all': rtfs},
+              'vm_steal_fraction': steals,
               'components': component_times(min(args.duration, 10.0))}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + '\n')

@@ -124,17 +124,19 @@ class FootPlacementPlanner:
         """rho of eq. (9) with offset, step-width limit and eq. (10). Scalar math: this runs
         every tick and 2-vectors are cheaper as floats than as numpy arrays."""
         cfg = self._config.placement
-        cx, cy, cz = float(com[0]), float(com[1]), float(com[2])
+        cx, cy, cz = com.tolist()
+        vx, vy, _ = com_vel.tolist()
         omega = math.sqrt(GRAVITY_MPS2 / max(cz - self._ground_z_m, 0.1))
         lam = cfg.lambda_scale / omega
-        hx, hy = self._home_world
-        rx = cx + lam * float(com_vel[0]) + cfg.station_gain * (cx - hx)     # eq. (9) + k_s
-        ry = cy + lam * float(com_vel[1]) + cfg.station_gain * (cy - hy)
+        hx, hy = self._home_world.tolist()
+        rx = cx + lam * vx + cfg.station_gain * (cx - hx)                     # eq. (9) + k_s
+        ry = cy + lam * vy + cfg.station_gain * (cy - hy)
         lx, ly = -math.sin(yaw), math.cos(yaw)                               # heading y axis
         sign = swing_side.sign
         rx += sign * cfg.lateral_offset_m * lx
         ry += sign * cfg.lateral_offset_m * ly
-        width = (lx * (rx - float(stance_foot[0])) + ly * (ry - float(stance_foot[1]))) * sign
+        sx, sy, _ = stance_foot.tolist()
+        width = (lx * (rx - sx) + ly * (ry - sy)) * sign
         clipped = width < cfg.min_step_width_m
         if clipped:
             rx += (cfg.min_step_width_m - width) * sign * lx
@@ -146,7 +148,7 @@ class FootPlacementPlanner:
                    torso_world: np.ndarray) -> tuple[float, float, bool]:
         """Project rho into Omega of eq. (10): ||r_foot - r_torso|| <= l at ground height."""
         length = self._config.placement.max_leg_length_m
-        tx, ty, tz = float(torso_world[0]), float(torso_world[1]), float(torso_world[2])
+        tx, ty, tz = torso_world.tolist()
         dz = tz - self._ground_z_m
         max_horizontal = math.sqrt(max(length ** 2 - dz ** 2, 0.0))
         ox, oy = rx - tx, ry - ty
@@ -169,7 +171,8 @@ class FootPlacementPlanner:
         s = 0.5 * (1.0 - math.cos(math.pi * blend))
         s_dot = (0.5 * math.pi / sw.horizontal_time_s * math.sin(math.pi * blend)
                  if blend < 1.0 else 0.0)
-        px, py = float(self._liftoff_world[0]), float(self._liftoff_world[1])
-        dx, dy = float(target[0]) - px, float(target[1]) - py
+        px, py, _ = self._liftoff_world.tolist()
+        tx, ty, _ = target.tolist()
+        dx, dy = tx - px, ty - py
         return (np.array([px + s * dx, py + s * dy, z]),
                 np.array([s_dot * dx, s_dot * dy, z_dot]))
