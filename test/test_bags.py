@@ -239,3 +239,67 @@ def test_bag_info_cli_prints_counts_and_json(tmp_path):
                               str(tmp_path / 'nope')], capture_output=True, text=True,
                              timeout=60)
     assert missing.returncode == 2 and 'no bag at' in missing.stderr
+
+
+@pytest.mark.parametrize('compression', ['zstd', 'lz4', 'none'])
+def test_every_index_of_our_mcap_points_at_the_record_it_names(tmp_path, compression):
+    """biped_bag.mcap_writer writes Message and MessageIndex records itself (the mcap library
+    builds the others): check every chunk index, message index entry and the statistics
+    against the decompressed chunks, for a file of several chunks with log times out of
+    order inside a chunk."""
+    import io
+    import zlib
+
+    import lz4.frame
+    import zstandard
+    from mcap.data_stream import ReadDataStream
+    from mcap.reader import make_reader
+    from mcap.records import Message, MessageIndex
+    from mcap.stream_reader import StreamReader, breakup_chunk
+
+    path = tmp_path / 'bag'
+    times = []
+    with BagWriter(path, chunk_size_bytes=2048, compression=compression) as bag:
+        js = bag.add_topic(TopicInfo('/joint_states', 'sensor_msgs/msg/JointState', (SENSOR,)))
+        chatter = bag.add_topic(TopicInfo('/chatter', 'std_msgs/msg/String', (RELIABLE,)))
+        for k in range(300):
+            t = k * 1_000_000 + (500_000 if k % 7 == 3 else 0) - (900_000 if k % 11 == 5 else 0)
+            bag.write(js, t, joint_state(k), t + 5, sequence=k + 1)
+            times.append(t)
+            if k % 3 == 0:
+                bag.write(chatter, t + 1, serialize_message(String(data=str(k))), t + 1, k)
+                times.append(t + 1)
+    blob = (path / 'bag_0.mcap').read_bytes()
+    summary = make_reader(io.BytesIO(blob)).get_summary()
+    stats = summary.statistics
+    assert stats.message_count == len(times) == 400
+    assert (stats.message_start_time, stats.message_end_time) == (min(times), max(times))
+    assert stats.channel_message_counts == {1: 300, 2: 100}
+    assert stats.chunk_count == len(summary.chunk_indexes) > 10
+    decompress = {'zstd': lambda d, n: zstandard.ZstdDecompressor().decompress(d, n),
+                  'lz4': lambda d, n: lz4.frame.decompress(d), '': lambda d, n: d}
+    seen = 0
+    for ci in summary.chunk_indexes:
+        raw = blob[ci.chunk_start_offset:ci.chunk_start_offset + ci.chunk_length]
+        chunk = next(iter(StreamReader(io.BytesIO(raw), skip_magic=True,
+                                       emit_chunks=True).records))
+        data = decompress[chunk.compression](chunk.data, chunk.uncompressed_size)
+        assert zlib.crc32(data) == chunk.uncompressed_crc and len(data) == ci.uncompressed_size
+        logs = [m.log_time for m in breakup_chunk(chunk, validate_crc=True)
+                if isinstance(m, Message)]
+        assert (ci.message_start_time, ci.message_end_time) == (min(logs), max(logs))
+        for channel_id, offset in ci.message_index_offsets.items():
+            assert blob[offset] == 0x07
+            stream = ReadDataStream(io.BytesIO(blob[offset + 9:]))
+            index = MessageIndex.read(stream)
+            assert index.channel_id == channel_id
+            for log_time, at in index.records:
+                assert data[at] == 0x05
+                msg = Message.read(ReadDataStream(io.BytesIO(data[at + 9:])),
+                                   int.from_bytes(data[at + 1:at + 9], 'little'))
+                assert (msg.channel_id, msg.log_time) == (channel_id, log_time)
+                seen += 1
+    assert seen == 400
+    # and the readers that use those indexes give every message back, in log-time order
+    ordered = [m.log_time for _, _, m in make_reader(io.BytesIO(blob)).iter_messages()]
+    assert ordered == sorted(times)

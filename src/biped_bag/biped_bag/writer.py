@@ -14,23 +14,19 @@ from pathlib import Path
 from types import TracebackType
 from typing import Callable
 
-from mcap.writer import CompressionType, Writer
-
 from biped_core.errors import BagError
 
+from .mcap_writer import COMPRESSIONS, McapWriter
 from .metadata import BagInfo, FileInfo, TopicInfo, write_metadata
 from .msgdefs import schema_text
 from .qos import dump_profiles
 
 LIBRARY = 'biped_bag 0.1.0'
-COMPRESSION = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
-               'none': CompressionType.NONE}
 
 
 class _DirectFile:
     """A write-through file for the MCAP writer: every record goes to the kernel at once
-    (nothing waits in a user-space buffer when the process is killed). Not a RawIOBase on
-    purpose: the mcap writer would wrap that in a BufferedWriter."""
+    (nothing waits in a user-space buffer when the process is killed)."""
 
     def __init__(self, path: Path) -> None:
         self._raw = open(path, 'wb', buffering=0)
@@ -40,12 +36,6 @@ class _DirectFile:
         while view:
             view = view[self._raw.write(view):]
         return len(data)
-
-    def tell(self) -> int:
-        return self._raw.tell()
-
-    def flush(self) -> None:
-        """Nothing is buffered here."""
 
     def close(self) -> None:
         self._raw.close()
@@ -57,12 +47,13 @@ class McapFile:
     def __init__(self, path: Path, *, compression: str = 'zstd',
                  chunk_size_bytes: int = 1 << 20, flush_interval_ns: int = 1_000_000_000,
                  schema_source: Callable[[str], str] = schema_text) -> None:
-        if compression not in COMPRESSION:
-            raise BagError(f'bag compression {compression!r} is not one of {sorted(COMPRESSION)}')
+        if compression not in COMPRESSIONS:
+            raise BagError(f'bag compression {compression!r} is not one of '
+                           f'{sorted(COMPRESSIONS)}')
         self.path = Path(path)
         self._file = _DirectFile(self.path)
-        self._mcap = Writer(self._file, chunk_size=chunk_size_bytes,
-                            compression=COMPRESSION[compression])
+        self._mcap = McapWriter(self._file, chunk_size=chunk_size_bytes,
+                                compression=compression)
         self._mcap.start(profile='ros2', library=LIBRARY)
         self._flush_interval_ns = flush_interval_ns
         self._schema_source = schema_source
