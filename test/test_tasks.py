@@ -68,3 +68,22 @@ def test_mass_matrix_is_symmetric_and_its_inverse_is_consistent(robot):
     terms = compute_terms(robot, random_configuration(robot, rng), rng.normal(size=robot.nv))
     np.testing.assert_array_equal(terms.A, terms.A.T)
     np.testing.assert_allclose(terms.A_inv @ terms.A, np.eye(robot.nv), atol=1e-9)
+
+
+def test_drifts_are_those_of_zero_acceleration_exactly(robot):
+    """compute_terms takes the v_dot = 0 accelerations from computeAllTerms' RNEA pass
+    instead of a second forwardKinematics(q, v, 0): the drifts must be the same, bit for bit
+    (this fails if a Pinocchio version stops leaving them in data.a)."""
+    rng = np.random.default_rng(12)
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    for _ in range(20):
+        q, v = random_configuration(robot, rng), rng.normal(size=robot.nv)
+        terms = compute_terms(robot, q, v)
+        m, d = robot.model, robot.data
+        pin.forwardKinematics(m, d, q, v, np.zeros(robot.nv))
+        pin.updateFramePlacements(m, d)
+        for side, frame in robot.contact_frame_id.items():
+            np.testing.assert_array_equal(
+                terms.feet[side].drift, pin.getFrameClassicalAcceleration(m, d, frame, lwa).linear)
+        pin.centerOfMass(m, d, pin.KinematicLevel.ACCELERATION, False)
+        np.testing.assert_array_equal(terms.com.drift, d.acom[0])

@@ -55,11 +55,13 @@ def compute_terms(model: RobotModel, q: np.ndarray, v: np.ndarray) -> WholeBodyT
     about a microsecond from Python, so values are taken from the calls that return them.
     """
     m, d = model.model, model.data
-    pin.computeAllTerms(m, d, q, v)                 # M, nle, joint Jacobians, CoM, J_com
+    # M, nle, joint Jacobians, CoM, J_com; and, from its RNEA pass for nle = rnea(q, v, 0),
+    # the joint accelerations at v_dot = 0 that the drifts need (test_tasks checks them
+    # against an explicit forwardKinematics(q, v, 0) bit for bit)
+    pin.computeAllTerms(m, d, q, v)
     A = d.M.copy()                                  # symmetric (checked by a test)
     h = d.nle.copy()
     J_com = d.Jcom.copy()
-    pin.forwardKinematics(m, d, q, v, model.zero_velocity)   # accelerations with v_dot = 0
     com = PointKinematics(pin.centerOfMass(m, d, _ACCELERATION, False).copy(),
                           d.vcom[0].copy(), J_com, d.acom[0].copy())
     left, right = model.contact_frame_id[Side.LEFT], model.contact_frame_id[Side.RIGHT]

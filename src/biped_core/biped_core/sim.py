@@ -119,18 +119,18 @@ class MujocoSim:
 
     def observe(self) -> RobotState:
         """Ground-truth state (MuJoCo conventions converted in biped_core.quaternion)."""
-        d = self.data
-        quat_xyzw = wxyz_to_xyzw(d.qpos[3:7])
+        qpos, qvel = self.data.qpos, self.data.qvel     # (each access builds a view)
+        quat_xyzw = wxyz_to_xyzw(qpos[3:7])
         # from qpos, not xmat: after mj_step, xmat still holds the pre-step pose
         rotation = rotation_matrix_xyzw(quat_xyzw)
         return RobotState(
-            stamp_ns=self.stamp_ns,
-            base_position_world=d.qpos[0:3].copy(),
+            stamp_ns=self._tick * self._period_ns,
+            base_position_world=qpos[0:3].copy(),
             base_quat_xyzw=quat_xyzw,
-            base_linear_velocity_body=rotation.T @ d.qvel[0:3],
-            base_angular_velocity_body=d.qvel[3:6].copy(),
-            joint_position_rad=d.qpos[self._qpos_adr],        # (fancy indexing copies)
-            joint_velocity_radps=d.qvel[self._dof_adr],
+            base_linear_velocity_body=rotation.T @ qvel[0:3],
+            base_angular_velocity_body=qvel[3:6].copy(),
+            joint_position_rad=qpos[self._qpos_adr],          # (fancy indexing copies)
+            joint_velocity_radps=qvel[self._dof_adr],
             foot_force_sole=self.foot_forces_sole())
 
     def raise_obstacle(self, index: int, by_m: float) -> None:
