@@ -28,7 +28,7 @@ STEPS = [
     ('core_rtf', ['core_rtf.py', '--duration', '20', '--repeats', '3']),
     ('pingpong', ['pingpong.py', '--count', '10000']),
     ('dds', ['dds.py', '--lockstep-duration', '60', '--realtime-duration', '30']),
-    ('recorder', ['recorder.py', '--duration', '30', '--repeats', '1']),
+    ('recorder', ['recorder.py', '--duration', '20', '--repeats', '4']),
 ]
 SMOKE = {                       # the same steps, seconds long (CI: it runs, nothing asserted)
     'qp_vs_wbos': ['--duration', '1.0', '--passes', '1'],
@@ -90,8 +90,11 @@ def table(r: dict[str, dict]) -> list[tuple[str, str, str, bool | None]]:
          real['missed_deadline_rate'] <= 0.01),
         ('realtime latency p50 / p99 [ms]', f"{lat['p50'] * 1e3:.2f} / {lat['p99'] * 1e3:.2f}",
          'p99 <= 1 ms', lat['p99'] <= 0.001),
-        ('recorder: controller tick change', f"{rec['controller_tick_change'] * 100:+.1f} %",
-         '<= 5 %', rec['controller_tick_change'] <= 0.05),
+        ('recorder: controller tick change (median over pairs, 90 % interval)',
+         f"{rec['controller_tick_change_pair_median'] * 100:+.1f} % "
+         f"({rec['controller_tick_change_pair_median_90pct'][0] * 100:+.1f} .. "
+         f"{rec['controller_tick_change_pair_median_90pct'][1] * 100:+.1f} %)",
+         '<= 5 %', rec['controller_tick_change_pair_median_90pct'][1] <= 0.05),
         ('recorder: messages lost', str(rec['messages_lost']), '0',
          all(n == 0 for n in rec['messages_lost'])),
     ]
