@@ -24,3 +24,13 @@ def test_the_whole_benchmark_runs_and_writes_its_table(tmp_path):
     assert {'WBOS tick median / p99 [us]', 'DDS lock-step real-time factor',
             'recorder: messages lost'} <= figures
     assert summary['machine']['cores'] >= 1 and '| figure' in proc.stdout
+
+
+def test_the_core_ab_benchmark_compares_a_git_revision_with_the_working_tree():
+    if not (ROOT / '.git').exists():
+        pytest.skip('not a git checkout: bench/ab_core.py extracts its A side with git archive')
+    proc = subprocess.run([sys.executable, str(ROOT / 'bench' / 'ab_core.py'), '--ref', 'HEAD',
+                           '--duration', '0.2', '--repeats', '2'], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert proc.stdout.count('pair ') == 2 and 'B/A real-time factor, median over 2' in proc.stdout
