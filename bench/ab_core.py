@@ -8,7 +8,7 @@ median of the per-pair ratios B/A (> 1: the working tree is faster). A is
 name; both use the working tree's URDF and config (so the comparison is of code only).
 Asserts nothing.
 
-    .venv/bin/python bench/ab_core.py [--ref HEAD] [--duration 3] [--repeats 8]
+    .venv/bin/python bench/ab_core.py [--ref HEAD | --ref-dir DIR] [--duration 3] [--repeats 8]
 """
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ import argparse
 import gc
 import importlib
 import io
+import shutil
 import statistics
 import subprocess
 import sys
@@ -29,14 +30,18 @@ from biped_core.resources import default_config, default_urdf
 OLD_NAME = 'biped_core_ref'
 
 
-def import_ref(ref: str, into: Path):
-    """``src/biped_core/biped_core`` at ``ref`` as the package ``biped_core_ref``."""
-    root = Path(__file__).resolve().parents[1]
-    blob = subprocess.run(['git', 'archive', ref, 'src/biped_core/biped_core'], cwd=root,
-                          check=True, capture_output=True).stdout
-    with tarfile.open(fileobj=io.BytesIO(blob)) as tar:
-        tar.extractall(into, filter='data')
-    (into / 'src' / 'biped_core' / 'biped_core').rename(into / OLD_NAME)
+def import_ref(ref: str | None, ref_dir: Path | None, into: Path):
+    """``src/biped_core/biped_core`` at git revision ``ref`` (or the package directory
+    ``ref_dir``) as the package ``biped_core_ref``."""
+    if ref_dir is not None:
+        shutil.copytree(ref_dir, into / OLD_NAME)
+    else:
+        root = Path(__file__).resolve().parents[1]
+        blob = subprocess.run(['git', 'archive', ref, 'src/biped_core/biped_core'], cwd=root,
+                              check=True, capture_output=True).stdout
+        with tarfile.open(fileobj=io.BytesIO(blob)) as tar:
+            tar.extractall(into, filter='data')
+        (into / 'src' / 'biped_core' / 'biped_core').rename(into / OLD_NAME)
     sys.path.insert(0, str(into))
     return importlib.import_module(OLD_NAME)
 
@@ -64,11 +69,13 @@ def real_time_factor(loop) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--ref', default='HEAD', help='git revision of A (default HEAD)')
+    parser.add_argument('--ref-dir', type=Path, default=None,
+                        help='instead of --ref: a biped_core package directory as A')
     parser.add_argument('--duration', type=float, default=3.0)
     parser.add_argument('--repeats', type=int, default=8)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        import_ref(args.ref, Path(tmp))
+        import_ref(args.ref, args.ref_dir, Path(tmp))
         ratios, a_rtf, b_rtf = [], [], []
         for i in range(args.repeats):
             loops = {'A': core_loop(OLD_NAME, args.duration),
@@ -79,7 +86,7 @@ def main() -> None:
             a_rtf.append(rtf['A'])
             b_rtf.append(rtf['B'])
             ratios.append(rtf['B'] / rtf['A'])
-            print(f"pair {i + 1}: A ({args.ref}) {rtf['A']:.2f}x, B (working tree) "
+            print(f"pair {i + 1}: A ({args.ref_dir or args.ref}) {rtf['A']:.2f}x, B (working tree) "
                   f"{rtf['B']:.2f}x, B/A {ratios[-1]:.3f}", flush=True)
     print(f'B/A real-time factor, median over {len(ratios)} pairs: '
           f'{statistics.median(ratios):.3f} (best A {max(a_rtf):.2f}x, best B '

@@ -26,11 +26,21 @@ def test_the_whole_benchmark_runs_and_writes_its_table(tmp_path):
     assert summary['machine']['cores'] >= 1 and '| figure' in proc.stdout
 
 
-def test_the_core_ab_benchmark_compares_a_git_revision_with_the_working_tree():
-    if not (ROOT / '.git').exists():
-        pytest.skip('not a git checkout: bench/ab_core.py extracts its A side with git archive')
-    proc = subprocess.run([sys.executable, str(ROOT / 'bench' / 'ab_core.py'), '--ref', 'HEAD',
+def ab_core(*ref: str) -> str:
+    proc = subprocess.run([sys.executable, str(ROOT / 'bench' / 'ab_core.py'), *ref,
                            '--duration', '0.2', '--repeats', '2'], cwd=ROOT,
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert proc.stdout.count('pair ') == 2 and 'B/A real-time factor, median over 2' in proc.stdout
+    return proc.stdout
+
+
+def test_the_core_ab_benchmark_compares_a_package_directory_with_the_working_tree():
+    ab_core('--ref-dir', str(ROOT / 'src' / 'biped_core' / 'biped_core'))
+
+
+def test_the_core_ab_benchmark_takes_its_a_side_from_a_git_revision():
+    if not (ROOT / '.git').exists():
+        pytest.skip('not a git checkout: --ref extracts its A side with git archive (the '
+                    'comparison itself is tested with --ref-dir)')
+    assert 'A (HEAD)' in ab_core('--ref', 'HEAD')
