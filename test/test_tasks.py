@@ -87,3 +87,23 @@ def test_drifts_are_those_of_zero_acceleration_exactly(robot):
                 terms.feet[side].drift, pin.getFrameClassicalAcceleration(m, d, frame, lwa).linear)
         pin.centerOfMass(m, d, pin.KinematicLevel.ACCELERATION, False)
         np.testing.assert_array_equal(terms.com.drift, d.acom[0])
+
+
+def test_planner_kinematics_reused_from_the_controllers_terms_are_bit_identical(robot):
+    """com_and_feet takes CoM and ankles from the last compute_terms of the same (q, v)
+    arrays (the core runner: controller first, then planner); they must equal computing
+    them again exactly, so the core run stays identical to a DDS run, where the planner's
+    process has no controller."""
+    from biped_core.dynamics import com_and_feet
+    rng = np.random.default_rng(13)
+    for _ in range(20):
+        q, v = random_configuration(robot, rng), rng.normal(size=robot.nv)
+        compute_terms(robot, q, v)
+        reused = com_and_feet(robot, q, v)
+        assert reused[0] is robot.last_terms.com.position_world        # taken, not computed
+        fresh = com_and_feet(robot, q.copy(), v.copy())                # other arrays: computed
+        assert fresh[0] is not reused[0]
+        np.testing.assert_array_equal(fresh[0], reused[0])
+        np.testing.assert_array_equal(fresh[1], reused[1])
+        for side in Side:
+            np.testing.assert_array_equal(fresh[2][side], reused[2][side])

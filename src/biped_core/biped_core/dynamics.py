@@ -66,10 +66,12 @@ def compute_terms(model: RobotModel, q: np.ndarray, v: np.ndarray) -> WholeBodyT
                           d.vcom[0].copy(), J_com, d.acom[0].copy())
     left, right = model.contact_frame_id[Side.LEFT], model.contact_frame_id[Side.RIGHT]
     rotation = d.oMi[1].rotation.copy()
-    return WholeBodyTerms(q=q, v=v, A=A, h=h, com=com, base_rotation_world=rotation,
-                          base_angular_velocity_world=rotation @ v[3:6],
-                          feet={Side.LEFT: _point(m, d, left, v),
-                                Side.RIGHT: _point(m, d, right, v)})
+    terms = WholeBodyTerms(q=q, v=v, A=A, h=h, com=com, base_rotation_world=rotation,
+                           base_angular_velocity_world=rotation @ v[3:6],
+                           feet={Side.LEFT: _point(m, d, left, v),
+                                 Side.RIGHT: _point(m, d, right, v)})
+    model.last_terms = terms
+    return terms
 
 
 def gravity_vector(model: RobotModel, q: np.ndarray) -> np.ndarray:
@@ -89,7 +91,16 @@ def _point(m: pin.Model, d: pin.Data, frame_id: int, v: np.ndarray) -> PointKine
 def com_and_feet(model: RobotModel, q: np.ndarray,
                  v: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[Side, np.ndarray]]:
     """Light kinematics for the planner: (com_world (3,), com_velocity_world (3,),
-    {side: ankle_world (3,)})."""
+    {side: ankle_world (3,)}).
+
+    In one process (the core runner) the controller has usually computed the whole-body
+    terms of this very (q, v) already (``model.configuration`` returns the same arrays for
+    the same state): they are taken from there, bit-identical to computing them again
+    (tested), at no Pinocchio call. Read-only, like every per-tick value."""
+    terms = model.last_terms
+    if terms is not None and terms.q is q and terms.v is v:
+        return (terms.com.position_world, terms.com.velocity_world,
+                {side: foot.position_world for side, foot in terms.feet.items()})
     m, d = model.model, model.data
     com = pin.centerOfMass(m, d, q, v, False)       # a copy (forward kinematics to velocity)
     feet = {side: pin.updateFramePlacement(m, d, frame).translation      # copies

@@ -67,6 +67,9 @@ class RobotModel:
         self.zero_velocity = np.zeros(self.nv)
         self._last_state: RobotState | None = None
         self._last_qv: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))
+        # the WholeBodyTerms of the last compute_terms and its (q, v) (dynamics.py): the
+        # planner's light kinematics reuse them when it plans the same state in-process
+        self.last_terms = None
         self.n_actuated = len(self.actuated_names)      # 6
         self.actuated_index = np.array([self.joint_names.index(n)
                                         for n in self.actuated_names])

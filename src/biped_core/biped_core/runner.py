@@ -161,8 +161,14 @@ class CoreLoop:
             self.terrain.update(self.sim, truth)
             state = self.noise.measure(truth)
             try:
-                plan = self.planner.update(state)
-                command = self.controller.compute(state, (plan_prev or plan).reference())
+                # the controller answers with the previous plan, so it can go first and the
+                # planner reuse its kinematics of this state (dynamics.com_and_feet)
+                if plan_prev is None:
+                    plan = self.planner.update(state)
+                    command = self.controller.compute(state, plan.reference())
+                else:
+                    command = self.controller.compute(state, plan_prev.reference())
+                    plan = self.planner.update(state)
             except BipedError as exc:
                 fault = f't = {truth.time_s:.3f} s: {exc}'
                 break
