@@ -2,8 +2,8 @@
 
 Tick k (period T from SimConfig.control_period_s):
     state_k     = sensors(sim)                     measured state, noise added if enabled
+    command_k   = controller.compute(state_k, plan_{k-1})     (plan_0 on the first tick)
     plan_k      = planner.update(state_k)
-    command_k   = controller.compute(state_k, plan_{k-1})
     sim.step(command_k)
 The controller uses the planner output of the previous tick, exactly as the DDS graph does,
 where the planner and controller run in parallel on the same state (so the planner is off the
