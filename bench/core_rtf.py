@@ -57,7 +57,9 @@ def steal_fraction(before: tuple[int, int], after: tuple[int, int]) -> float | N
 
 
 def component_times(duration_s: float) -> dict[str, float]:
-    """Median tick time of each component inside the closed loop [us]."""
+    """Median tick time of each component inside the closed loop [us]. The planner runs
+    before the controller here, so it computes its own kinematics, as in its DDS node (the
+    core runner lets it reuse the controller's: CoreLoop.run)."""
     loop = CoreLoop(default_urdf(), load_stack_config(default_config()),
                     build(ScenarioConfig, {'duration_s': duration_s}))
     sim, planner, ctrl = loop.sim, loop.planner, loop.controller
