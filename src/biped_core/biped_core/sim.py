@@ -5,7 +5,6 @@ through :meth:`observe` (the measured state, as a robot's sensors and estimator 
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import mujoco
@@ -17,7 +16,7 @@ from .model import actuated_joint_names
 from .quaternion import rotation_matrix_xyzw, wxyz_to_xyzw
 from .side import Side
 from .sim_model import IMU_ACCELEROMETER, Box, build_spec, foot_geom_name
-from .state import RobotState
+from .state import RobotState, any_non_finite
 
 
 class MujocoSim:
@@ -33,7 +32,6 @@ class MujocoSim:
         self._dof_adr = np.array([m.jnt_dofadr[m.joint(n).id] for n in self.joint_names])
         self.actuated_names = actuated_joint_names()
         self._actuator_ids = np.array([m.actuator(n).id for n in self.actuated_names])
-        self._zero_torque = np.zeros(len(self._actuator_ids))
         self._foot_geom = {s: m.geom(foot_geom_name(s)).id for s in Side}
         self._foot_body = {s: m.body(s.prefix + 'foot').id for s in Side}
         self._foot_bodies = np.array(list(self._foot_body.values()))      # same order
@@ -89,9 +87,7 @@ class MujocoSim:
         """Apply actuated torques (actuated_joint_names() order) for one control period, and
         optionally a world force on the torso's centre of mass during that period."""
         torque_nm = np.asarray(torque_nm, dtype=float)
-        # x @ 0 is NaN exactly when some x is NaN or infinite (cheaper than np.isfinite)
-        if torque_nm.shape != (len(self._actuator_ids),) or \
-                math.isnan(float(torque_nm @ self._zero_torque)):
+        if torque_nm.shape != (len(self._actuator_ids),) or any_non_finite(torque_nm):
             raise StateError(f'torque must be {len(self._actuator_ids)} finite values, got '
                              f'{torque_nm}')
         self.data.ctrl[self._actuator_ids] = torque_nm

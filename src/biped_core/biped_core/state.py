@@ -14,6 +14,12 @@ from .errors import StateError
 from .side import Side
 
 
+def any_non_finite(values: np.ndarray) -> bool:
+    """True if some value is NaN or infinite: one dot product with zeros is NaN exactly
+    then (a fraction of ``np.isfinite(...).all()``'s cost; this runs every tick)."""
+    return math.isnan(float(values @ np.zeros(values.size)))
+
+
 @dataclass(slots=True)
 class RobotState:
     """State at ``stamp_ns``: floating base, joints in ``joint_names`` order, foot contacts.
@@ -45,8 +51,7 @@ class RobotState:
 
     def validate(self, n_joints: int) -> None:
         """Raise StateError naming the first unusable field. Fast when the state is fine (a
-        few microseconds: it runs every tick): one dot product with zeros is NaN exactly when
-        some value is NaN or infinite."""
+        few microseconds: it runs every tick)."""
         arrays = (self.base_position_world, self.base_quat_xyzw,
                   self.base_linear_velocity_body, self.base_angular_velocity_body,
                   self.joint_position_rad, self.joint_velocity_radps,
@@ -60,8 +65,7 @@ class RobotState:
             shaped = False
         if not shaped:
             self._explain(n_joints)
-        values = np.concatenate(arrays)
-        if math.isnan(float(values @ np.zeros(values.size))):
+        if any_non_finite(np.concatenate(arrays)):
             self._explain(n_joints)
         q = self.base_quat_xyzw
         norm = math.sqrt(float(q @ q))
