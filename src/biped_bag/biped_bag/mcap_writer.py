@@ -123,18 +123,22 @@ class McapWriter:
         if len(chunk) > self._chunk_size:
             self.flush()
 
+    def time_range(self) -> tuple[int, int] | None:
+        """(first, last) log time of the messages added so far, open chunk included; None
+        before the first message."""
+        if not self._chunk:
+            return (self._start_ns, self._end_ns) if self._message_count else None
+        if not self._message_count:
+            return self._chunk_start_ns, self._chunk_end_ns
+        return min(self._start_ns, self._chunk_start_ns), max(self._end_ns, self._chunk_end_ns)
+
     def flush(self) -> None:
         """Write the chunk in progress (if any) with its message indexes."""
         chunk = self._chunk
         if not chunk:
             return
-        n = sum(len(v) for v in self._chunk_index.values()) // 2
-        if self._message_count == 0:
-            self._start_ns, self._end_ns = self._chunk_start_ns, self._chunk_end_ns
-        else:
-            self._start_ns = min(self._start_ns, self._chunk_start_ns)
-            self._end_ns = max(self._end_ns, self._chunk_end_ns)
-        self._message_count += n
+        self._start_ns, self._end_ns = self.time_range()
+        self._message_count += sum(len(v) for v in self._chunk_index.values()) // 2
         raw = bytes(chunk)
         compressed = self._compress(raw)
         record = RecordBuilder()

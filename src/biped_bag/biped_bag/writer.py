@@ -61,9 +61,7 @@ class McapFile:
         self.topics: list[TopicInfo] = []
         self._channel_ids: list[int] = []
         self.counts: list[int] = []
-        self.start_ns: int | None = None
-        self.end_ns = 0
-        self._last_flush_ns = 0
+        self._last_flush_ns: int | None = None
         self.closed = False
 
     def add_topic(self, topic: TopicInfo) -> int:
@@ -90,20 +88,20 @@ class McapFile:
                                log_time_ns if publish_time_ns is None else publish_time_ns,
                                sequence & 0xFFFFFFFF)
         self.counts[index] += 1
-        if self.start_ns is None:
-            self.start_ns = self._last_flush_ns = log_time_ns
-        elif log_time_ns < self.start_ns:
-            self.start_ns = log_time_ns
-        if log_time_ns > self.end_ns:
-            self.end_ns = log_time_ns
-        if log_time_ns - self._last_flush_ns >= self._flush_interval_ns:
+        if self._last_flush_ns is None:
+            self._last_flush_ns = log_time_ns
+        elif log_time_ns - self._last_flush_ns >= self._flush_interval_ns:
             self._mcap.flush()
             self._last_flush_ns = log_time_ns
 
+    @property
+    def has_messages(self) -> bool:
+        return self._mcap.time_range() is not None
+
     def file_info(self) -> FileInfo:
-        start = self.start_ns or 0
-        duration = self.end_ns - start if self.start_ns is not None else 0
-        return FileInfo(self.path.name, start, duration, sum(self.counts))
+        """Start and duration from the MCAP writer's own book of log times."""
+        start, end = self._mcap.time_range() or (0, 0)
+        return FileInfo(self.path.name, start, end - start, sum(self.counts))
 
     def close(self, info: BagInfo) -> None:
         """Finish: the ``rosbag2`` metadata record, summary and indexes."""
@@ -118,7 +116,7 @@ class McapFile:
 
 def bag_info(files: list[McapFile], ros_distro: str, custom: dict[str, str]) -> BagInfo:
     """metadata.yaml content for the given files (counts summed per topic name)."""
-    infos = [f.file_info() for f in files if f.start_ns is not None] or \
+    infos = [f.file_info() for f in files if f.has_messages] or \
         [files[0].file_info()]
     start = min(i.starting_time_ns for i in infos)
     end = max(i.starting_time_ns + i.duration_ns for i in infos)
