@@ -43,11 +43,12 @@ def run(job: tuple[str, str, dict]) -> dict:
     scen = load_scenario(scenario_path(scenario_name), scenario_over)
     stack = load_stack_config(default_config(), {**scen.parameter_overrides, **stack_over})
     start = time.perf_counter()
-    result = CoreLoop(default_urdf(), stack.sim, stack.walking, scen.scenario).run()
+    result = CoreLoop(default_urdf(), stack.sim, stack.walking, scen.scenario,
+                      estimator=stack.estimator_in_loop).run()
     report = summarize(result)
     keep = ('scenario', 'sim_time_s', 'fell', 'fall_time_s', 'fault', 'steps', 'strides',
             'cadence_steps_per_s', 'swing_time_s', 'com_height_m', 'max_condition_number',
-            'saturated_tick_fraction', 'pushes')
+            'saturated_tick_fraction', 'pushes', 'estimator')
     command = ' '.join(['biped walk --mode core --scenario', scenario_name,
                         *(f'--set {k}={v}' for k, v in overrides.items())])
     return {'name': name, 'command': command, 'wall_time_s': time.perf_counter() - start,

@@ -4,7 +4,7 @@
 /**:
   ros__parameters:
     control_period_s: 0.001          # 1 kHz control
-    timing_mode: lockstep            # lockstep | realtime (sim_bridge, controller, planner)
+    timing_mode: lockstep            # lockstep | realtime (every node)
     robot_description_path: ''       # empty: the installed urdf/passive_foot_biped.urdf
     stats_path: ''                   # loop statistics (JSON) at exit; biped walk sets one per node
 
@@ -25,6 +25,42 @@ sim_bridge:
       hip_roll_rad: 0.0
       hip_pitch_rad: -0.35
       knee_rad: 0.7
+    imu:                             # LORD MicroStrain 3DM-GX5-25 datasheet (docs/estimator.md)
+      enabled: true
+      rate_hz: 1000.0
+      gyro_noise_density_radps: 8.7e-05        # 0.005 deg/s/sqrt(Hz)
+      gyro_bias_walk_radps: 3.9e-06            # 8 deg/h in-run bias stability
+      accel_noise_density_mps2: 0.00025        # 25 ug/sqrt(Hz)
+      accel_bias_walk_mps2: 3.9e-05            # 0.04 mg
+      attitude_error_rad: [0.0044, 0.0044, 0.014]   # +-0.25 deg roll/pitch, +-0.8 deg heading
+      attitude_error_time_s: 1.0
+      gyro_range_radps: 5.236                  # 300 deg/s
+      accel_range_mps2: 78.45                  # 8 g
+    encoder:
+      resolution_rad: 9.59e-05                 # 16 bit per turn
+
+state_estimator:
+  ros__parameters:
+    sensing:
+      ground_truth: false            # true: /odom relays the simulator's /sim/odom (comparison)
+    kalman_backend: compiled         # compiled (biped_native) | numpy (the reference)
+    attitude_time_constant_s: 10.0
+    acceleration_noise_mps2: 0.1
+    position_noise_m: 0.001
+    stance_foot_noise_mps: 0.005
+    swing_foot_noise_mps: 10.0
+    kinematics_noise_m: 0.01
+    ground_height_noise_m: 0.01
+    contact_force_n: 20.0
+    contact_settle_s: 0.03
+    divergence_nis: 2.0
+    divergence_time_s: 0.05
+    max_gap_s: 0.05
+    accel_range_mps2: 78.45
+    gyro_range_radps: 5.236
+    joint_speed_range_radps: 100.0
+    joint_limit_margin_rad: 0.1
+    foot_force_range_n: 5000.0
 
 wbos_controller:
   ros__parameters:
@@ -70,7 +106,7 @@ recorder:
   ros__parameters:
     bag_path: ''                     # empty = bags/rosbag2_<date>-<time>
     topics: ['/clock', '/joint_states', '/imu', '/odom', '/foot_contact/left',
-             '/foot_contact/right', '/joint_commands', '/planner/swing_reference',
+             '/sim/odom', '/foot_contact/right', '/joint_commands', '/planner/swing_reference',
              '/planner/foot_target', '/planner/touchdown', '/wbos/task_reference',
              '/wbos/task_state', '/wbos/com', '/wbos/grf', '/wbos/status', '/sim/com',
              '/sim/push', '/sim/scenario', '/diagnostics', '/rosout']

@@ -1,4 +1,4 @@
-"""The three nodes as separate processes over DDS.
+"""The nodes of the stack as separate processes (or composed) over DDS.
 
 Each test uses its own ROS_DOMAIN_ID and keeps discovery on this host. launch_testing is not
 available from PyPI, so these are plain pytest tests driving real processes.
@@ -26,7 +26,7 @@ from biped_sim.runner import CoreLoop  # noqa: E402
 from biped_sim.scenario import ScenarioConfig  # noqa: E402
 
 _domains = itertools.count(10 + os.getpid() % 20)   # 0-101: see docs/ros.md, Discovery
-CONTRACT = ('/clock', '/joint_states', '/imu', '/odom', '/foot_contact/left',
+CONTRACT = ('/clock', '/joint_states', '/imu', '/odom', '/sim/odom', '/foot_contact/left',
             '/foot_contact/right', '/joint_commands', '/planner/swing_reference',
             '/planner/foot_target', '/planner/touchdown', '/wbos/task_reference',
             '/wbos/task_state', '/wbos/com', '/wbos/grf', '/wbos/status', '/diagnostics',
@@ -50,39 +50,68 @@ def dds_walk(out: Path, duration: float, *extra: str) -> dict:
     return json.loads((out / 'report.json').read_text())
 
 
-def core_walk(duration: float, **scenario) -> np.ndarray:
+def core_walk(duration: float, ground_truth: bool = False, **scenario) -> dict:
     scen = build(ScenarioConfig, {'duration_s': duration, **scenario})
     stack = load_stack_config(default_config())
-    result = CoreLoop(default_urdf(), stack.sim, stack.walking, scen).run()
+    result = CoreLoop(default_urdf(), stack.sim, stack.walking, scen,
+                      estimator=None if ground_truth else stack.estimator).run()
     return result.trace.arrays()
 
 
-def test_three_processes_walk_10_s_in_lockstep_and_equal_the_core_runner(tmp_path):
-    report = dds_walk(tmp_path / 'dds', 10.0, '--compose', 'none')
-    assert report['timing']['processes'] == ['recorder', 'wbos_controller',
+def test_separate_processes_walk_20_s_on_the_estimate_in_lockstep_as_the_core_runner(tmp_path):
+    """The estimator is a node of its own: the controller and planner read its /odom, and
+    the run equals the core runner's (which runs the same filter in-process)."""
+    report = dds_walk(tmp_path / 'dds', 20.0, '--compose', 'none')
+    assert report['timing']['processes'] == ['recorder', 'state_estimator', 'wbos_controller',
                                              'foot_placement_planner', 'sim_bridge']
-    assert not report['fell'] and report['steps'] >= 40
-    assert report['timing']['ticks'] == 10_000
+    assert not report['fell'] and report['fault'] is None and report['steps'] >= 80
+    assert report['timing']['ticks'] == 20_000
+    nodes = report['timing']['nodes']
+    for name in ('wbos_controller', 'foot_placement_planner', 'state_estimator'):
+        read = nodes[name]['subscriptions']
+        assert '/joint_states' in read and not [t for t in read if t.startswith('/sim/')], read
+    assert '/imu' in nodes['state_estimator']['subscriptions']
+    assert '/odom' in nodes['wbos_controller']['subscriptions']
     dds = np.load(tmp_path / 'dds' / 'bridge_result.npz')
-    core = core_walk(10.0)
+    core = core_walk(20.0)
     first_2_s = dds['time_s'] < 2.0
     assert first_2_s.sum() == 2000
     np.testing.assert_allclose(dds['torque_nm'][first_2_s], core['torque_nm'][first_2_s],
                                atol=1e-9, rtol=0)
     np.testing.assert_allclose(dds['com_world'], core['com_world'], atol=1e-9, rtol=0)
+    # the estimate (bag /odom) against the truth (bag /sim/odom): the issue's bars
+    est = report['estimator']
+    assert est['samples'] >= 14_000
+    assert est['horizontal_velocity_error_mps']['rms'] <= 0.05
+    assert est['height_error_m']['rms'] <= 0.01 and est['tilt_error_deg']['rms'] <= 0.5
     assert report['real_time_factor'] > 0
     # the recorder got every message of every single-publisher topic, from the first one
     recorder = report['recorder']
     assert recorder['complete'] and recorder['lost'] == 0, recorder
-    assert {'/joint_states', '/joint_commands', '/wbos/com', '/sim/com'} <= \
-        set(recorder['checked_topics'])
+    assert {'/joint_states', '/joint_commands', '/odom', '/sim/odom', '/wbos/com',
+            '/sim/com'} <= set(recorder['checked_topics'])
     # report.json comes from the bag; it agrees with what the bridge booked itself
     bridge = json.loads((tmp_path / 'dds' / 'bridge_result.json').read_text())
     for key in ('steps', 'swing_time_s', 'com_height_m', 'fell', 'sim_time_s', 'pushes'):
         assert report[key] == bridge[key], key
     from biped_bag.reader import Bag
     bag = Bag(Path(report['bag']))
-    assert bag.counts['/joint_states'] == 10_000 and bag.counts['/joint_commands'] == 10_000
+    assert bag.counts['/joint_states'] == 20_000 and bag.counts['/joint_commands'] == 20_000
+    assert bag.counts['/odom'] == 20_000 and bag.counts['/sim/odom'] == 20_000
+
+
+def test_ground_truth_run_relays_sim_odom_and_equals_the_core_runners_comparison(tmp_path):
+    """``sensing.ground_truth``: the estimator node relays /sim/odom to /odom, and the run
+    is the core runner's run on the true base."""
+    report = dds_walk(tmp_path / 'dds', 2.0, '--set', 'sensing.ground_truth=true')
+    dds = np.load(tmp_path / 'dds' / 'bridge_result.npz')
+    np.testing.assert_allclose(dds['torque_nm'], core_walk(2.0, ground_truth=True)['torque_nm'],
+                               atol=1e-9, rtol=0)
+    assert 'relays the simulator' in (tmp_path / 'dds' / 'container.log').read_text()
+    from biped_bag.reader import Bag
+    bag = Bag(Path(report['bag']))
+    relayed = [m.data for m in bag.messages(['/odom'])]
+    assert len(relayed) == 2000 and relayed == [m.data for m in bag.messages(['/sim/odom'])]
 
 
 @pytest.mark.parametrize('compose', ['all', 'control'])

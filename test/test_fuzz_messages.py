@@ -16,7 +16,7 @@ from biped_core.errors import StateError  # noqa: E402
 from biped_ros import cdr  # noqa: E402
 from biped_ros.convert import StateDecoder, command_torques, swing_reference  # noqa: E402
 
-READERS = [cdr.read_joint_state, cdr.read_odometry, cdr.read_wrench_stamped,
+READERS = [cdr.read_joint_state, cdr.read_odometry, cdr.read_imu, cdr.read_wrench_stamped,
            cdr.read_transform_stamped, cdr.read_string, cdr.read_multi_dof_trajectory]
 ACTUATED = ['l_hip_roll', 'l_hip_pitch', 'l_knee', 'r_hip_roll', 'r_hip_pitch', 'r_knee']
 VALID = serialize_message(JointState(name=ACTUATED, effort=[1.0] * 6))
@@ -73,3 +73,44 @@ def test_decoding_a_state_or_a_reference_fails_only_with_state_error(data):
             step()
         except StateError:
             pass
+
+
+@pytest.fixture(scope='module')
+def estimator_and_frame(robot, stack_config):
+    """A fresh estimator each example would be slow: one, fed a good frame between the
+    fuzzed ones (so each fuzzed frame is checked against a moving filter)."""
+    from biped_core.estimator import StateEstimator
+    from biped_core.sensors import SensorFrame
+    from biped_core.side import Side
+    n = len(robot.joint_names)
+    good = SensorFrame(0, np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(3), np.array([0, 0, 9.81]),
+                       np.zeros(n), np.zeros(n), {s: np.array([0.0, 0.0, 140.0]) for s in Side})
+    return StateEstimator(robot, stack_config.estimator), good, [0]
+
+
+@settings(max_examples=600, deadline=None)
+@given(field=st.sampled_from(['imu_orientation_xyzw', 'imu_angular_velocity_body',
+                              'imu_linear_acceleration_body', 'joint_position_rad',
+                              'joint_velocity_radps']),
+       values=st.lists(finite_or_not, max_size=10),
+       stamp_step=st.integers(-3, 100))
+def test_the_estimator_rejects_or_accepts_any_reading_and_never_crashes(
+        estimator_and_frame, field, values, stamp_step):
+    """Whatever one sensor reads (sizes, NaN, inf, huge, a stamp that goes back), the
+    estimate is either valid with a finite state or invalid with a cause naming a field or
+    the stamps; never an exception, never a non-finite valid state."""
+    import dataclasses
+    estimator, good, clock = estimator_and_frame
+    clock[0] += 1_000_000
+    estimator.update(dataclasses.replace(good, stamp_ns=clock[0]))
+    clock[0] += stamp_step * 1_000_00
+    bad = dataclasses.replace(good, stamp_ns=clock[0], **{field: np.array(values)})
+    estimate = estimator.update(bad)
+    clock[0] = max(clock[0], estimator._last_stamp_ns or 0)
+    if estimate.valid:
+        s = estimate.state
+        assert np.all(np.isfinite(np.concatenate([s.base_position_world, s.base_quat_xyzw,
+                                                  s.base_linear_velocity_body])))
+    else:
+        names = ('imu.', 'joint_states.', 'stamp', 'apart', 'diverging', 'outside its bounds')
+        assert any(n in estimate.cause for n in names), estimate.cause

@@ -17,8 +17,8 @@ def test_launch_file_starts_the_installed_executables():
     executables = {kw.value.value for node in ast.walk(tree) if isinstance(node, ast.Call)
                    for kw in node.keywords if kw.arg == 'executable'}
     setup = (ROOT / 'src' / 'biped_ros' / 'setup.py').read_text()
-    assert executables == {'sim_bridge', 'wbos_controller', 'foot_placement_planner',
-                           'recorder'}
+    assert executables == {'sim_bridge', 'state_estimator', 'wbos_controller',
+                           'foot_placement_planner', 'recorder'}
     for exe in executables:
         assert f"'{exe} = biped_ros.{exe}:main'" in setup
 
@@ -30,4 +30,4 @@ def test_launch_description_builds():
     spec = importlib.util.spec_from_file_location('walk_launch', LAUNCH)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    assert len(module.generate_launch_description().entities) == 7
+    assert len(module.generate_launch_description().entities) == 8

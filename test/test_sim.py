@@ -57,7 +57,8 @@ def test_push_changes_robot_momentum_by_the_requested_impulse(urdf_path, stack_c
     scenario = build(ScenarioConfig, {'duration_s': push_time + 0.01, 'push.enabled': True,
                                       'push.time_s': push_time, 'push.impulse_Ns': 4.2,
                                       'push.direction_deg': direction_deg})
-    loop = CoreLoop(urdf_path, stack_config.sim, stack_config.walking, scenario)
+    # floating without gravity: no estimator (its flat-ground assumption does not hold)
+    loop = CoreLoop(urdf_path, stack_config.sim, stack_config.walking, scenario, estimator=None)
     plant = loop.sim.plant
     plant.model.opt.gravity[:] = 0.0
     plant.data.qpos[2] += 1.0

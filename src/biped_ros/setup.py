@@ -21,6 +21,7 @@ setup(
     license='Apache-2.0',
     entry_points={'console_scripts': [
         'sim_bridge = biped_ros.sim_bridge:main',
+        'state_estimator = biped_ros.state_estimator:main',
         'wbos_controller = biped_ros.wbos_controller:main',
         'foot_placement_planner = biped_ros.foot_placement_planner:main',
         'recorder = biped_ros.recorder:main',

@@ -3,10 +3,11 @@
     .venv/bin/python test/golden/regenerate.py
 
 Records a 2 s lock-step walk of the flat scenario over DDS with the shipped parameters,
-keeping the controller's and planner's inputs (/joint_states, /odom, /foot_contact/*) and
-outputs (/joint_commands, /planner/swing_reference), and /sim/scenario, /sim/com (what
-`biped walk` needs for its report). test_golden.py feeds
-the inputs through the core and requires the outputs back.
+keeping the estimator's inputs (/imu, /joint_states, /foot_contact/*), its output (/odom),
+the controller's and planner's outputs (/joint_commands, /planner/swing_reference), and
+/sim/scenario, /sim/com, /sim/odom (what `biped walk` needs for its report).
+test_golden.py feeds the sensors through the core's estimator and walking stack and requires
+the estimates and the outputs back.
 """
 from __future__ import annotations
 
@@ -19,8 +20,9 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 BAG = HERE / 'flat_2s'
-TOPICS = ['/joint_states', '/odom', '/foot_contact/left', '/foot_contact/right',
-          '/joint_commands', '/planner/swing_reference', '/sim/scenario', '/sim/com']
+TOPICS = ['/imu', '/joint_states', '/odom', '/foot_contact/left', '/foot_contact/right',
+          '/joint_commands', '/planner/swing_reference', '/sim/scenario', '/sim/com',
+          '/sim/odom']
 
 
 def main() -> int:

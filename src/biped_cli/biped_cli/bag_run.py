@@ -3,8 +3,10 @@
 Only recorded messages are used (no file the bridge wrote): the scenario from /sim/scenario,
 the ground-truth CoM from /sim/com (the values the bridge's own trace books, tick by tick),
 commanded torques from /joint_commands, touchdowns from /planner/touchdown, pushes from
-/sim/push, base pose (fall detection, rendering) from /odom and joint positions from
-/joint_states. So a report from the bag and the bridge's summary agree (tested).
+/sim/push, the true base (fall detection, rendering) from /sim/odom, the estimated base from
+/odom (the state_estimator's: the estimator's errors) and joint positions from
+/joint_states. So a report from the bag and the bridge's summary agree (tested). A bag
+without /sim/odom (a robot's) takes its base from /odom and has no estimator errors.
 """
 from __future__ import annotations
 
@@ -31,7 +33,7 @@ NEEDED = ('/sim/scenario', '/sim/com')
 @dataclass(frozen=True)
 class BagRun:
     result: RunResult
-    base_time_s: np.ndarray               # (N,) of /odom
+    base_time_s: np.ndarray               # (N,) of /sim/odom (else /odom)
     base_position_world: np.ndarray       # (N, 3)
     base_quat_xyzw: np.ndarray            # (N, 4)
     joint_names: tuple[str, ...]
@@ -41,7 +43,7 @@ class BagRun:
 
 READERS = {'/sim/scenario': read_string, '/sim/com': read_odometry,
            '/joint_commands': read_joint_state, '/planner/touchdown': read_transform_stamped,
-           '/sim/push': read_wrench_stamped, '/odom': read_odometry,
+           '/sim/push': read_wrench_stamped, '/odom': read_odometry, '/sim/odom': read_odometry,
            '/joint_states': read_joint_state}
 
 
@@ -77,6 +79,26 @@ def _pushes(ticks: list, period_s: float) -> list[Push]:
     return pushes
 
 
+def _base_arrays(odom: list, stamps: np.ndarray, names: tuple[str, str, str]
+                 ) -> dict[str, np.ndarray]:
+    """Position, orientation and body-frame linear velocity of ``odom`` at ``stamps``
+    (a stamp without a message: zeros)."""
+    by_stamp = {o.stamp_ns: o for o in odom}
+    rows = [by_stamp.get(int(s)) for s in stamps]
+    zero = (0.0, 0.0, 0.0)
+    return {names[0]: np.array([o.position if o else zero for o in rows]).reshape(-1, 3),
+            names[1]: np.array([o.orientation_xyzw if o else (0.0, 0.0, 0.0, 1.0)
+                                for o in rows]).reshape(-1, 4),
+            names[2]: np.array([o.linear if o else zero for o in rows]).reshape(-1, 3)}
+
+
+def _leading(stamps: np.ndarray, odom: list) -> np.ndarray:
+    """The ticks from the first up to the last that has an estimate (valid or not)."""
+    have = {o.stamp_ns for o in odom}
+    n = max((k + 1 for k, s in enumerate(stamps) if int(s) in have), default=0)
+    return stamps[:n]
+
+
 def load_bag_run(bag: Bag) -> BagRun:
     missing = [t for t in NEEDED if t not in bag.topics]
     if missing:
@@ -91,19 +113,25 @@ def load_bag_run(bag: Bag) -> BagRun:
     period_s = float(np.median(np.diff(stamps))) / 1e9
     torques = {js.stamp_ns: js.effort for js in msgs['/joint_commands']}
     n_act = len(next(iter(torques.values()))) if torques else 6
+    truth_base = msgs['/sim/odom'] or msgs['/odom']
     trace = Trace(len(com))
     trace.extend_truth({
         'time_s': stamps / 1e9,
         'com_world': np.array([c.position for c in com]),
         'com_velocity_world': np.array([c.linear for c in com]),
-        'torque_nm': np.array([torques.get(int(s), np.zeros(n_act)) for s in stamps])})
+        'torque_nm': np.array([torques.get(int(s), np.zeros(n_act)) for s in stamps]),
+        **_base_arrays(truth_base, stamps, ('base_position_world', 'base_quat_xyzw',
+                                            'base_velocity_body'))})
+    if msgs['/sim/odom'] and msgs['/odom']:
+        trace.extend_estimate(_base_arrays(msgs['/odom'], _leading(stamps, msgs['/odom']),
+                                           tuple(Trace.ESTIMATE)))
     touchdowns, last = [], 0.0
     for td in msgs['/planner/touchdown']:
         t = td.stamp_ns / 1e9
         side = Side.LEFT if td.child_frame_id.startswith('l_') else Side.RIGHT
         touchdowns.append(Touchdown(t, side, t - last, np.array(td.translation)))
         last = t
-    odom = msgs['/odom']
+    odom = truth_base
     base_t = np.array([o.stamp_ns for o in odom]) / 1e9
     base_p = np.array([o.position for o in odom]).reshape(-1, 3)
     base_q = np.array([o.orientation_xyzw for o in odom]).reshape(-1, 4)

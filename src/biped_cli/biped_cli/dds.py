@@ -1,11 +1,12 @@
 """``biped walk --mode dds``: the nodes over DDS, as separate processes or composed.
 
 Writes the resolved parameters to ``OUT/params.yaml`` (one section per node, the same file
-``ros2 run ... --ros-args --params-file`` takes), starts sim_bridge, wbos_controller and
-foot_placement_planner (three processes, or one ``container`` with ``compose``) on
+``ros2 run ... --ros-args --params-file`` takes), starts sim_bridge, state_estimator,
+wbos_controller and foot_placement_planner (four processes, or a ``container`` with
+``compose``) on
 ``ROS_DOMAIN_ID`` (discovery kept on this host unless ``ROS_AUTOMATIC_DISCOVERY_RANGE``
 says otherwise), and, unless told not to, the recorder first (bag ``OUT/bag``; the bridge
-waits for it as a third /joint_states subscriber). Each node sets its own real-time
+waits for it as a fourth /joint_states subscriber). Each node sets its own real-time
 scheduling and CPUs from the params file (biped_ros.realtime). Follows the bridge's
 progress, then stops the others, the recorder last (so it has everything): SIGINT, then
 SIGTERM, then SIGKILL. Logs go to ``OUT/<process>.log``.
@@ -33,12 +34,15 @@ from biped_sim.scenario import ScenarioConfig
 
 from .stack import StackConfig
 
-NODES = ('recorder', 'wbos_controller', 'foot_placement_planner', 'sim_bridge')
+NODES = ('recorder', 'state_estimator', 'wbos_controller', 'foot_placement_planner',
+         'sim_bridge')
+CONTROL_NODES = ('sim_bridge', 'state_estimator', 'wbos_controller', 'foot_placement_planner')
 BAG_DIR = 'bag'
 PR_SET_PDEATHSIG = 1                     # prctl(2)
 # which nodes share the container process (biped_ros.container), by --compose
-COMPOSITIONS = {'none': (), 'control': ('wbos_controller', 'sim_bridge'),
-                'all': ('wbos_controller', 'foot_placement_planner', 'sim_bridge')}
+COMPOSITIONS = {'none': (), 'control': ('state_estimator', 'wbos_controller', 'sim_bridge'),
+                'all': ('state_estimator', 'wbos_controller', 'foot_placement_planner',
+                        'sim_bridge')}
 
 
 def processes(compose: str, record: bool) -> list[list[str]]:
@@ -51,16 +55,16 @@ def processes(compose: str, record: bool) -> list[list[str]]:
 
 def placement(compose: str, pin: bool) -> dict[str, str]:
     """``realtime.cpus`` of each node (docs/realtime.md): the control path (the bridge and
-    the controller: whatever process they are in) on a CPU of its own, the planner and the
-    recorder on the others; composed ``all``, the planner with the control path. With one
-    CPU, or ``pin`` false, anywhere."""
+    the estimator and the controller: whatever process they are in) on a CPU of its own,
+    the planner and the recorder on the others; composed ``all``, the planner with the
+    control path. With one CPU, or ``pin`` false, anywhere."""
     cpus = sorted(os.sched_getaffinity(0))
     if not pin or len(cpus) < 2:
         return {}
     own, rest = str(cpus[-1]), ','.join(str(c) for c in cpus[:-1])
     if compose == 'none':
-        return {'wbos_controller': own, 'foot_placement_planner': rest, 'sim_bridge': rest,
-                'recorder': rest}
+        return {'state_estimator': own, 'wbos_controller': own,
+                'foot_placement_planner': rest, 'sim_bridge': rest, 'recorder': rest}
     return {**{n: own for n in COMPOSITIONS[compose]},
             **{n: rest for n in NODES if n not in COMPOSITIONS[compose]}}
 
@@ -71,19 +75,29 @@ def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
     """The params file of a run: one section per node (``ros2 run ... --params-file``)."""
     stats = {name: {'stats_path': str(result_path.parent / f'{name}_stats.json'),
                     'realtime.enabled': realtime, 'realtime.cpus': (cpus or {}).get(name, '')}
-             for name in ('sim_bridge', 'wbos_controller', 'foot_placement_planner')}
+             for name in CONTROL_NODES}
+
+    def model_error() -> dict[str, Any]:     # a fresh copy per node: YAML aliases are not
+        return {f'model_error.{k}': v       # allowed in a ROS params file
+                for k, v in flatten(scenario.model_error).items()}
     tree = {
         '/**': {'ros__parameters': {'timing_mode': timing_mode}},
         'sim_bridge': {'ros__parameters': {
             **flatten(stack.sim), 'result_path': str(result_path), **stats['sim_bridge'],
-            'state_subscribers': 3 if bag is not None else 2,
+            # /joint_states: estimator (not as a ground-truth relay), controller, planner, recorder
+            'state_subscribers': (4 if bag is not None else 3)
+            - stack.estimator_node.sensing.ground_truth,
             'recorded_topics': list(stack.recorder.topics) if bag is not None else [],
             **{f'scenario.{k}': v for k, v in flatten(scenario).items()}}},
+        'state_estimator': {'ros__parameters': {**flatten(stack.estimator),
+                                                **flatten(stack.estimator_node), **model_error(),
+                                                **stats['state_estimator']}},
         'wbos_controller': {'ros__parameters': {**flatten(stack.controller),
-                                                **flatten(stack.controller_node),
+                                                **flatten(stack.controller_node), **model_error(),
                                                 **stats['wbos_controller']}},
         'foot_placement_planner': {'ros__parameters': {**flatten(stack.planner),
                                                        **flatten(stack.planner_node),
+                                                       **model_error(),
                                                        **stats['foot_placement_planner']}},
     }
     if bag is not None:
@@ -182,7 +196,7 @@ def die_with_parent() -> None:
 def node_stats(out: Path) -> dict[str, Any]:
     """What each node wrote about its loop at exit (compute time p50/p99, ticks)."""
     stats = {}
-    for name in ('sim_bridge', 'wbos_controller', 'foot_placement_planner'):
+    for name in CONTROL_NODES:
         path = out / f'{name}_stats.json'
         if path.is_file():
             stats[name] = json.loads(path.read_text())

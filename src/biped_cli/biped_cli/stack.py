@@ -6,13 +6,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from biped_core.config import ControllerConfig, PlannerConfig, WalkingConfig
-from biped_ros.node_config import ControllerNodeConfig, PlannerNodeConfig, RecorderConfig
+from biped_core.config import ControllerConfig, EstimatorConfig, PlannerConfig, WalkingConfig
+from biped_ros.node_config import (ControllerNodeConfig, EstimatorNodeConfig,
+                                   PlannerNodeConfig, RecorderConfig)
 from biped_sim.config import SimConfig
 from biped_sim.params_file import load_sections, section_names
 
 NODE_SECTIONS: dict[str, tuple[type, ...]] = {
     'sim_bridge': (SimConfig,),
+    'state_estimator': (EstimatorConfig, EstimatorNodeConfig),
     'wbos_controller': (ControllerConfig, ControllerNodeConfig),
     'foot_placement_planner': (PlannerConfig, PlannerNodeConfig),
     'recorder': (RecorderConfig,),
@@ -23,9 +25,17 @@ NODE_SECTIONS: dict[str, tuple[type, ...]] = {
 class StackConfig:
     sim: SimConfig = field(default_factory=SimConfig)
     walking: WalkingConfig = field(default_factory=WalkingConfig)
+    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    estimator_node: EstimatorNodeConfig = field(default_factory=EstimatorNodeConfig)
     controller_node: ControllerNodeConfig = field(default_factory=ControllerNodeConfig)
     planner_node: PlannerNodeConfig = field(default_factory=PlannerNodeConfig)
     recorder: RecorderConfig = field(default_factory=RecorderConfig)
+
+    @property
+    def estimator_in_loop(self) -> EstimatorConfig | None:
+        """The estimator the core runner uses (None: the simulator's true base,
+        ``sensing.ground_truth``)."""
+        return None if self.estimator_node.sensing.ground_truth else self.estimator
 
     @property
     def controller(self) -> ControllerConfig:
@@ -41,10 +51,13 @@ def load_stack_config(path: Path, overrides: Mapping[str, Any] | None = None) ->
     of ``biped params``); unknown keys raise ConfigError with the valid ones."""
     nodes = load_sections(path, NODE_SECTIONS, overrides)
     controller = nodes['wbos_controller']
+    estimator = nodes['state_estimator']
     return StackConfig(
         sim=nodes['sim_bridge'][SimConfig],
         walking=WalkingConfig(controller[ControllerConfig],
                               nodes['foot_placement_planner'][PlannerConfig]),
+        estimator=estimator[EstimatorConfig],
+        estimator_node=estimator[EstimatorNodeConfig],
         controller_node=controller[ControllerNodeConfig],
         planner_node=nodes['foot_placement_planner'][PlannerNodeConfig],
         recorder=nodes['recorder'][RecorderConfig])

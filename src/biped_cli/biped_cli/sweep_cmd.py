@@ -1,4 +1,5 @@
-"""``biped sweep push|terrain``: sweeps past the paper, on all cores (docs/sweeps.md).
+"""``biped sweep push|terrain|margins``: sweeps past the paper, on all cores (docs/sweeps.md,
+docs/margins.md).
 
 Trials are independent simulations, so they run in a process pool (spawn: each worker builds
 its own CoreLoop per trial). The push sweep advances every case's bisection in rounds: each
@@ -56,7 +57,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     terrain.add_argument('--seeds', type=int, default=20, help='obstacles per height bound')
     terrain.add_argument('--duration', type=float, default=20.0,
                          help='walking required after the obstacle rises [s]')
-    for name, sweep in (('push', push), ('terrain', terrain)):
+    from .sweep_margins import add_parser
+    margins = add_parser(sub)
+    for name, sweep in (('push', push), ('terrain', terrain), ('margins', margins)):
         sweep.add_argument('--jobs', type=int, default=os.cpu_count() or 1,
                            help='worker processes (default: all cores)')
         sweep.add_argument('--out', type=Path, default=Path('bags') / f'sweep_{name}',
@@ -67,9 +70,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     _require(args.jobs >= 1, f'--jobs must be >= 1, got {args.jobs}')
     stack = load_stack_config(default_config())
-    plant = Plant(default_urdf(), stack.sim, stack.walking)
+    plant = Plant(default_urdf(), stack.sim, stack.walking, stack.estimator_in_loop)
     if args.sweep == 'push':
         return run_push(args, push_config(args), plant)
+    if args.sweep == 'margins':
+        from .sweep_margins import run_margins
+        _require(args.duration > 0.0, f'--duration must be > 0 s, got {args.duration}')
+        return run_margins(args, plant, _pool,
+                           lambda total: _progress(not args.no_progress, total),
+                           machine(args.jobs), command(args))
     return run_terrain(args, terrain_config(args), plant)
 
 
@@ -79,6 +88,8 @@ def command(args: argparse.Namespace) -> str:
     options = []
     for name, value in vars(args).items():
         if name not in skip:
+            if value is None:
+                continue
             shown = ' '.join(str(v) for v in value) if isinstance(value, list) else value
             options.append(f'--{name.replace("_", "-")} {shown}')
     return f'biped sweep {args.sweep} ' + ' '.join(options)

@@ -78,7 +78,8 @@ def run(args: argparse.Namespace) -> int:
             progress.close()
         return finish_dds(args, bridge, time.perf_counter() - wall_start, overrides, stack,
                           scenario, out)
-    loop = CoreLoop(default_urdf(), stack.sim, stack.walking, scenario)
+    loop = CoreLoop(default_urdf(), stack.sim, stack.walking, scenario,
+                    estimator=stack.estimator_in_loop)
     freeze_heap()
     result = loop.run(on_progress=progress.update)
     wall = time.perf_counter() - wall_start

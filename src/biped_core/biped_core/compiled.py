@@ -33,18 +33,23 @@ def available() -> bool:
     return _wbos is not None
 
 
+def native(what: str):
+    """The biped_native module for ``what`` (a backend named in an error), or ConfigError
+    when it is not built or was built against another Pinocchio."""
+    if _wbos is None:
+        raise ConfigError(f'{what} \'compiled\' needs biped_native, which is not installed '
+                          f'({_IMPORT_ERROR}); run `make setup`, or set backend: numpy')
+    if _wbos.PINOCCHIO_VERSION != pin.__version__:
+        raise ConfigError(f'biped_native was built against Pinocchio {_wbos.PINOCCHIO_VERSION} '
+                          f'but Python uses {pin.__version__}; rebuild it (`make setup`)')
+    return _wbos
+
+
 class CompiledWbos:
     """The compiled kernel for one RobotModel (same model: serialized from Pinocchio)."""
 
     def __init__(self, model, config: ControllerConfig) -> None:
-        if _wbos is None:
-            raise ConfigError(f'controller backend \'compiled\' needs biped_native, which is not '
-                              f'installed ({_IMPORT_ERROR}); run `make setup`, or set '
-                              f'backend: numpy')
-        built = _wbos.PINOCCHIO_VERSION
-        if built != pin.__version__:
-            raise ConfigError(f'biped_native was built against Pinocchio {built} but Python '
-                              f'uses {pin.__version__}; rebuild it (`make setup`)')
+        native('controller backend')
         self._kernel = _wbos.WbosKernel(model.model.saveToString(),
                                         model.contact_frame_id[Side.LEFT],
                                         model.contact_frame_id[Side.RIGHT],

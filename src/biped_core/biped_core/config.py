@@ -108,6 +108,84 @@ class PlannerConfig:
     gait: GaitConfig = field(default_factory=GaitConfig)
 
 
+# --- state estimation ----------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    """The floating-base Kalman filter (biped_core.estimator, docs/estimator.md): its noise
+    model, the contact threshold, divergence detection and the sensors' valid ranges (from
+    the IMU's datasheet: LORD MicroStrain 3DM-GX5-25, the IMU of MIT Cheetah 3)."""
+
+    kalman_backend: str = param(
+        'compiled', 'compiled (biped_native: the predict and correct steps in C++) or numpy '
+        '(the reference); held to 1e-9 by tests', choices=('compiled', 'numpy'))
+    attitude_time_constant_s: float = param(
+        10.0, 'the gyro-integrated attitude follows the IMU\'s attitude with this time '
+        'constant (0: the IMU\'s attitude as is) [s]', 0.0, 1000.0)
+    acceleration_noise_mps2: float = param(
+        0.1, 'process noise of the base velocity: accelerometer noise, bias and attitude '
+        'error projected on gravity [m/s^2/sqrt(Hz)]', 1e-4, 100.0)
+    position_noise_m: float = param(1e-3, 'process noise of the base position [m/sqrt(Hz)]',
+                                    1e-6, 1.0)
+    stance_foot_noise_mps: float = param(
+        0.005, 'process noise of a stance ankle: how much it may move (slip) [m/s/sqrt(Hz)]',
+        1e-5, 1.0)
+    swing_foot_noise_mps: float = param(
+        10.0, 'process noise of a swing ankle: it follows the leg kinematics [m/s/sqrt(Hz)]',
+        0.1, 1e3)
+    kinematics_noise_m: float = param(
+        0.01, 'std of the leg kinematics (encoders, link lengths) [m]', 1e-5, 0.1)
+    ground_height_noise_m: float = param(
+        0.01, 'std of the flat-ground assumption for a stance ankle [m]', 1e-4, 1.0)
+    contact_force_n: float = param(20.0, 'normal force above which a foot is in stance [N]',
+                                   1.0, 500.0)
+    contact_settle_s: float = param(
+        0.03, 'a stance foot anchors the estimate after this long in contact (the ankle '
+        'settles after a touchdown) [s]', 0.0, 1.0)
+    divergence_nis: float = param(
+        2.0, 'the estimate diverges when the stance feet\'s normalized innovation squared, '
+        'averaged over divergence_time_s, exceeds this (a walk with the paper\'s sensor noise '
+        'stays below 0.8; a stance foot slipping at 0.5 m/s passes 2 within 0.15 s)',
+        0.01, 1e6)
+    divergence_time_s: float = param(
+        0.05, 'averaging time constant of the innovation for divergence detection [s]',
+        0.0, 10.0)
+    max_gap_s: float = param(0.05, 'sensor frames further apart than this are an input fault '
+                             '[s]', 0.002, 10.0)
+    accel_range_mps2: float = param(78.45, 'accelerometer range (3DM-GX5-25: 8 g) [m/s^2]',
+                                    1.0, 1e4)
+    gyro_range_radps: float = param(5.236, 'gyro range (3DM-GX5-25: 300 deg/s) [rad/s]',
+                                    0.1, 1e3)
+    joint_speed_range_radps: float = param(
+        100.0, 'largest plausible joint speed (the passive ankles spin fast at an impact) '
+        '[rad/s]', 1.0, 1e3)
+    joint_limit_margin_rad: float = param(
+        0.1, 'joint positions this far past the URDF limits are a fault [rad]', 0.0, 3.2)
+    foot_force_range_n: float = param(5000.0, 'largest plausible contact force [N]',
+                                      1.0, 1e6)
+
+
+@dataclass(frozen=True)
+class SensingConfig:
+    ground_truth: bool = param(
+        False, 'simulation only, for comparison: /odom is the simulator\'s true base state '
+        '(/sim/odom) instead of the estimate; joints stay measured')
+
+
+# --- the controller's model of the robot ---------------------------------------------------
+
+@dataclass(frozen=True)
+class ModelErrorConfig:
+    """How wrong the controller's and planner's model is (sim-to-real experiments): applied
+    to the model they build from the URDF, never to the simulated robot."""
+
+    mass_scale: float = param(1.0, 'every link mass and inertia of the model times this',
+                              0.5, 2.0)
+    torso_com_offset_m: tuple[float, ...] = param(
+        [0.0, 0.0, 0.0], 'torso (base_link) centre of mass moved by this, base frame [m]',
+        -0.1, 0.1)
+
+
 # --- the robot driver's side (any driver: the simulator bridge or real hardware) -----------
 
 @dataclass(frozen=True)

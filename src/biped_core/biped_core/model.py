@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .config import ModelErrorConfig
 from .errors import ModelError
 from .side import Side
 from .state import RobotState
@@ -41,12 +42,14 @@ class JointLimits:
 class RobotModel:
     """Pinocchio model (full and ankle-locked) with names, frames and limits resolved once."""
 
-    def __init__(self, urdf_path: Path) -> None:
+    def __init__(self, urdf_path: Path, model_error: ModelErrorConfig | None = None) -> None:
         urdf_path = Path(urdf_path)
         if not urdf_path.is_file():
             raise ModelError(f'URDF {urdf_path} does not exist')
         self.urdf_path = urdf_path
         self.full = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelFreeFlyer())
+        if model_error is not None:
+            _apply_model_error(self.full, model_error)
         self.joint_names: tuple[str, ...] = tuple(self.full.names[i]
                                                   for i in range(2, self.full.njoints))
         self.actuated_names = actuated_joint_names()
@@ -101,3 +104,15 @@ class RobotModel:
                             state.base_angular_velocity_body,
                             state.joint_velocity_radps[self.actuated_index]])
         return q, v
+
+
+def _apply_model_error(full: pin.Model, error: ModelErrorConfig) -> None:
+    """Scale every body's mass and rotational inertia, and move the torso's CoM (the body of
+    the free flyer, joint 1), in place, before the ankles are locked."""
+    for i in range(1, full.njoints):
+        inertia = full.inertias[i]
+        lever = np.array(inertia.lever)
+        if i == 1:
+            lever = lever + np.asarray(error.torso_com_offset_m, dtype=float)
+        full.inertias[i] = pin.Inertia(inertia.mass * error.mass_scale, lever,
+                                       np.array(inertia.inertia) * error.mass_scale)

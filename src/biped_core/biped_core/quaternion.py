@@ -45,3 +45,11 @@ def tilt_of_xyzw(quat_xyzw: np.ndarray) -> float:
     """Angle [rad] between the body z axis and the world z axis."""
     x, y, _, _ = quat_xyzw.tolist()
     return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))
+
+
+def rotate_xyzw(quat_xyzw: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """Each vector (N, 3) rotated by its unit quaternion (N, 4) (x, y, z, w): body to world,
+    for whole recordings at once."""
+    u, w = quat_xyzw[:, :3], quat_xyzw[:, 3:4]
+    t = 2.0 * np.cross(u, vectors)
+    return vectors + w * t + np.cross(u, t)

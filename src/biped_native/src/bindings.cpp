@@ -1,10 +1,11 @@
-// Python bindings of the compiled WBOS tick (nanobind). Arrays in, one flat output array.
+// Python bindings of the compiled WBOS tick and the estimator's Kalman steps (nanobind).
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/string.h>
 #include <pinocchio/config.hpp>
 
+#include "kalman.hpp"
 #include "wbos_kernel.hpp"
 
 namespace nb = nanobind;
@@ -45,4 +46,30 @@ NB_MODULE(_wbos, m) {
            nb::arg("q"), nb::arg("v"), nb::arg("stance_is_left"), nb::arg("swing_position"),
            nb::arg("swing_velocity"), nb::arg("out"),
            "One tick into ``out``; returns '' or the reason it could not act.");
+  using Vec12 = nb::ndarray<double, nb::shape<biped::KF_N>, nb::c_contig, nb::device::cpu>;
+  using Mat12 = nb::ndarray<double, nb::shape<biped::KF_N, biped::KF_N>, nb::c_contig,
+                            nb::device::cpu>;
+  using Rows = nb::ndarray<const double, nb::shape<-1>, nb::c_contig, nb::device::cpu>;
+  using RowsH = nb::ndarray<const double, nb::shape<-1, biped::KF_N>, nb::c_contig,
+                            nb::device::cpu>;
+  m.def("kf_predict",
+        [](Vec12 x, Mat12 P, double dt, const Vec3 &a_world,
+           nb::ndarray<const double, nb::shape<biped::KF_N>, nb::c_contig, nb::device::cpu> q) {
+          biped::kf_predict(x.data(), P.data(), dt, a_world, q.data());
+        },
+        nb::arg("x"), nb::arg("P"), nb::arg("dt"), nb::arg("a_world"), nb::arg("q"),
+        "The estimator's predict step, x and P in place.");
+  m.def("kf_correct",
+        [](Vec12 x, Mat12 P, RowsH H, Rows noise, Rows z, bool stance_left, bool stance_right) {
+          const int rows = static_cast<int>(H.shape(0));
+          if (rows > biped::KF_MAX_ROWS || noise.shape(0) != H.shape(0) ||
+              z.shape(0) != H.shape(0)) {
+            throw nb::value_error("H, noise and z must have the same rows (at most 8)");
+          }
+          return biped::kf_correct(x.data(), P.data(), H.data(), noise.data(), z.data(), rows,
+                                   stance_left, stance_right);
+        },
+        nb::arg("x"), nb::arg("P"), nb::arg("H"), nb::arg("noise"), nb::arg("z"),
+        nb::arg("stance_left"), nb::arg("stance_right"),
+        "The estimator's Kalman update, x and P in place; returns the stance legs' NIS.");
 }

@@ -157,6 +157,16 @@ class OdometryData:
     orientation_xyzw: tuple[float, float, float, float]
     linear: tuple[float, float, float]
     angular: tuple[float, float, float]
+    valid: bool = True          # False: pose covariance[0] < 0, the estimate is not to be used
+
+
+@dataclass(slots=True)
+class ImuData:
+    stamp_ns: int
+    frame_id: str
+    orientation_xyzw: tuple[float, float, float, float]
+    angular_velocity: tuple[float, float, float]
+    linear_acceleration: tuple[float, float, float]
 
 
 @dataclass(slots=True)
@@ -188,9 +198,22 @@ def read_odometry(data: bytes) -> OdometryData:
     stamp, frame = r.header()
     child = r.string()
     position, orientation = r.vec3(), r.vec4()
-    r.skip_float64(36)
+    covariance_00 = r.vec3()[0]
+    r.skip_float64(33)
     twist = r.vec6()
-    return OdometryData(stamp, frame, child, position, orientation, twist[:3], twist[3:])
+    return OdometryData(stamp, frame, child, position, orientation, twist[:3], twist[3:],
+                        not covariance_00 < 0.0)
+
+
+@_checked
+def read_imu(data: bytes) -> ImuData:
+    r = CdrReader(data)
+    stamp, frame = r.header()
+    orientation = r.vec4()
+    r.skip_float64(9)
+    angular = r.vec3()
+    r.skip_float64(9)
+    return ImuData(stamp, frame, orientation, angular, r.vec3())
 
 
 @_checked
@@ -333,16 +356,19 @@ def joint_state_template(frame_id: str, names: list[str], n_position: int, n_vel
 
 
 def odometry_template(frame_id: str, child_frame_id: str) -> Template:
-    """pose = [x, y, z, qx, qy, qz, qw]; twist = [vx, vy, vz, wx, wy, wz]; covariances 0."""
+    """pose = [x, y, z, qx, qy, qz, qw]; twist = [vx, vy, vz, wx, wy, wz];
+    pose_covariance, twist_covariance: row-major 6 x 6 (0 unless set)."""
     w = CdrWriter()
     stamp = w.stamp()
     w.string(frame_id)
     w.string(child_frame_id)
     pose = w.float64s(7, with_length=False)
-    w.float64s(36, with_length=False)
+    pose_cov = w.float64s(36, with_length=False)
     twist = w.float64s(6, with_length=False)
-    w.float64s(36, with_length=False)
-    return Template(w, stamp, {'pose': (pose, 7), 'twist': (twist, 6)})
+    twist_cov = w.float64s(36, with_length=False)
+    return Template(w, stamp, {'pose': (pose, 7), 'twist': (twist, 6),
+                               'pose_covariance': (pose_cov, 36),
+                               'twist_covariance': (twist_cov, 36)})
 
 
 def wrench_stamped_template(frame_id: str) -> Template:

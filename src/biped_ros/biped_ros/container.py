@@ -1,6 +1,6 @@
 """container: nodes of the stack composed in one process, as a ROS 2 component container
-composes nodes (by default the simulator bridge, the WBOS controller and the foot placement
-planner).
+composes nodes (by default the simulator bridge, the state estimator, the WBOS controller
+and the foot placement planner).
 
 They are the same node classes and still talk over the same DDS topics; Fast DDS delivers
 between nodes of one process without a transport, and one thread runs them all
@@ -20,9 +20,11 @@ import sys
 from .foot_placement_planner import FootPlacementPlannerNode
 from .node_tools import run_nodes, spin_events
 from .sim_bridge import SimBridgeNode, spin_bridge
+from .state_estimator import StateEstimatorNode
 from .wbos_controller import WbosControllerNode
 
-NODES = {'wbos_controller': WbosControllerNode, 'foot_placement_planner': FootPlacementPlannerNode,
+NODES = {'state_estimator': StateEstimatorNode, 'wbos_controller': WbosControllerNode,
+         'foot_placement_planner': FootPlacementPlannerNode,
          'sim_bridge': SimBridgeNode}        # constructed in this order: the bridge last
 
 

@@ -19,6 +19,7 @@ from builtin_interfaces.msg import Time
 
 from biped_core.errors import StateError
 from biped_core.planner import SwingReference
+from biped_core.sensors import SensorFrame
 from biped_core.side import Side
 from biped_core.state import RobotState
 
@@ -46,7 +47,7 @@ class StateEncoder:
         self._odom = odometry_template(ODOM_FRAME, BASE_FRAME)
         self._contacts = {side: wrench_stamped_template(side.prefix + 'sole') for side in Side}
 
-    def joint_state(self, state: RobotState, effort: np.ndarray) -> bytes:
+    def joint_state(self, state: RobotState | SensorFrame, effort: np.ndarray) -> bytes:
         t = self._joints
         t.set('position', state.joint_position_rad.tolist())
         t.set('velocity', state.joint_velocity_radps.tolist())
@@ -60,7 +61,7 @@ class StateEncoder:
               + state.base_angular_velocity_body.tolist())
         return t.serialize(state.stamp_ns)
 
-    def contact(self, state: RobotState, side: Side) -> bytes:
+    def contact(self, state: RobotState | SensorFrame, side: Side) -> bytes:
         """Point foot: the force only; the torque about the sole origin is zero."""
         t = self._contacts[side]
         t.set('wrench', state.foot_force_sole[side].tolist() + [0.0, 0.0, 0.0])
@@ -94,6 +95,9 @@ class StateDecoder:
 
     def state(self, joints: JointStateData, odom: OdometryData,
               contacts: dict[Side, WrenchData] | None = None) -> RobotState:
+        if not odom.valid:
+            raise StateError('/odom: the state estimate is marked invalid (pose covariance[0] '
+                             '< 0; the state_estimator\'s diagnostics say why)')
         pos, vel = self.joints(joints)
         return RobotState(
             stamp_ns=joints.stamp_ns,

@@ -1,18 +1,18 @@
 """The topics a robot driver publishes, as one object any driver can use (the simulator
-bridge here): /joint_states, /odom, /foot_contact/{left,right}, /imu and /clock, from a
-RobotState, as serialized templates (biped_ros.cdr), in the order the consumers wait for."""
+bridge here): /joint_states, /foot_contact/{left,right}, /imu and /clock, from what the
+robot senses (biped_core.sensors.SensorFrame), as serialized templates (biped_ros.cdr).
+A driver publishes no /odom: the state_estimator does, from these."""
 from __future__ import annotations
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
-from nav_msgs.msg import Odometry
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
+from biped_core.sensors import SensorFrame
 from biped_core.side import Side
-from biped_core.state import RobotState
 
 from . import topics
 from .cdr import clock_template, imu_template
@@ -23,7 +23,6 @@ class StatePublisher:
     def __init__(self, node: Node, joint_names: tuple[str, ...], timing_mode: str) -> None:
         qos = topics.stream_qos(timing_mode)
         self.joints = node.create_publisher(JointState, topics.JOINT_STATES, qos)
-        self.odom = node.create_publisher(Odometry, topics.ODOM, qos)
         self.contacts = {s: node.create_publisher(WrenchStamped, topics.FOOT_CONTACT[s], qos)
                          for s in Side}
         self.imu = node.create_publisher(Imu, topics.IMU, qos)
@@ -32,28 +31,24 @@ class StatePublisher:
         self._imu = imu_template(topics.BASE_FRAME)
         self._clock = clock_template()
 
-    def publish(self, state: RobotState, effort_nm: np.ndarray,
-                linear_acceleration_body: np.ndarray, clock: bool = True) -> bytes:
-        """Publish the state of one tick; returns the /joint_states bytes (for a digest).
-        ``effort_nm``: every joint's applied torque; ``linear_acceleration_body``: the
-        accelerometer, gravity included [m/s^2]; ``clock``: /clock too this tick."""
+    def publish(self, frame: SensorFrame, effort_nm: np.ndarray, clock: bool = True) -> bytes:
+        """Publish the sensors of one tick; returns the /joint_states bytes (for a digest).
+        ``effort_nm``: every joint's applied torque; ``clock``: /clock too this tick."""
         enc = self._encoder
-        joints = enc.joint_state(state, effort_nm)
-        # what the controller waits for first, then the planner's contacts, then the rest
-        self.odom.publish(enc.odometry(state))
+        imu = self._imu
+        imu.set('orientation', frame.imu_orientation_xyzw.tolist())
+        imu.set('angular_velocity', frame.imu_angular_velocity_body.tolist())
+        imu.set('linear_acceleration', frame.imu_linear_acceleration_body.tolist())
+        self.imu.publish(imu.serialize(frame.stamp_ns))
+        joints = enc.joint_state(frame, effort_nm)
         self.joints.publish(joints)
         for side in Side:
-            self.contacts[side].publish(enc.contact(state, side))
-        imu = self._imu
-        imu.set('orientation', state.base_quat_xyzw.tolist())
-        imu.set('angular_velocity', state.base_angular_velocity_body.tolist())
-        imu.set('linear_acceleration', linear_acceleration_body.tolist())
-        self.imu.publish(imu.serialize(state.stamp_ns))
+            self.contacts[side].publish(enc.contact(frame, side))
         if clock:
-            self.clock.publish(self._clock.serialize(state.stamp_ns))
+            self.clock.publish(self._clock.serialize(frame.stamp_ns))
         return joints
 
     def flush(self, timeout_s: float = 2.0) -> None:
         """Wait until every reliable subscriber (a recorder) has acknowledged."""
-        for pub in (self.joints, self.odom, self.imu, *self.contacts.values()):
+        for pub in (self.joints, self.imu, *self.contacts.values()):
             pub.wait_for_all_acked(Duration(seconds=timeout_s))

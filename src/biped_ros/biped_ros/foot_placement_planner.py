@@ -13,7 +13,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from biped_core.config import PlannerConfig
+from biped_core.config import ModelErrorConfig, PlannerConfig
 from biped_core.errors import BipedError
 from biped_core.model import RobotModel
 from biped_core.planner import FootPlacementPlanner, PlannerOutput
@@ -37,7 +37,9 @@ class FootPlacementPlannerNode(StackNode):
         node_cfg = declare_config(self, NodeConfig)
         self.stats_path = node_cfg.stats_path
         self.realtime = node_cfg.realtime
-        self._model = RobotModel(urdf_path(node_cfg))
+        # the model may be made wrong on purpose (scenario model_error: docs/margins.md)
+        model_error = declare_config(self, ModelErrorConfig, prefix='model_error.')
+        self._model = RobotModel(urdf_path(node_cfg), model_error)
         self._planner = FootPlacementPlanner(self._model, declare_config(self, PlannerConfig))
         self._target_every = \
             declare_config(self, PlannerNodeConfig).introspection.publish_every

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from biped_core.config import SensingConfig
 from biped_core.params import param
 
 
@@ -65,9 +66,9 @@ class BridgeConfig:
     discovery_settle_s: float = param(1.0, 'extra wait after peers matched, so no early '
                                       'sample is lost (see CONVENTIONS.md)', 0.0, 10.0)
     result_path: str = param('', 'write the run result (JSON) here at the end; empty = no')
-    state_subscribers: int = param(2, 'subscribers of /joint_states to wait for before the '
-                                   'first tick (controller and planner; 3 with a recorder)',
-                                   0, 100)
+    state_subscribers: int = param(3, 'subscribers of /joint_states to wait for before the '
+                                   'first tick (estimator, controller and planner; 4 with a '
+                                   'recorder; 0 = none, and no estimator)', 0, 100)
     recorded_topics: tuple[str, ...] = param(
         (), 'topics the recorder (node `recorder`) must have subscribed before the first tick, '
         'those that have a publisher (biped walk sets its recorder\'s topics); empty = no '
@@ -84,10 +85,10 @@ class BridgeConfig:
 
 
 RECORDED_TOPICS = (
-    '/clock', '/joint_states', '/imu', '/odom', '/foot_contact/left', '/foot_contact/right',
-    '/joint_commands', '/planner/swing_reference', '/planner/foot_target', '/planner/touchdown',
-    '/wbos/task_reference', '/wbos/task_state', '/wbos/com', '/wbos/grf', '/wbos/status',
-    '/sim/com', '/sim/push', '/sim/scenario', '/diagnostics', '/rosout')
+    '/clock', '/joint_states', '/imu', '/odom', '/sim/odom', '/foot_contact/left',
+    '/foot_contact/right', '/joint_commands', '/planner/swing_reference', '/planner/foot_target',
+    '/planner/touchdown', '/wbos/task_reference', '/wbos/task_state', '/wbos/com', '/wbos/grf',
+    '/wbos/status',    '/sim/com', '/sim/push', '/sim/scenario', '/diagnostics', '/rosout')
 
 
 @dataclass(frozen=True)
@@ -125,3 +126,10 @@ class PlannerNodeConfig:
     /planner/foot_target (the swing reference and the touchdowns are never decimated)."""
 
     introspection: IntrospectionConfig = field(default_factory=IntrospectionConfig)
+
+
+@dataclass(frozen=True)
+class EstimatorNodeConfig:
+    """state_estimator node parameters beside the core's EstimatorConfig."""
+
+    sensing: SensingConfig = field(default_factory=SensingConfig)

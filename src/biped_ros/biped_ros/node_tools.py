@@ -36,7 +36,10 @@ class StackNode(Node):
         if self.stats_path and self.loop_stats is not None:
             path = Path(self.stats_path)
             path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(json.dumps(self.loop_stats.summary(), indent=2) + '\n')
+            # what it subscribed, as run: no control node reads a /sim/ topic (tested)
+            stats = {**self.loop_stats.summary(),
+                     'subscriptions': sorted(s.topic_name for s in self.subscriptions)}
+            path.write_text(json.dumps(stats, indent=2) + '\n')
 
 
 def run_nodes(name: str, make: Callable[[], list[Node]],

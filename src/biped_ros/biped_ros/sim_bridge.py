@@ -1,12 +1,13 @@
 """sim_bridge node: the scenario simulator behind the topics a robot's driver offers.
 
-Publishes what a driver publishes (biped_ros.driver_io: /joint_states, /odom,
-/foot_contact/*, /imu, /clock) and applies /joint_commands by joint name. As a simulator it
-also publishes what only it knows, for bags and reports (biped_ros.sim_truth: /sim/com,
-/sim/push, /sim/scenario). The scenario (``scenario.*``) runs in biped_sim.ScenarioSim, the
-simulator the core runner uses; the timing policy (``timing_mode``) is
-biped_ros.bridge_timing; what it does with commands (whom it obeys, the watchdog, the safe
-command) is biped_core.safety.DriverSafety, as for any driver (docs/safety.md). At the end
+Publishes what a driver publishes (biped_ros.driver_io: /joint_states, /foot_contact/*,
+/imu, /clock: what the robot senses, no /odom) and applies /joint_commands by joint name.
+As a simulator it also publishes what only it knows, for bags and reports
+(biped_ros.sim_truth: /sim/odom, /sim/com, /sim/push, /sim/scenario). The scenario
+(``scenario.*``) runs in biped_sim.ScenarioSim, the simulator the core runner uses; the
+timing policy (``timing_mode``) is biped_ros.bridge_timing; what it does with commands
+(whom it obeys, the watchdog, the safe command) is biped_core.safety.DriverSafety, as for
+any driver (docs/safety.md). At the end
 it writes the run's result to ``result_path`` (JSON, and the trace as .npz).
 """
 from __future__ import annotations
@@ -109,28 +110,39 @@ class SimBridgeNode(StackNode):
         self.loop_stats.fault(text)
 
     def _publish_state(self) -> None:
-        state = self.sim.sense()
-        self.book.published(state.stamp_ns)
+        frame = self.sim.sense()
+        self.book.published(frame.stamp_ns)
         clock = self.sim.plant.tick % self._cfg.clock_every == 0
-        self._joint_digest.update(self.state_out.publish(
-            state, self._effort, self.sim.imu_linear_acceleration_body(), clock))
+        self.truth_out.publish_base(self.sim.truth)     # first: a ground-truth relay waits
+        self._joint_digest.update(self.state_out.publish(frame, self._effort, clock))
 
     def wait_for_peers(self, spin) -> None:
-        """Every state topic matched by its consumers (controller and planner, plus the
-        recorder: ``state_subscribers``), a publisher of the plan and of commands, and the
-        recorder's subscription of every recorded topic that has a publisher: a state sent
-        before that is lost to them, and lock-step would start on a hole."""
+        """Every sensor topic matched by its consumers (``state_subscribers`` of
+        /joint_states: estimator, controller, planner, plus the recorder; one fewer of the
+        contacts: no controller), the estimator's input (/imu, or /sim/odom for a ground-truth
+        relay), a publisher of /odom, of the plan and of commands, and the recorder's
+        subscription of every recorded topic that has a publisher: a sample sent before
+        that is lost to them, and lock-step would start on a hole."""
         need, out = self._cfg.state_subscribers, self.state_out
-        pubs = [(out.joints, need), (out.odom, need), *((p, need - 1) for p in
-                                                        out.contacts.values())]
+        pubs = [(out.joints, need), *((p, need - 1) for p in out.contacts.values())]
         needs = [graph.Need(p.topic_name, p.get_subscription_count, n) for p, n in pubs]
+        if need:
+            needs.append(graph.Need(
+                f'{topics.IMU} or {topics.SIM_ODOM}: subscribed by {topics.ESTIMATOR_NODE}',
+                self._estimator_subscribed, 1))
         needs += [graph.Need(f'{topic} (publishers)', lambda t=topic: self.count_publishers(t),
-                             n) for topic, n in ((topics.SWING_REFERENCE, min(need - 1, 1)),
+                             n) for topic, n in ((topics.ODOM, min(need, 1)),
+                                                 (topics.SWING_REFERENCE, min(need - 1, 1)),
                                                  (topics.JOINT_COMMANDS, 1))]
         needs += [graph.subscribed_by(self, t, topics.RECORDER_NODE)
                   for t in self._cfg.recorded_topics]
         graph.wait_for(spin, needs, self._cfg.peer_timeout_s, self._cfg.discovery_settle_s,
                        'controller/planner')
+
+    def _estimator_subscribed(self) -> int:
+        return int(any(i.node_name == topics.ESTIMATOR_NODE
+                       for t in (topics.IMU, topics.SIM_ODOM)
+                       for i in self.get_subscriptions_info_by_topic(t)))
 
     def run(self, spin) -> dict[str, Any]:
         self.wait_for_peers(spin)

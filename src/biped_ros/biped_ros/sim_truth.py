@@ -1,6 +1,7 @@
 """What only a simulator knows, published for bags and reports (never read by the
-controller or planner): /sim/com (the true CoM), /sim/push (the push force on the ticks it
-acts), /sim/scenario (the scenario as YAML, latched)."""
+controller or planner): /sim/odom (the true base state, as /odom; relayed to /odom only
+with ``sensing.ground_truth``), /sim/com (the true CoM), /sim/push (the push force on the
+ticks it acts), /sim/scenario (the scenario as YAML, latched)."""
 from __future__ import annotations
 
 import numpy as np
@@ -13,15 +14,19 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from biped_core.params import flatten
+from biped_core.state import RobotState
 from biped_sim.scenario import ScenarioConfig
 
 from . import topics
 from .cdr import odometry_template, wrench_stamped_template
+from .convert import StateEncoder
 
 
 class SimTruthPublisher:
     def __init__(self, node: Node, scenario: ScenarioConfig, timing_mode: str) -> None:
-        self.com = node.create_publisher(Odometry, topics.SIM_COM, topics.stream_qos(timing_mode))
+        qos = topics.stream_qos(timing_mode)
+        self.odom = node.create_publisher(Odometry, topics.SIM_ODOM, qos)
+        self.com = node.create_publisher(Odometry, topics.SIM_COM, qos)
         self.push = node.create_publisher(WrenchStamped, topics.SIM_PUSH, topics.event_qos())
         scenario_pub = node.create_publisher(String, topics.SIM_SCENARIO, QoSProfile(
             depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -29,6 +34,11 @@ class SimTruthPublisher:
         scenario_pub.publish(String(data=yaml.safe_dump(flatten(scenario), sort_keys=False)))
         self._com = odometry_template(topics.ODOM_FRAME, topics.COM_FRAME)
         self._push = wrench_stamped_template(topics.ODOM_FRAME)
+        self._odom = StateEncoder(())
+
+    def publish_base(self, truth: RobotState) -> None:
+        """The true floating base of this tick (/sim/odom)."""
+        self.odom.publish(self._odom.odometry(truth))
 
     def publish(self, stamp_ns: int, com_world: np.ndarray, com_velocity_world: np.ndarray,
                 push_force_world: np.ndarray | None) -> None:
@@ -40,5 +50,5 @@ class SimTruthPublisher:
             self.push.publish(self._push.serialize(stamp_ns))
 
     def flush(self, timeout_s: float = 2.0) -> None:
-        for pub in (self.com, self.push):
+        for pub in (self.odom, self.com, self.push):
             pub.wait_for_all_acked(Duration(seconds=timeout_s))

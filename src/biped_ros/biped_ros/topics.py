@@ -21,11 +21,13 @@ COM = '/wbos/com'
 GRF = '/wbos/grf'
 STATUS = '/wbos/status'
 DIAGNOSTICS = '/diagnostics'
+SIM_ODOM = '/sim/odom'
 SIM_COM = '/sim/com'
 SIM_PUSH = '/sim/push'
 SIM_SCENARIO = '/sim/scenario'
 
 RECORDER_NODE = 'recorder'
+ESTIMATOR_NODE = 'state_estimator'
 
 ODOM_FRAME = 'odom'
 BASE_FRAME = 'base_link'

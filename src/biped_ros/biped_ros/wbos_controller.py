@@ -18,7 +18,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from biped_core.config import ControllerConfig
+from biped_core.config import ControllerConfig, ModelErrorConfig
 from biped_core.controller import ControlOutput
 from biped_core.errors import BipedError
 from biped_core.model import RobotModel
@@ -48,7 +48,9 @@ class WbosControllerNode(StackNode):
         node_cfg = declare_config(self, NodeConfig)
         self.stats_path = node_cfg.stats_path
         self.realtime = node_cfg.realtime
-        model = RobotModel(urdf_path(node_cfg))
+        # the model may be made wrong on purpose (scenario model_error: docs/margins.md)
+        model_error = declare_config(self, ModelErrorConfig, prefix='model_error.')
+        model = RobotModel(urdf_path(node_cfg), model_error)
         config = declare_config(self, ControllerConfig, runtime=RUNTIME_PARAMETERS)
         self._guard = GuardedController(model, config)
         ctrl = self._guard.controller

@@ -1,7 +1,8 @@
 """ros2 launch biped_ros walk.launch.py [duration_s:=300.0] [timing_mode:=lockstep]
                                          [bag_path:=bags/walk]
 
-The three nodes of the stack and the recorder with config/biped.yaml (installed to
+The four nodes of the stack (simulator bridge, state estimator, controller, planner) and
+the recorder with config/biped.yaml (installed to
 share/biped_core/config), as `biped walk --mode dds` starts them. Needs a full ROS 2
 install (launch, launch_ros).
 """
@@ -26,7 +27,7 @@ def generate_launch_description():
                   output='screen',
                   parameters=[params, common,
                               {'scenario.duration_s': LaunchConfiguration('duration_s'),
-                               'state_subscribers': 3,
+                               'state_subscribers': 4,
                                'recorded_topics': list(RECORDED_TOPICS)}])
     return LaunchDescription([
         DeclareLaunchArgument('duration_s', default_value='300.0'),
@@ -35,6 +36,8 @@ def generate_launch_description():
         Node(package='biped_ros', executable='recorder', name='recorder', output='screen',
              parameters=[params, {'bag_path': LaunchConfiguration('bag_path'),
                                   'use_sim_time': True}]),
+        Node(package='biped_ros', executable='state_estimator', name='state_estimator',
+             output='screen', parameters=[params, common]),
         Node(package='biped_ros', executable='wbos_controller', name='wbos_controller',
              output='screen', parameters=[params, common]),
         Node(package='biped_ros', executable='foot_placement_planner',

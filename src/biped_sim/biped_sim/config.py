@@ -1,5 +1,6 @@
 """Configuration of the simulated robot: MuJoCo physics, foot-ground contact, the initial
-pose, and the control period the simulator steps with (the one source of that period)."""
+pose, its sensors, and the control period the simulator steps with (the one source of that
+period)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -38,6 +39,47 @@ class InitialPoseConfig:
     knee_rad: float = param(0.7, 'initial knee, both legs', 0.05, 2.3)
 
 
+# --- the robot's sensors (biped_sim.sensing) ------------------------------------------------
+
+@dataclass(frozen=True)
+class ImuConfig:
+    """The torso IMU. Defaults: LORD MicroStrain 3DM-GX5-25 datasheet (the IMU of MIT
+    Cheetah 3): gyro noise density 0.005 deg/s/sqrt(Hz), in-run bias stability 8 deg/h;
+    accelerometer noise density 25 ug/sqrt(Hz), bias stability 0.04 mg; attitude (its own
+    filter) 0.25 deg RMS roll and pitch, 0.8 deg RMS heading; ranges 300 deg/s and 8 g;
+    output up to 1 kHz. The bias random walks reach the bias stability in about 100 s."""
+
+    enabled: bool = param(True, 'model the IMU\'s errors (false: a perfect IMU)')
+    rate_hz: float = param(1000.0, 'output rate; between samples the last one is held [Hz]',
+                           10.0, 10000.0)
+    gyro_noise_density_radps: float = param(
+        8.7e-5, 'gyro white noise density (0.005 deg/s/sqrt(Hz)) [rad/s/sqrt(Hz)]', 0.0, 0.1)
+    gyro_bias_walk_radps: float = param(
+        3.9e-6, 'gyro bias random walk [rad/s/sqrt(s)]', 0.0, 0.1)
+    accel_noise_density_mps2: float = param(
+        2.5e-4, 'accelerometer white noise density (25 ug/sqrt(Hz)) [m/s^2/sqrt(Hz)]',
+        0.0, 1.0)
+    accel_bias_walk_mps2: float = param(
+        3.9e-5, 'accelerometer bias random walk [m/s^2/sqrt(s)]', 0.0, 1.0)
+    attitude_error_rad: tuple[float, ...] = param(
+        [0.0044, 0.0044, 0.014], 'RMS error of the IMU\'s own attitude estimate about x, y, z '
+        '(0.25, 0.25, 0.8 deg) [rad]', 0.0, 0.5)
+    attitude_error_time_s: float = param(
+        1.0, 'correlation time of the attitude error (first-order Gauss-Markov) [s]',
+        0.001, 1000.0)
+    gyro_range_radps: float = param(5.236, 'gyro range; readings saturate (300 deg/s)',
+                                    0.1, 100.0)
+    accel_range_mps2: float = param(78.45, 'accelerometer range; readings saturate (8 g)',
+                                    1.0, 2000.0)
+
+
+@dataclass(frozen=True)
+class EncoderConfig:
+    resolution_rad: float = param(
+        9.59e-5, 'joint encoder resolution, positions are quantized to it (16 bit per turn; '
+        '0: not quantized) [rad]', 0.0, 0.1)
+
+
 @dataclass(frozen=True)
 class SimConfig:
     control_period_s: float = param(0.001, 'control period, shared by all nodes [s]',
@@ -45,6 +87,8 @@ class SimConfig:
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     contact: ContactConfig = field(default_factory=ContactConfig)
     initial: InitialPoseConfig = field(default_factory=InitialPoseConfig)
+    imu: ImuConfig = field(default_factory=ImuConfig)
+    encoder: EncoderConfig = field(default_factory=EncoderConfig)
 
     @property
     def physics_timestep_s(self) -> float:

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from biped_core.quaternion import rotate_xyzw
+
 from .trace import RunResult
 
 
@@ -69,7 +71,37 @@ def summarize(result: RunResult) -> dict[str, Any]:
         'pushes': [{'time_s': p.time_s, 'impulse_Ns': p.impulse_Ns,
                     'direction_deg': p.direction_deg,
                     'recovered': push_recovered(result, p.time_s)} for p in result.pushes],
+        'estimator': estimator_errors(arrays, scen.settle_time_s),
     }
+
+
+def _rms_max(error: np.ndarray) -> dict[str, float | None]:
+    if error.size == 0:
+        return {'rms': None, 'max': None}
+    return {'rms': float(np.sqrt(np.mean(error ** 2))), 'max': float(np.max(np.abs(error)))}
+
+
+def estimator_errors(arrays: dict[str, np.ndarray], settle_time_s: float
+                     ) -> dict[str, Any] | None:
+    """The estimated floating base against the true one, tick by tick after the settle
+    time: base height [m], horizontal velocity (the norm of the world-frame xy error)
+    [m/s], tilt (the angle between the estimated and true body z axes) [deg]. None when
+    the run has no estimate (``sensing.ground_truth``)."""
+    n = arrays['estimate_position_world'].shape[0]
+    if n == 0:
+        return None
+    settled = arrays['time_s'][:n] >= settle_time_s
+    true_q, est_q = arrays['base_quat_xyzw'][:n][settled], \
+        arrays['estimate_quat_xyzw'][:n][settled]
+    height = (arrays['estimate_position_world'][:n, 2] - arrays['base_position_world'][:n, 2])
+    velocity = (rotate_xyzw(est_q, arrays['estimate_velocity_body'][:n][settled])
+                - rotate_xyzw(true_q, arrays['base_velocity_body'][:n][settled]))
+    z = np.tile([0.0, 0.0, 1.0], (true_q.shape[0], 1))
+    cos_tilt = np.sum(rotate_xyzw(est_q, z) * rotate_xyzw(true_q, z), axis=1)
+    return {'samples': int(settled.sum()),
+            'height_error_m': _rms_max(height[settled]),
+            'horizontal_velocity_error_mps': _rms_max(np.linalg.norm(velocity[:, :2], axis=1)),
+            'tilt_error_deg': _rms_max(np.degrees(np.arccos(np.clip(cos_tilt, -1.0, 1.0))))}
 
 
 RECOVERY_WINDOW_S = 5.0

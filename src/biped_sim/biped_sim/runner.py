@@ -1,20 +1,25 @@
-"""The core runner: the scenario simulator and the walking stack in one process, no ROS.
+"""The core runner: the scenario simulator, the state estimator and the walking stack in one
+process, no ROS.
 
     while the scenario runs:
-        state = sim.sense()               (biped_sim.scenario_sim)
+        frame = sim.sense()               (biped_sim.scenario_sim: what the sensors read)
+        state = estimator.update(frame)   (biped_core.estimator; or the true base, for
+                                           comparison: ``sensing.ground_truth``)
         cycle = stack.cycle(state)        (biped_core.stack: the one control cycle)
         sim.act(cycle.command.torque_nm)
-A fault of the controller or planner (an error, or the guard entering safe mode) ends the run
-and is reported; a fall ends it too. The DDS graph runs the same cycle across processes, so a
-lock-step DDS run equals this one bit for bit (test_dds.py).
+An invalid estimate, or a fault of the controller or planner (an error, or the guard
+entering safe mode), ends the run and is reported; a fall ends it too. The DDS graph runs
+the same cycle across processes (the estimator a node of its own), so a lock-step DDS run
+equals this one bit for bit (test_dds.py).
 """
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Callable
 
-from biped_core.config import WalkingConfig
+from biped_core.config import EstimatorConfig, WalkingConfig
 from biped_core.errors import BipedError
+from biped_core.estimator import StateEstimator
 from biped_core.model import RobotModel
 from biped_core.side import Side
 from biped_core.stack import Cycle, WalkingStack
@@ -30,10 +35,16 @@ PROGRESS_EVERY_TICKS = 1000
 
 class CoreLoop:
     def __init__(self, urdf_path: Path, sim: SimConfig, walking: WalkingConfig,
-                 scenario: ScenarioConfig, record_trace: bool = True) -> None:
+                 scenario: ScenarioConfig, record_trace: bool = True,
+                 estimator: EstimatorConfig | None = EstimatorConfig()) -> None:
+        """``estimator``: the filter's configuration, or None to give the stack the
+        simulator's true floating base (``sensing.ground_truth``). The stack's model carries
+        the scenario's ``model_error``; the simulated robot does not."""
         self.scenario = scenario
         self.sim = ScenarioSim(urdf_path, sim, scenario, record_trace)
-        self.stack = WalkingStack(RobotModel(urdf_path), walking)
+        model = RobotModel(urdf_path, scenario.model_error)
+        self.stack = WalkingStack(model, walking)
+        self.estimator = None if estimator is None else StateEstimator(model, estimator)
         self._record = record_trace
 
     def run(self, on_progress: Callable[[float], None] | None = None,
@@ -45,7 +56,17 @@ class CoreLoop:
         touchdowns: list[Touchdown] = []
         fault = None
         while not sim.done and not sim.fell:
-            state = sim.sense()
+            frame = sim.sense()
+            if self.estimator is None:
+                state = sim.true_base(frame)
+            else:
+                estimate = self.estimator.update(frame)
+                if not estimate.valid:
+                    fault = f't = {frame.time_s:.3f} s: state estimate invalid: {estimate.cause}'
+                    break
+                state = estimate.state
+                if self._record:
+                    sim.trace.record_estimate(state)
             try:
                 cycle = stack.cycle(state)
             except BipedError as exc:

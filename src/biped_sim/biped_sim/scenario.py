@@ -1,5 +1,6 @@
-"""Scenarios: what happens to the robot (duration, seed, noise, pushes), apart from how it is
-controlled. Files live in ``config/scenarios/NAME.yaml``; ``--set`` overrides any key.
+"""Scenarios: what happens to the robot (duration, seed, noise, pushes, terrain) and how far
+the world is from the stack's model of it (friction, model error, delays), apart from how it
+is controlled. Files live in ``config/scenarios/NAME.yaml``; ``--set`` overrides any key.
 """
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from biped_core.config import ModelErrorConfig
 from biped_core.errors import ConfigError
 from biped_core.params import build, flatten_yaml, param, schema
 from biped_core.resources import share_dir
@@ -58,6 +60,16 @@ class TerrainConfig:
 
 
 @dataclass(frozen=True)
+class DelayConfig:
+    """Delays the stack does not know of (whole control periods): a command acts this long
+    after it is sent; the sensors deliver what they read this long ago (stamped now, as a
+    driver that does not know its pipeline's lag stamps it)."""
+
+    actuation_ms: float = param(0.0, 'command to torque delay [ms]', 0.0, 100.0)
+    sensing_ms: float = param(0.0, 'measurement to delivery delay [ms]', 0.0, 100.0)
+
+
+@dataclass(frozen=True)
 class ScenarioConfig:
     name: str = param('flat', 'scenario name')
     duration_s: float = param(300.0, 'simulated time [s]', 0.001, 1e5)
@@ -69,6 +81,10 @@ class ScenarioConfig:
     noise: NoiseConfig = field(default_factory=NoiseConfig)
     push: PushConfig = field(default_factory=PushConfig)
     terrain: TerrainConfig = field(default_factory=TerrainConfig)
+    friction_scale: float = param(
+        1.0, 'the world\'s foot-ground friction (sliding and torsional) times this', 0.1, 3.0)
+    model_error: ModelErrorConfig = field(default_factory=ModelErrorConfig)
+    delay: DelayConfig = field(default_factory=DelayConfig)
 
 
 SCENARIO_KEYS = tuple(sorted(i.name for i in schema(ScenarioConfig)))

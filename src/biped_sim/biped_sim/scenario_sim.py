@@ -1,36 +1,67 @@
 """The simulated robot in a scenario: what the core runner and the simulator bridge node share.
 
 One tick of the plant side, in this order:
-    state = sim.sense()       terrain updated (the box may rise), the measured state (noise)
-    ...                       the controller answers (in-process, or over DDS)
-    sim.act(torque_nm)        the push of this tick, one physics period, the trace, the fall
-                              check (on the state sensed at the start of the tick)
+    frame = sim.sense()       terrain updated (the box may rise), the sensors read (the
+                              scenario's joint noise, the IMU and encoder models of
+                              biped_sim.sensing), delivered ``delay.sensing_ms`` late
+    ...                       the estimator and controller answer (in-process, or over DDS)
+    sim.act(torque_nm)        the push of this tick, one physics period with the torque of
+                              ``delay.actuation_ms`` ago, the trace, the fall check (on the
+                              true state at the start of the tick)
 Time is the simulator's own (integer nanosecond stamps). Nothing the simulator knows beyond
-the measured state (terrain, pushes, the true CoM) reaches the controller: reports read it
-from the trace, the bridge publishes it under /sim/.
+the sensor frame (the true base state, terrain, pushes, the true CoM) reaches the
+controller: reports read it from the trace, the bridge publishes it under /sim/.
 """
 from __future__ import annotations
 
+import dataclasses
+from collections import deque
 from pathlib import Path
 
 import numpy as np
 
-from biped_core.errors import BipedError
+from biped_core.errors import BipedError, ConfigError
+from biped_core.sensors import SensorFrame
 from biped_core.state import RobotState
 
 from .config import SimConfig
 from .disturbance import PushSchedule, SensorNoise, TerrainSchedule, has_fallen, obstacles
 from .plant import MujocoSim
 from .scenario import ScenarioConfig
+from .sensing import Sensors
 from .trace import RunResult, Touchdown, Trace
+
+
+def delay_ticks(name: str, delay_ms: float, control_period_s: float) -> int:
+    ticks = delay_ms / (control_period_s * 1e3)
+    if abs(ticks - round(ticks)) > 1e-6:
+        raise ConfigError(f'{name} = {delay_ms:g} ms is not a whole number of control periods '
+                          f'({control_period_s * 1e3:g} ms)')
+    return round(ticks)
+
+
+def with_friction(config: SimConfig, scale: float) -> SimConfig:
+    contact = config.contact
+    return dataclasses.replace(config, contact=dataclasses.replace(
+        contact, friction=contact.friction * scale,
+        torsional_friction_m=contact.torsional_friction_m * scale))
 
 
 class ScenarioSim:
     def __init__(self, urdf_path: Path, config: SimConfig, scenario: ScenarioConfig,
                  record_trace: bool = True) -> None:
         self.scenario = scenario
-        self.plant = MujocoSim(urdf_path, config, obstacles(scenario.terrain))
+        period = config.control_period_s
+        self.plant = MujocoSim(urdf_path, with_friction(config, scenario.friction_scale),
+                               obstacles(scenario.terrain))
         self.noise = SensorNoise(scenario.noise, scenario.seed, self.plant.joint_names)
+        self.sensors = Sensors(config.imu, config.encoder, period, scenario.seed)
+        sensing = delay_ticks('delay.sensing_ms', scenario.delay.sensing_ms, period)
+        actuation = delay_ticks('delay.actuation_ms', scenario.delay.actuation_ms, period)
+        self._frames: deque[SensorFrame] = deque(maxlen=sensing + 1)
+        n = len(self.plant.actuated_names)
+        self._torques: deque[np.ndarray] = deque([np.zeros(n)] * actuation,
+                                                 maxlen=actuation + 1)
         self.pushes = PushSchedule(scenario.push, config.control_period_s)
         self.terrain = TerrainSchedule(scenario.terrain)
         self.n_ticks = round(scenario.duration_s / config.control_period_s)
@@ -53,27 +84,41 @@ class ScenarioSim:
             raise BipedError('ScenarioSim.truth before the first sense()')
         return self._truth
 
-    def sense(self) -> RobotState:
-        """The measured state of this tick (what a robot's sensors and estimator give)."""
+    def sense(self) -> SensorFrame:
+        """What the robot's sensors deliver this tick (stamped with this tick)."""
         truth = self.plant.observe()
         self.terrain.update(self.plant, truth)
         self._truth = truth
-        return self.noise.measure(truth)
+        frame = self.sensors.read(self.noise.measure(truth),
+                                  self.plant.imu_linear_acceleration_body())
+        self._frames.append(frame)
+        delivered = self._frames[0]
+        if delivered is not frame:
+            delivered = dataclasses.replace(delivered, stamp_ns=frame.stamp_ns)
+        return delivered
+
+    def true_base(self, frame: SensorFrame) -> RobotState:
+        """The comparison state (``sensing.ground_truth``): the true floating base of this
+        tick with the frame's joints and contact forces."""
+        t = self.truth
+        return RobotState(frame.stamp_ns, t.base_position_world, t.base_quat_xyzw,
+                          t.base_linear_velocity_body, t.base_angular_velocity_body,
+                          frame.joint_position_rad, frame.joint_velocity_radps,
+                          frame.foot_force_sole)
 
     def act(self, torque_nm: np.ndarray) -> np.ndarray | None:
-        """Apply the torque for one control period; returns the push force applied during it
-        (world frame [N]) or None."""
+        """Send the torque; apply the one sent ``delay.actuation_ms`` ago for one control
+        period. Returns the push force applied during it (world frame [N]) or None."""
         truth = self.truth
         push = self.pushes.force_at(self.plant.tick)
-        self.plant.step(torque_nm, push)
+        self._torques.append(np.asarray(torque_nm, dtype=float))
+        applied = self._torques[0]
+        self.plant.step(applied, push)
         if self._record:
-            self.trace.record_truth(truth.time_s, self.plant, torque_nm)
+            self.trace.record_truth(truth, self.plant, applied)
         if not self.fell and has_fallen(truth, self.scenario):
             self.fell, self.fall_time_s = True, truth.time_s
         return push
-
-    def imu_linear_acceleration_body(self) -> np.ndarray:
-        return self.plant.imu_linear_acceleration_body()
 
     def result(self, touchdowns: list[Touchdown], fault: str | None = None) -> RunResult:
         return RunResult(self.scenario, self.plant.time_s, self.fell, self.fall_time_s,

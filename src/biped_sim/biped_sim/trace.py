@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from biped_core.side import Side
+from biped_core.state import RobotState
 
 from .disturbance import Push
 from .plant import MujocoSim
@@ -28,32 +29,51 @@ class Touchdown:
 
 class Trace:
     """Per-tick record in preallocated arrays: ground truth from the simulator (time, CoM,
-    torque) and, where the controller runs in the same process, its internals.
+    torque, the floating base) and, where the estimator and controller run in the same
+    process, the estimated base and the controller's internals.
 
     Preallocated on purpose: a list of small numpy arrays per tick puts millions of objects
     under the garbage collector on a 300 s run, and its collections then cost more than
     the controller (core loop 3.2x -> 4.4x real time when they are avoided).
     """
 
-    TRUTH = {'time_s': (), 'com_world': (3,), 'com_velocity_world': (3,), 'torque_nm': (6,)}
+    TRUTH = {'time_s': (), 'com_world': (3,), 'com_velocity_world': (3,), 'torque_nm': (6,),
+             'base_position_world': (3,), 'base_quat_xyzw': (4,),
+             'base_velocity_body': (3,)}
     INTERNALS = {'stance_is_left': (), 'task_error': (6,), 'saturated': (),
                  'condition_number': ()}
+    ESTIMATE = {'estimate_position_world': (3,), 'estimate_quat_xyzw': (4,),
+                'estimate_velocity_body': (3,)}
 
     def __init__(self, capacity: int) -> None:
         self._data = {name: np.zeros((capacity, *shape)) for name, shape in
-                      {**self.TRUTH, **self.INTERNALS}.items()}
+                      {**self.TRUTH, **self.INTERNALS, **self.ESTIMATE}.items()}
         self.ticks = 0
         self.internal_ticks = 0
+        self.estimate_ticks = 0
 
-    def record_truth(self, time_s: float, plant: MujocoSim, torque_nm: np.ndarray) -> None:
-        """What the simulator knows: time, CoM position and velocity, applied torque."""
+    def record_truth(self, truth: RobotState, plant: MujocoSim, torque_nm: np.ndarray) -> None:
+        """What the simulator knows: time, CoM position and velocity, applied torque, the
+        true floating base."""
         k = self.ticks
         d = self._data
-        d['time_s'][k] = time_s
+        d['time_s'][k] = truth.time_s
         d['com_world'][k] = plant.com_world()
         d['com_velocity_world'][k] = plant.com_velocity_world()
         d['torque_nm'][k] = torque_nm
+        d['base_position_world'][k] = truth.base_position_world
+        d['base_quat_xyzw'][k] = truth.base_quat_xyzw
+        d['base_velocity_body'][k] = truth.base_linear_velocity_body
         self.ticks += 1
+
+    def record_estimate(self, state: RobotState) -> None:
+        """The floating base the controller was given this tick (the estimate)."""
+        k = self.estimate_ticks
+        d = self._data
+        d['estimate_position_world'][k] = state.base_position_world
+        d['estimate_quat_xyzw'][k] = state.base_quat_xyzw
+        d['estimate_velocity_body'][k] = state.base_linear_velocity_body
+        self.estimate_ticks += 1
 
     def record_internals(self, stance_is_left: bool, task_error: np.ndarray,
                          saturated: bool, condition_number: float) -> None:
@@ -72,6 +92,13 @@ class Trace:
             self._data[name][:n] = arrays[name]
         self.ticks = n
 
+    def extend_estimate(self, arrays: dict[str, np.ndarray]) -> None:
+        """Load recorded estimates (one per truth tick, e.g. from a bag's /odom)."""
+        n = len(arrays['estimate_position_world'])
+        for name in self.ESTIMATE:
+            self._data[name][:n] = arrays[name]
+        self.estimate_ticks = n
+
     @property
     def time_s(self) -> np.ndarray:
         return self._data['time_s'][:self.ticks]
@@ -84,6 +111,7 @@ class Trace:
     def arrays(self) -> dict[str, np.ndarray]:
         out = {name: self._data[name][:self.ticks] for name in self.TRUTH}
         out.update({name: self._data[name][:self.internal_ticks] for name in self.INTERNALS})
+        out.update({name: self._data[name][:self.estimate_ticks] for name in self.ESTIMATE})
         out['stance_is_left'] = out['stance_is_left'].astype(bool)
         out['saturated'] = out['saturated'].astype(bool)
         return out
@@ -117,6 +145,7 @@ def load_run(path: Path, scenario: ScenarioConfig, sim_time_s: float, fell: bool
     data = np.load(path)
     trace = Trace(len(data['time_s']))
     trace.extend_truth(data)
+    trace.extend_estimate(data)
     touchdowns = [Touchdown(float(t), Side.LEFT if left else Side.RIGHT, float(d), p)
                   for t, d, left, p in zip(data['touchdown_time_s'], data['touchdown_swing_s'],
                                            data['touchdown_is_left'],

@@ -4,7 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from biped_core.config import WalkingConfig
+from biped_core.config import EstimatorConfig, WalkingConfig
 
 from ..config import SimConfig
 from ..runner import CoreLoop
@@ -19,10 +19,12 @@ class Plant:
     urdf_path: Path
     sim: SimConfig
     walking: WalkingConfig
+    estimator: EstimatorConfig | None = EstimatorConfig()   # None: the true base state
 
 
 def simulate(plant: Plant, scenario: ScenarioConfig) -> tuple[CoreLoop, RunResult]:
     """One run on a fresh CoreLoop (the loop too: the terrain schedule says when the box
     rose)."""
-    loop = CoreLoop(plant.urdf_path, plant.sim, plant.walking, scenario)
+    loop = CoreLoop(plant.urdf_path, plant.sim, plant.walking, scenario,
+                    estimator=plant.estimator)
     return loop, loop.run()

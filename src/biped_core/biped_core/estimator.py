@@ -1,0 +1,286 @@
+"""Floating-base state estimation from the IMU, the joint encoders and the foot contacts.
+
+The linear Kalman filter of MIT Cheetah 3 (G. Bledt, M. J. Powell, B. Katz, J. Di Carlo,
+P. M. Wensing, S. Kim, "MIT Cheetah 3: Design and Control of a Robust, Dynamic Quadruped
+Robot", IROS 2018), after M. Bloesch et al., "State Estimation for Legged Robots:
+Consistent Fusion of Leg Kinematics and IMU", RSS 2012. The attitude is the gyro's, kept
+on the IMU's own attitude estimate (biped_core.attitude); the filter estimates, in the odom
+frame (world, z up, the robot's start below its torso),
+
+    x = [p (3), v (3), p_left (3), p_right (3)]       base position and velocity, ankle points
+
+    predict   p += v dt + a dt^2 / 2,  v += a dt,  a = R a_imu + g,  ankles kept
+              (an ankle in swing gets a large process noise, so it follows the kinematics)
+    correct   p_i - p = R fk_i(q)       leg kinematics from the encoders, both legs
+              p_i,z = h_ankle           an anchored stance ankle stands on the ground
+                                        (flat-ground assumption: a box under the foot
+                                        biases the height while it stands on it)
+
+A foot anchors the estimate once it has been in contact for ``contact_settle_s``; a swing
+(or settling) ankle gets a large process noise, so it follows the kinematics, and an
+anchored one a small one, so the base moves against it. The base velocity is observed
+through the anchored ankles' positions only: the stance-leg velocity pseudo-measurement of
+Bloesch et al. was tried and made the estimate worse here (the passive ankle keeps moving a
+little through stance, docs/estimator.md).
+
+Assumptions: the stance foot does not slip (its process noise allows a little); the
+ground is flat and at z = 0. A slipping foot breaks the first: the stance feet's normalized
+innovation squared, averaged, stays above ``divergence_nis``: the estimate is reported diverging
+and marked invalid, as a rejected input is (docs/estimator.md). Time is the frames' stamps.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .attitude import AttitudeFilter
+from .compiled import native
+from .config import EstimatorConfig
+from .errors import StateError
+from .model import GRAVITY_MPS2, RobotModel
+from .sensors import SensorFrame, SensorLimits
+from .side import Side
+from .state import RobotState
+
+N_X = 12
+P_, V_ = slice(0, 3), slice(3, 6)
+FOOT = {Side.LEFT: slice(6, 9), Side.RIGHT: slice(9, 12)}
+GRAVITY_WORLD = np.array([0.0, 0.0, -GRAVITY_MPS2])
+_DIAG = np.diag_indices(N_X)
+_BASE_AT_ORIGIN = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+
+
+@dataclass(slots=True)
+class Estimate:
+    state: RobotState | None             # None until the first good frame
+    position_covariance: np.ndarray      # (3, 3) of the base position, world [m^2]
+    velocity_covariance_body: np.ndarray  # (3, 3) of the base velocity, base frame
+    valid: bool                          # False: do not act on it (cause says why)
+    cause: str
+    stance: dict[Side, bool]
+    nis: float                           # normalized innovation squared of the stance feet
+
+
+class StateEstimator:
+    """One ``update(frame)`` per tick; keeps the last good estimate."""
+
+    def __init__(self, model: RobotModel, config: EstimatorConfig) -> None:
+        self._model = model
+        self._cfg = config
+        self._data = model.model.createData()
+        full = model.full
+        margin = config.joint_limit_margin_rad
+        self.limits = SensorLimits(
+            accel_range_mps2=config.accel_range_mps2, gyro_range_radps=config.gyro_range_radps,
+            joint_lower_rad=np.array(full.lowerPositionLimit[7:]) - margin,
+            joint_upper_rad=np.array(full.upperPositionLimit[7:]) + margin,
+            joint_speed_radps=config.joint_speed_range_radps,
+            foot_force_n=config.foot_force_range_n)
+        self.ankle_height_m = ankle_above_sole(model)
+        self._x = np.zeros(N_X)
+        self._P = np.eye(N_X)
+        self._last_stamp_ns: int | None = None
+        self._last: RobotState | None = None
+        self._nis_mean = 0.0
+        self._contact_since_ns: dict[Side, int | None] = {s: None for s in Side}
+        self._q: dict[tuple[bool, bool], np.ndarray] = {}     # process noise by stance
+        self._h: dict[tuple[bool, bool], tuple[np.ndarray, np.ndarray]] = {}   # H, noise
+        self._attitude = AttitudeFilter(config.attitude_time_constant_s)
+        # the predict and correct steps in C++ (biped_native), or numpy (the reference)
+        self._kernel = native('estimator backend') if config.kalman_backend == 'compiled' \
+            else None
+
+    def update(self, frame: SensorFrame) -> Estimate:
+        try:
+            self._check(frame)
+        except StateError as exc:
+            return self.reject(frame.stamp_ns, str(exc))
+        first = self._last_stamp_ns is None
+        dt_s = 0.0 if first else (frame.stamp_ns - self._last_stamp_ns) / 1e9
+        R, quat = self._attitude.update(dt_s, frame.imu_angular_velocity_body,
+                                        frame.imu_orientation_xyzw)
+        rel = self._legs(frame)                                     # base frame
+        stance = self._anchored(frame)
+        if first:
+            self._initialise(R, rel)
+        else:
+            self._predict(dt_s, R, frame.imu_linear_acceleration_body, stance)
+        nis = self._correct(R, rel, stance)
+        self._last_stamp_ns = frame.stamp_ns
+        state = RobotState(
+            stamp_ns=frame.stamp_ns, base_position_world=self._x[P_].copy(),
+            base_quat_xyzw=quat,
+            base_linear_velocity_body=R.T @ self._x[V_],
+            base_angular_velocity_body=np.asarray(frame.imu_angular_velocity_body, dtype=float),
+            joint_position_rad=frame.joint_position_rad,
+            joint_velocity_radps=frame.joint_velocity_radps,
+            foot_force_sole=frame.foot_force_sole)
+        self._last = state
+        cause = self._divergence(dt_s, nis)
+        return Estimate(state, self._P[P_, P_].copy(), R.T @ self._P[V_, V_] @ R, not cause,
+                        cause, stance, nis)
+
+    # --- steps -----------------------------------------------------------------------------
+    def _check(self, frame: SensorFrame) -> None:
+        last = self._last_stamp_ns
+        if last is not None and frame.stamp_ns <= last:
+            raise StateError(f'sensor frame stamp {frame.stamp_ns} ns does not move forward '
+                             f'(last {last} ns): stale or reordered input')
+        if last is not None and frame.stamp_ns - last > self._cfg.max_gap_s * 1e9:
+            raise StateError(f'sensor frames {(frame.stamp_ns - last) / 1e6:.1f} ms apart '
+                             f'(limit {self._cfg.max_gap_s * 1e3:.0f} ms): inputs went silent')
+        frame.check(self.limits)
+
+    def _anchored(self, frame: SensorFrame) -> dict[Side, bool]:
+        """A foot anchors the estimate once its normal force has stayed above
+        ``contact_force_n`` for ``contact_settle_s``: the first milliseconds after a touchdown
+        the ankle still moves (impact, the foot rocking flat), and a foot that moves breaks
+        the no-slip assumption."""
+        cfg, since = self._cfg, self._contact_since_ns
+        anchored = {}
+        for s in Side:
+            if float(frame.foot_force_sole[s][2]) < cfg.contact_force_n:
+                since[s] = None
+            elif since[s] is None:
+                since[s] = frame.stamp_ns
+            anchored[s] = since[s] is not None and \
+                frame.stamp_ns - since[s] >= cfg.contact_settle_s * 1e9
+        return anchored
+
+    def _legs(self, frame: SensorFrame) -> dict[Side, np.ndarray]:
+        """Ankle points relative to the base, base frame, from the encoders alone."""
+        m, d, model = self._model.model, self._data, self._model
+        q = np.concatenate([_BASE_AT_ORIGIN, frame.joint_position_rad[model.actuated_index]])
+        pin.forwardKinematics(m, d, q)
+        return {s: pin.updateFramePlacement(m, d, f).translation.copy()
+                for s, f in model.contact_frame_id.items()}
+
+    def _initialise(self, R: np.ndarray, rel: dict[Side, np.ndarray]) -> None:
+        """Standing on flat ground below the origin: the lower ankle at its height above
+        the sole."""
+        lowest = min(float((R @ r)[2]) for r in rel.values())
+        self._x[:] = 0.0
+        self._x[2] = self.ankle_height_m - lowest
+        for s, r in rel.items():
+            self._x[FOOT[s]] = self._x[P_] + R @ r
+        self._P = np.diag([1e-6] * 3 + [1e-4] * 3 + [1e-6] * 6)
+
+    def _predict(self, dt: float, R: np.ndarray, accel_body: np.ndarray,
+                 stance: dict[Side, bool]) -> None:
+        """x <- F x + [a dt^2/2, a dt, 0], P <- F P F^T + Q with F = I + dt (p <- v)."""
+        a = R @ accel_body + GRAVITY_WORLD
+        if self._kernel is not None:
+            self._kernel.kf_predict(self._x, self._P, dt, a, self._process_noise(stance))
+            return
+        x = self._x
+        x[P_] += x[V_] * dt + 0.5 * dt * dt * a
+        x[V_] += a * dt
+        P = self._P
+        P[P_] += dt * P[V_]                      # F P
+        P[:, P_] += dt * P[:, V_]                # (F P) F^T
+        q = self._process_noise(stance)
+        P[_DIAG] += q * dt
+
+    def _process_noise(self, stance: dict[Side, bool]) -> np.ndarray:
+        key = (stance[Side.LEFT], stance[Side.RIGHT])
+        q = self._q.get(key)
+        if q is None:
+            cfg = self._cfg
+            q = np.empty(N_X)
+            q[P_] = cfg.position_noise_m ** 2
+            q[V_] = cfg.acceleration_noise_mps2 ** 2
+            for s, on in zip(Side, key):
+                q[FOOT[s]] = (cfg.stance_foot_noise_mps if on else cfg.swing_foot_noise_mps) ** 2
+            self._q[key] = q
+        return q
+
+    def _measurement(self, stance: dict[Side, bool]) -> tuple[np.ndarray, np.ndarray]:
+        """H and the measurement variances for this stance: both legs' kinematics (3 rows
+        each), then the height of each anchored ankle (1 row each)."""
+        key = (stance[Side.LEFT], stance[Side.RIGHT])
+        cached = self._h.get(key)
+        if cached is not None:
+            return cached
+        cfg = self._cfg
+        rows: list[np.ndarray] = []
+        noise: list[float] = []
+        for s in Side:
+            for i in range(3):
+                row = np.zeros(N_X)
+                row[P_.start + i], row[FOOT[s].start + i] = -1.0, 1.0
+                rows.append(row)
+                noise.append(cfg.kinematics_noise_m ** 2)
+        for s in Side:
+            if stance[s]:
+                row = np.zeros(N_X)
+                row[FOOT[s].start + 2] = 1.0
+                rows.append(row)
+                noise.append(cfg.ground_height_noise_m ** 2)
+        self._h[key] = (np.array(rows), np.array(noise))
+        return self._h[key]
+
+    def _correct(self, R: np.ndarray, rel: dict[Side, np.ndarray],
+                 stance: dict[Side, bool]) -> float:
+        """The Kalman update; returns the anchored feet's normalized innovation squared
+        (their kinematics rows)."""
+        H, noise = self._measurement(stance)
+        z = [R @ rel[Side.LEFT], R @ rel[Side.RIGHT]]
+        z += [np.array([self.ankle_height_m])] * (stance[Side.LEFT] + stance[Side.RIGHT])
+        if self._kernel is not None:
+            return self._kernel.kf_correct(self._x, self._P, H, noise, np.concatenate(z),
+                                           stance[Side.LEFT], stance[Side.RIGHT])
+        innovation = np.concatenate(z) - H @ self._x
+        PHt = self._P @ H.T
+        S = H @ PHt
+        S[np.diag_indices_from(S)] += noise
+        K = np.linalg.solve(S, PHt.T).T                             # P H^T S^-1 (S symmetric)
+        self._x += K @ innovation
+        self._P -= K @ PHt.T
+        self._P = 0.5 * (self._P + self._P.T)
+        nis = 0.0
+        for k, s in enumerate(Side):
+            if stance[s]:
+                r = slice(3 * k, 3 * k + 3)
+                nis += float(innovation[r] @ np.linalg.solve(S[r, r], innovation[r]))
+        return nis
+
+    def _divergence(self, dt_s: float, nis: float) -> str:
+        """The stance feet's NIS, averaged over ``divergence_time_s`` (an exponential
+        moving average), above ``divergence_nis``: the legs keep disagreeing with the
+        filter, as when a stance foot slips. The threshold is empirical: the kinematics
+        noise is conservative, so a consistent walk averages well below 1 (docs/estimator.md)."""
+        cfg = self._cfg
+        keep = math.exp(-dt_s / cfg.divergence_time_s) if cfg.divergence_time_s > 0 else 0.0
+        self._nis_mean = keep * self._nis_mean + (1.0 - keep) * nis
+        if self._nis_mean <= cfg.divergence_nis:
+            return ''
+        return (f'estimate diverging: the stance feet disagree with the leg kinematics '
+                f'(normalized innovation {self._nis_mean:.2f} averaged over '
+                f'{cfg.divergence_time_s * 1e3:.0f} ms > {cfg.divergence_nis:.2f}): a foot '
+                f'slipping, or a wrong model')
+
+    def reject(self, stamp_ns: int, cause: str) -> Estimate:
+        """The invalid estimate of a tick whose input is unusable (``cause`` says why): the
+        last good state, restamped, infinite covariances; the filter is left as it was."""
+        last = self._last
+        state = None if last is None else RobotState(
+            stamp_ns, last.base_position_world, last.base_quat_xyzw,
+            last.base_linear_velocity_body, last.base_angular_velocity_body,
+            last.joint_position_rad, last.joint_velocity_radps, last.foot_force_sole)
+        return Estimate(state, np.full((3, 3), np.inf), np.full((3, 3), np.inf), False, cause,
+                        {s: False for s in Side}, float('nan'))
+
+
+def ankle_above_sole(model: RobotModel) -> float:
+    """Height of the ankle axis above the sole when the foot is flat [m] (the URDF's
+    ``*_sole_fixed`` offset: the stance ankle's height on flat ground)."""
+    full = model.full
+    data = full.createData()
+    pin.framesForwardKinematics(full, data, pin.neutral(full))
+    side = Side.LEFT
+    ankle = data.oMi[full.getJointId(side.prefix + 'ankle')].translation
+    sole = data.oMf[full.getFrameId(model.sole_frame_name[side])].translation
+    return float(ankle[2] - sole[2])

@@ -1,0 +1,151 @@
+"""state_estimator node: what the robot senses in, the floating-base state out.
+
+Subscribes /imu, /joint_states, /foot_contact/{left,right} (one sensor frame per stamp,
+biped_core.sync); publishes /odom (base pose in odom, twist in base_link, with the filter's
+covariances) at the rate of its inputs, stamped with them: the /odom the controller and the
+planner consume. The filter is biped_core.estimator (docs/estimator.md).
+
+Bad input (a non-finite, out-of-range, stale or out-of-order field) and a diverging
+estimate publish /odom marked invalid (pose and twist covariance[0] = -1, the ROS
+convention for "not available"), an ERROR diagnostic naming the cause, and an ERROR log; the
+controller then commands its safe state (biped_ros.convert.StateDecoder rejects an invalid
+/odom).
+
+``sensing.ground_truth`` (simulation only, for comparison): /odom relays the simulator's
+true base state /sim/odom, stamped as it is, and the sensors are not read.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import Imu, JointState
+
+from biped_core.config import EstimatorConfig, ModelErrorConfig
+from biped_core.errors import BipedError
+from biped_core.estimator import Estimate, StateEstimator
+from biped_core.model import RobotModel
+from biped_core.sensors import SensorFrame
+from biped_core.side import Side
+from biped_core.sync import Frame, StampSync, TimingPolicy
+
+from . import topics
+from .cdr import odometry_template, read_imu, read_joint_state, read_wrench_stamped
+from .convert import StateDecoder
+from .diagnostics import LoopStats
+from .node_config import EstimatorNodeConfig, NodeConfig
+from .node_tools import StackNode, run_node, spin_events, urdf_path
+from .params import declare_config
+from .synced import Input, SyncedInputs
+
+INVALID_COVARIANCE = -1.0          # covariance[0] of an estimate not to be used
+_IDENTITY_POSE = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+
+
+class EstimateEncoder:
+    """An Estimate as serialized nav_msgs/Odometry: pose covariance = the position block
+    (world) of the filter, orientation block 0 (not estimated by the filter: the IMU's);
+    twist covariance = the velocity block (base_link); invalid: both covariance[0] = -1."""
+
+    def __init__(self) -> None:
+        self._t = odometry_template(topics.ODOM_FRAME, topics.BASE_FRAME)
+        self._pose_cov = np.zeros((6, 6))
+        self._twist_cov = np.zeros((6, 6))
+
+    def encode(self, stamp_ns: int, estimate: Estimate) -> bytes:
+        t, state = self._t, estimate.state
+        if state is None:
+            t.set('pose', _IDENTITY_POSE)
+            t.set('twist', [0.0] * 6)
+        else:
+            t.set('pose', state.base_position_world.tolist() + state.base_quat_xyzw.tolist())
+            t.set('twist', state.base_linear_velocity_body.tolist()
+                  + state.base_angular_velocity_body.tolist())
+        pose_cov, twist_cov = self._pose_cov, self._twist_cov
+        if estimate.valid:
+            pose_cov[:3, :3] = estimate.position_covariance
+            twist_cov[:3, :3] = estimate.velocity_covariance_body
+        else:
+            pose_cov[:] = 0.0
+            twist_cov[:] = 0.0
+            pose_cov[0, 0] = twist_cov[0, 0] = INVALID_COVARIANCE
+        t.set('pose_covariance', pose_cov.ravel().tolist())
+        t.set('twist_covariance', twist_cov.ravel().tolist())
+        return t.serialize(stamp_ns)
+
+
+class StateEstimatorNode(StackNode):
+    def __init__(self) -> None:
+        super().__init__(topics.ESTIMATOR_NODE)
+        node_cfg = declare_config(self, NodeConfig)
+        self.stats_path = node_cfg.stats_path
+        self.realtime = node_cfg.realtime
+        config = declare_config(self, EstimatorConfig)
+        model_error = declare_config(self, ModelErrorConfig, prefix='model_error.')
+        own = declare_config(self, EstimatorNodeConfig)
+        mode = node_cfg.timing_mode
+        self.loop_stats = LoopStats(self, topics.ESTIMATOR_NODE)
+        self._odom_pub = self.create_publisher(Odometry, topics.ODOM, topics.stream_qos(mode))
+        sub_qos = topics.stream_subscription_qos(mode)
+        self.ground_truth = own.sensing.ground_truth
+        if self.ground_truth:
+            self.get_logger().warning('sensing.ground_truth: /odom relays the simulator\'s '
+                                      'true base state (/sim/odom); not for a robot')
+            self.create_subscription(Odometry, topics.SIM_ODOM, self._odom_pub.publish,
+                                     sub_qos, raw=True)
+            return
+        model = RobotModel(urdf_path(node_cfg), model_error)
+        self._estimator = StateEstimator(model, config)
+        self._decoder = StateDecoder(model.joint_names)
+        self._encoder = EstimateEncoder()
+        self._cause = ''
+        self.inputs = SyncedInputs(
+            self, StampSync(TimingPolicy(mode), ('imu', 'joints', *(s.value for s in Side))),
+            [Input(Imu, topics.IMU, 'imu', read_imu, sub_qos),
+             Input(JointState, topics.JOINT_STATES, 'joints', read_joint_state, sub_qos),
+             *(Input(WrenchStamped, topics.FOOT_CONTACT[side], side.value, read_wrench_stamped,
+                     sub_qos) for side in Side)], self._tick)
+
+    def _tick(self, frame: Frame) -> None:
+        start = time.perf_counter()
+        estimate = self._estimate(frame)
+        self._odom_pub.publish(self._encoder.encode(frame.stamp_ns, estimate))
+        self._report(frame.stamp_ns, estimate)
+        self.loop_stats.tick(time.perf_counter() - start,
+                             {'valid': str(estimate.valid), 'nis': f'{estimate.nis:.2f}',
+                              'cause': estimate.cause})
+
+    def _estimate(self, frame: Frame) -> Estimate:
+        msgs = frame.items
+        try:
+            position, velocity = self._decoder.joints(msgs['joints'])
+        except BipedError as exc:          # names or sizes wrong: no frame to estimate from
+            return self._estimator.reject(frame.stamp_ns, f'/joint_states: {exc}')
+        imu = msgs['imu']
+        return self._estimator.update(SensorFrame(
+            stamp_ns=frame.stamp_ns,
+            imu_orientation_xyzw=np.array(imu.orientation_xyzw),
+            imu_angular_velocity_body=np.array(imu.angular_velocity),
+            imu_linear_acceleration_body=np.array(imu.linear_acceleration),
+            joint_position_rad=position, joint_velocity_radps=velocity,
+            foot_force_sole={side: np.array(msgs[side.value].force) for side in Side}))
+
+    def _report(self, stamp_ns: int, estimate: Estimate) -> None:
+        """One ERROR per new cause (log and diagnostic), one INFO when valid again."""
+        if estimate.cause and estimate.cause != self._cause:
+            self.get_logger().error(f'estimate invalid at stamp {stamp_ns}: {estimate.cause}')
+            self.loop_stats.fault(f'estimate invalid: {estimate.cause}')
+        elif not estimate.cause and self._cause:
+            self.get_logger().info(f'estimate valid again at stamp {stamp_ns}')
+            self.loop_stats.publish({'valid': 'True'})
+        self._cause = estimate.cause
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(topics.ESTIMATOR_NODE, StateEstimatorNode, spin_events, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
