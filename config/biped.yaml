@@ -16,6 +16,7 @@ sim_bridge:
       solver_iterations: 50
       solver_tolerance: 1.0e-10
       cone: elliptic
+      impratio: 10.0                 # firmer friction: no stance-foot creep (docs/estimator.md)
     contact:
       friction: 1.0
       torsional_friction_m: 0.02     # resists foot yaw (paper section II)
@@ -51,15 +52,17 @@ state_estimator:
     swing_foot_noise_mps: 10.0
     kinematics_noise_m: 0.01
     ground_height_noise_m: 0.01
+    ground_gate_m: 0.005
+    ground_gate_timeout_s: 1.0
     contact_force_n: 20.0
     contact_settle_s: 0.03
-    divergence_nis: 2.0
+    divergence_nis: 3.0
     divergence_time_s: 0.05
     max_gap_s: 0.05
     accel_range_mps2: 78.45
     gyro_range_radps: 5.236
     joint_speed_range_radps: 100.0
-    joint_limit_margin_rad: 0.1
+    joint_limit_margin_rad: 0.2
     foot_force_range_n: 5000.0
 
 wbos_controller:

@@ -62,6 +62,27 @@ def test_odometry(stamp, frame, child, values):
     out = read_odometry(serialize_message(msg))
     assert (out.frame_id, out.child_frame_id) == (frame, child)
     assert out.position + out.orientation_xyzw + out.linear + out.angular == tuple(values)
+    assert out.valid                                    # pose covariance[0] = 0
+    msg.pose.covariance[0] = -1.0                       # "not available": an invalid estimate
+    assert not read_odometry(serialize_message(msg)).valid
+
+
+@settings(max_examples=100, deadline=None)
+@given(stamp=stamps, frame=names, values=st.lists(floats, min_size=10, max_size=10))
+def test_imu(stamp, frame, values):
+    from sensor_msgs.msg import Imu
+    from biped_ros.cdr import read_imu
+    msg = stamped(Imu(), stamp, frame)
+    o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+    o.x, o.y, o.z, o.w = values[:4]
+    w.x, w.y, w.z = values[4:7]
+    a.x, a.y, a.z = values[7:]
+    msg.orientation_covariance = [1.0] * 9
+    msg.angular_velocity_covariance = [2.0] * 9
+    out = read_imu(serialize_message(msg))
+    assert out.frame_id == frame
+    assert out.orientation_xyzw + out.angular_velocity + out.linear_acceleration == \
+        tuple(values)
 
 
 @settings(max_examples=100, deadline=None)
@@ -162,6 +183,21 @@ def test_odometry_template_decodes_to_the_message(frame, child, values, sec, nan
     lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
     lin.x, lin.y, lin.z, ang.x, ang.y, ang.z = values[7:]
     assert_same_message(tpl.serialize(sec * 10 ** 9 + nanosec), msg)
+    pose_cov, twist_cov = [0.5 * i for i in range(36)], [-0.25 * i for i in range(36)]
+    tpl.set('pose_covariance', pose_cov)
+    tpl.set('twist_covariance', twist_cov)
+    msg.pose.covariance, msg.twist.covariance = pose_cov, twist_cov
+    assert_same_message(tpl.serialize(sec * 10 ** 9 + nanosec), msg)
+
+
+def test_no_plan_decodes_to_an_empty_trajectory_and_reads_as_no_plan():
+    from biped_ros.convert import NoPlan, SwingReferenceEncoder, plan_message
+    data = SwingReferenceEncoder().no_plan(7_000_000)
+    msg = MultiDOFJointTrajectory()
+    msg.header.frame_id = 'odom'
+    msg.header.stamp.nanosec = 7_000_000
+    assert_same_message(data, msg)
+    assert plan_message(read_multi_dof_trajectory(data)) == NoPlan(7_000_000)
 
 
 @settings(max_examples=50, deadline=None)

@@ -1,4 +1,5 @@
-"""Faults over DDS: a killed controller or planner, a second commander. Each test
+"""Faults over DDS: a killed controller, planner or estimator, a second commander, an
+estimate marked invalid. Each test
 starts the nodes as separate processes on its own ROS_DOMAIN_ID and kills them for real."""
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ class Stack:
     """The nodes of one run, started one by one so a test can kill and restart them."""
 
     def __init__(self, tmp: Path, timing: str, duration_s: float, record: bool = False,
-                 **bridge) -> None:
+                 nodes: dict[str, dict] | None = None, **bridge) -> None:
         self.tmp, self.domain = tmp, next(_domains)
         self.result = tmp / 'bridge_result.json'
         self.bag = tmp / 'bag' if record else None
@@ -42,6 +43,8 @@ class Stack:
                            build(ScenarioConfig, {'duration_s': duration_s}), timing,
                            self.result, self.bag, realtime=timing == 'realtime')
         tree['sim_bridge']['ros__parameters'].update(bridge)
+        for name, params in (nodes or {}).items():
+            tree[name]['ros__parameters'].update(params)
         self.params = tmp / 'params.yaml'
         self.params.write_text(yaml.safe_dump(tree))
         self.env = {**os.environ, 'ROS_DOMAIN_ID': str(self.domain),
@@ -81,7 +84,7 @@ class Stack:
 
 
 def start_all(stack: Stack) -> None:
-    names = ['wbos_controller', 'foot_placement_planner', 'sim_bridge']
+    names = ['state_estimator', 'wbos_controller', 'foot_placement_planner', 'sim_bridge']
     for name in (['recorder'] if stack.bag is not None else []) + names:
         stack.start(name)
 
@@ -142,6 +145,49 @@ def test_killed_planner_makes_the_controller_report_and_go_safe(tmp_path):
     stats = json.loads((tmp_path / 'wbos_controller_stats.json').read_text())
     assert stats['ticks'] > 4000 and stats['faults'] >= 1, stats
     assert result['sim_time_s'] == 12.0
+
+
+def test_an_invalid_estimate_makes_the_controller_go_safe_with_error_diagnostics(tmp_path):
+    """An IMU reading out of its range (the estimator told the gyro reads 0.1 rad/s at
+    most): the estimator publishes /odom marked invalid and an ERROR naming the field, and
+    the controller commands its safe state instead of acting on it."""
+    stack = Stack(tmp_path, 'lockstep', 4.0, record=True,
+                  nodes={'state_estimator': {'gyro_range_radps': 0.1}})
+    start_all(stack)
+    try:
+        result = stack.bridge_result()
+    finally:
+        stack.stop()
+    assert 'estimate invalid' in stack.log('state_estimator')
+    assert 'imu.angular_velocity' in stack.log('state_estimator')
+    assert 'state estimate is marked invalid' in stack.log('wbos_controller')
+    assert 'safe mode (joint damping)' in stack.log('wbos_controller')
+    bag = Bag(stack.bag)
+    from biped_ros.cdr import read_odometry
+    assert not all(read_odometry(m.data).valid for m in bag.messages(['/odom']))
+    errors = [m for m in bag.messages(['/diagnostics']) if b'state_estimator' in m.data
+              and b'estimate invalid' in m.data]
+    assert errors
+    # commands kept coming (the safe damping) for every tick the bridge simulated
+    assert bag.counts['/joint_commands'] == bag.counts['/joint_states']
+    assert result['sim_time_s'] > 0.2
+
+
+def test_killed_estimator_in_realtime_bridge_goes_safe(tmp_path):
+    """No /odom, no state for the controller: its commands stop and the driver's watchdog
+    commands the safe state."""
+    stack = Stack(tmp_path, 'realtime', 8.0, stop_on_fall=False)
+    start_all(stack)
+    try:
+        stack.wait_for_log('sim_bridge', 'biped-progress 3.000', timeout_s=90)
+        stack.procs['state_estimator'].send_signal(signal.SIGKILL)
+        stack.wait_for_log('sim_bridge', 'safe mode (joint damping)', timeout_s=10)
+        result = stack.bridge_result()
+    finally:
+        stack.stop()
+    entered = [e for e in result['safety']['events'] if e['entered']]
+    assert entered and 'no valid command' in entered[0]['cause']
+    assert entered[0]['sim_ms_since_last_command'] <= 50.0, entered[0]
 
 
 def test_second_publisher_on_joint_commands_is_rejected_and_reported(tmp_path):

@@ -116,12 +116,19 @@ def test_stale_and_reordered_frames_are_rejected(standing):
     assert estimator.update(later(frame, 6)).valid
 
 
-def test_inputs_that_went_silent_are_an_input_fault(standing, stack_config):
+def test_inputs_that_went_silent_are_an_input_fault_and_the_filter_restarts(
+        standing, stack_config):
+    """A gap (or a run of rejected frames) longer than max_gap_s: that frame's estimate is
+    invalid, the filter starts again from it where it was, and the next frames are valid."""
     frame, estimator = standing
-    estimator.update(frame)
+    for ms in range(20):
+        before = estimator.update(later(frame, ms))
     gap_ms = round(stack_config.estimator.max_gap_s * 1e3) + 10
-    estimate = estimator.update(later(frame, gap_ms))
-    assert not estimate.valid and 'went silent' in estimate.cause
+    estimate = estimator.update(later(frame, 20 + gap_ms))
+    assert not estimate.valid and 'went silent' in estimate.cause and 'restarts' in estimate.cause
+    np.testing.assert_allclose(estimate.state.base_position_world,
+                               before.state.base_position_world, atol=1e-3)
+    assert estimator.update(later(frame, 21 + gap_ms)).valid
 
 
 def test_a_slipping_stance_foot_is_detected_as_divergence(standing, robot):

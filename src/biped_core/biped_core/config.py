@@ -137,15 +137,22 @@ class EstimatorConfig:
         0.01, 'std of the leg kinematics (encoders, link lengths) [m]', 1e-5, 0.1)
     ground_height_noise_m: float = param(
         0.01, 'std of the flat-ground assumption for a stance ankle [m]', 1e-4, 1.0)
+    ground_gate_m: float = param(
+        0.005, 'a foot that anchors further than this from the flat ground (z = 0) stands on '
+        'something unknown: its height is not used [m]', 0.0, 1.0)
+    ground_gate_timeout_s: float = param(
+        1.0, 'no foot on the ground for this long: the next foot that anchors is the ground '
+        '(the height estimate may have drifted past the gate) [s]', 0.0, 60.0)
     contact_force_n: float = param(20.0, 'normal force above which a foot is in stance [N]',
                                    1.0, 500.0)
     contact_settle_s: float = param(
         0.03, 'a stance foot anchors the estimate after this long in contact (the ankle '
         'settles after a touchdown) [s]', 0.0, 1.0)
     divergence_nis: float = param(
-        2.0, 'the estimate diverges when the stance feet\'s normalized innovation squared, '
-        'averaged over divergence_time_s, exceeds this (a walk with the paper\'s sensor noise '
-        'stays below 0.8; a stance foot slipping at 0.5 m/s passes 2 within 0.15 s)',
+        3.0, 'the estimate diverges when the stance feet\'s normalized innovation squared, '
+        'averaged over divergence_time_s, exceeds this (the paper\'s noise scenario stays below '
+        '0.8, a foot rolling over an obstacle\'s edge below 2.3; a stance foot slipping at '
+        '0.5 m/s passes 3 within 0.15 s)',
         0.01, 1e6)
     divergence_time_s: float = param(
         0.05, 'averaging time constant of the innovation for divergence detection [s]',
@@ -157,10 +164,11 @@ class EstimatorConfig:
     gyro_range_radps: float = param(5.236, 'gyro range (3DM-GX5-25: 300 deg/s) [rad/s]',
                                     0.1, 1e3)
     joint_speed_range_radps: float = param(
-        100.0, 'largest plausible joint speed (the passive ankles spin fast at an impact) '
-        '[rad/s]', 1.0, 1e3)
+        100.0, 'largest plausible actuated joint speed (the passive ankles, spinning freely at '
+        'an impact, 10 times this) [rad/s]', 1.0, 1e3)
     joint_limit_margin_rad: float = param(
-        0.1, 'joint positions this far past the URDF limits are a fault [rad]', 0.0, 3.2)
+        0.2, 'actuated joint positions this far past the URDF limits are a fault (the '
+        'passive ankles may be anywhere in [-pi, pi]) [rad]', 0.0, 3.2)
     foot_force_range_n: float = param(5000.0, 'largest plausible contact force [N]',
                                       1.0, 1e6)
 

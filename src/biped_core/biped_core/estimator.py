@@ -13,8 +13,9 @@ frame (world, z up, the robot's start below its torso),
               (an ankle in swing gets a large process noise, so it follows the kinematics)
     correct   p_i - p = R fk_i(q)       leg kinematics from the encoders, both legs
               p_i,z = h_ankle           an anchored stance ankle stands on the ground
-                                        (flat-ground assumption: a box under the foot
-                                        biases the height while it stands on it)
+                                        (flat ground at z = 0; a foot that anchors more
+                                        than ``ground_gate_m`` off it stands on something
+                                        else, and gives no height)
 
 A foot anchors the estimate once it has been in contact for ``contact_settle_s``; a swing
 (or settling) ankle gets a large process noise, so it follows the kinematics, and an
@@ -50,6 +51,7 @@ P_, V_ = slice(0, 3), slice(3, 6)
 FOOT = {Side.LEFT: slice(6, 9), Side.RIGHT: slice(9, 12)}
 GRAVITY_WORLD = np.array([0.0, 0.0, -GRAVITY_MPS2])
 _DIAG = np.diag_indices(N_X)
+PASSIVE_SPEED_FACTOR = 10.0    # a passive ankle spins freely at an impact: 10x the range
 _BASE_AT_ORIGIN = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
 
 
@@ -73,11 +75,17 @@ class StateEstimator:
         self._data = model.model.createData()
         full = model.full
         margin = config.joint_limit_margin_rad
+        # actuated joints within their limits (with the margin); the passive ankles turn as
+        # far as the ground makes them (past their URDF limits on an obstacle's edge)
+        passive = np.ones(len(model.joint_names), dtype=bool)
+        passive[model.actuated_index] = False
+        lower = np.where(passive, -np.pi, np.array(full.lowerPositionLimit[7:]) - margin)
+        upper = np.where(passive, np.pi, np.array(full.upperPositionLimit[7:]) + margin)
         self.limits = SensorLimits(
             accel_range_mps2=config.accel_range_mps2, gyro_range_radps=config.gyro_range_radps,
-            joint_lower_rad=np.array(full.lowerPositionLimit[7:]) - margin,
-            joint_upper_rad=np.array(full.upperPositionLimit[7:]) + margin,
-            joint_speed_radps=config.joint_speed_range_radps,
+            joint_lower_rad=lower, joint_upper_rad=upper,
+            joint_speed_radps=np.where(passive, PASSIVE_SPEED_FACTOR, 1.0)
+            * config.joint_speed_range_radps,
             foot_force_n=config.foot_force_range_n)
         self.ankle_height_m = ankle_above_sole(model)
         self._x = np.zeros(N_X)
@@ -86,6 +94,8 @@ class StateEstimator:
         self._last: RobotState | None = None
         self._nis_mean = 0.0
         self._contact_since_ns: dict[Side, int | None] = {s: None for s in Side}
+        self._on_ground: dict[Side, bool | None] = {s: None for s in Side}
+        self._grounded_ns: int | None = None           # when a foot last stood on the ground
         self._q: dict[tuple[bool, bool], np.ndarray] = {}     # process noise by stance
         self._h: dict[tuple[bool, bool], tuple[np.ndarray, np.ndarray]] = {}   # H, noise
         self._attitude = AttitudeFilter(config.attitude_time_constant_s)
@@ -98,17 +108,25 @@ class StateEstimator:
             self._check(frame)
         except StateError as exc:
             return self.reject(frame.stamp_ns, str(exc))
-        first = self._last_stamp_ns is None
-        dt_s = 0.0 if first else (frame.stamp_ns - self._last_stamp_ns) / 1e9
+        last = self._last_stamp_ns
+        gap_s = 0.0 if last is None else (frame.stamp_ns - last) / 1e9
+        restart = gap_s > self._cfg.max_gap_s
+        if restart:                    # no good frame for too long: start again from this one
+            self._attitude.reset()
+            self._contact_since_ns = {s: None for s in Side}
+            self._on_ground = {s: None for s in Side}
+            self._nis_mean = 0.0
+        first = last is None or restart
+        dt_s = 0.0 if first else gap_s
         R, quat = self._attitude.update(dt_s, frame.imu_angular_velocity_body,
                                         frame.imu_orientation_xyzw)
         rel = self._legs(frame)                                     # base frame
         stance = self._anchored(frame)
         if first:
-            self._initialise(R, rel)
+            self._initialise(R, rel, self._x[:2].copy() if restart else np.zeros(2))
         else:
             self._predict(dt_s, R, frame.imu_linear_acceleration_body, stance)
-        nis = self._correct(R, rel, stance)
+        nis = self._correct(frame.stamp_ns, R, rel, stance)
         self._last_stamp_ns = frame.stamp_ns
         state = RobotState(
             stamp_ns=frame.stamp_ns, base_position_world=self._x[P_].copy(),
@@ -120,6 +138,10 @@ class StateEstimator:
             foot_force_sole=frame.foot_force_sole)
         self._last = state
         cause = self._divergence(dt_s, nis)
+        if restart:
+            cause = (f'sensor frames {gap_s * 1e3:.1f} ms apart (limit '
+                     f'{self._cfg.max_gap_s * 1e3:.0f} ms): inputs went silent; the filter '
+                     f'restarts from this frame')
         return Estimate(state, self._P[P_, P_].copy(), R.T @ self._P[V_, V_] @ R, not cause,
                         cause, stance, nis)
 
@@ -129,9 +151,6 @@ class StateEstimator:
         if last is not None and frame.stamp_ns <= last:
             raise StateError(f'sensor frame stamp {frame.stamp_ns} ns does not move forward '
                              f'(last {last} ns): stale or reordered input')
-        if last is not None and frame.stamp_ns - last > self._cfg.max_gap_s * 1e9:
-            raise StateError(f'sensor frames {(frame.stamp_ns - last) / 1e6:.1f} ms apart '
-                             f'(limit {self._cfg.max_gap_s * 1e3:.0f} ms): inputs went silent')
         frame.check(self.limits)
 
     def _anchored(self, frame: SensorFrame) -> dict[Side, bool]:
@@ -158,11 +177,14 @@ class StateEstimator:
         return {s: pin.updateFramePlacement(m, d, f).translation.copy()
                 for s, f in model.contact_frame_id.items()}
 
-    def _initialise(self, R: np.ndarray, rel: dict[Side, np.ndarray]) -> None:
-        """Standing on flat ground below the origin: the lower ankle at its height above
-        the sole."""
+    def _initialise(self, R: np.ndarray, rel: dict[Side, np.ndarray],
+                    horizontal_m: np.ndarray) -> None:
+        """Standing on flat ground at ``horizontal_m`` (x, y; the origin at the start, where
+        the filter was after a restart), at rest: the lower ankle at its height above the
+        sole."""
         lowest = min(float((R @ r)[2]) for r in rel.values())
         self._x[:] = 0.0
+        self._x[:2] = horizontal_m
         self._x[2] = self.ankle_height_m - lowest
         for s, r in rel.items():
             self._x[FOOT[s]] = self._x[P_] + R @ r
@@ -197,10 +219,31 @@ class StateEstimator:
             self._q[key] = q
         return q
 
-    def _measurement(self, stance: dict[Side, bool]) -> tuple[np.ndarray, np.ndarray]:
-        """H and the measurement variances for this stance: both legs' kinematics (3 rows
-        each), then the height of each anchored ankle (1 row each)."""
-        key = (stance[Side.LEFT], stance[Side.RIGHT])
+    def _grounded(self, stamp_ns: int, R: np.ndarray, rel: dict[Side, np.ndarray],
+                  stance: dict[Side, bool]) -> dict[Side, bool]:
+        """The anchored feet that stand on the ground (z = 0), decided once as each
+        anchors: its ankle within ``ground_gate_m`` of the flat-ground height. A foot on
+        something higher (an unknown box) anchors the kinematics but not the height. When
+        no foot has stood on the ground for ``ground_gate_timeout_s`` (the height estimate
+        itself may have drifted past the gate), the next foot to anchor is the ground."""
+        cfg = self._cfg
+        for s in Side:
+            if not stance[s]:
+                self._on_ground[s] = None
+            elif self._on_ground[s] is None:
+                z = self._x[2] + float(R[2] @ rel[s])
+                stale = self._grounded_ns is None or \
+                    stamp_ns - self._grounded_ns > cfg.ground_gate_timeout_s * 1e9
+                self._on_ground[s] = stale or abs(z - self.ankle_height_m) <= cfg.ground_gate_m
+        if any(self._on_ground[s] for s in Side):
+            self._grounded_ns = stamp_ns
+        return {s: bool(self._on_ground[s]) for s in Side}
+
+    def _measurement(self, grounded: dict[Side, bool]) -> tuple[np.ndarray, np.ndarray]:
+        """H and the measurement variances: both legs' kinematics (3 rows each), then the
+        height of each anchored ankle on the ground (1 row each)."""
+        key = (grounded[Side.LEFT], grounded[Side.RIGHT])
+        stance = grounded
         cached = self._h.get(key)
         if cached is not None:
             return cached
@@ -222,13 +265,14 @@ class StateEstimator:
         self._h[key] = (np.array(rows), np.array(noise))
         return self._h[key]
 
-    def _correct(self, R: np.ndarray, rel: dict[Side, np.ndarray],
+    def _correct(self, stamp_ns: int, R: np.ndarray, rel: dict[Side, np.ndarray],
                  stance: dict[Side, bool]) -> float:
         """The Kalman update; returns the anchored feet's normalized innovation squared
         (their kinematics rows)."""
-        H, noise = self._measurement(stance)
+        grounded = self._grounded(stamp_ns, R, rel, stance)
+        H, noise = self._measurement(grounded)
         z = [R @ rel[Side.LEFT], R @ rel[Side.RIGHT]]
-        z += [np.array([self.ankle_height_m])] * (stance[Side.LEFT] + stance[Side.RIGHT])
+        z += [np.array([self.ankle_height_m])] * (grounded[Side.LEFT] + grounded[Side.RIGHT])
         if self._kernel is not None:
             return self._kernel.kf_correct(self._x, self._P, H, noise, np.concatenate(z),
                                            stance[Side.LEFT], stance[Side.RIGHT])

@@ -25,7 +25,7 @@ class SensorLimits:
     gyro_range_radps: float           # |angular velocity| per axis [rad/s]
     joint_lower_rad: np.ndarray       # (n,) joint position limits, with a margin
     joint_upper_rad: np.ndarray
-    joint_speed_radps: float          # |joint velocity| [rad/s]
+    joint_speed_radps: np.ndarray     # (n,) |joint velocity| [rad/s]
     foot_force_n: float               # |contact force| per axis [N]
     _bounds: tuple[np.ndarray, np.ndarray] | None = field(  # bounds(), cached by check()
         default=None, repr=False, compare=False)
@@ -34,7 +34,7 @@ class SensorLimits:
         """(lower, upper) of every reading in SensorFrame.check's concatenated order."""
         n = self.joint_lower_rad.shape[0]
         ranges = ([1.0] * 4 + [self.gyro_range_radps] * 3 + [self.accel_range_mps2] * 3)
-        upper = np.concatenate([ranges, self.joint_upper_rad, [self.joint_speed_radps] * n,
+        upper = np.concatenate([ranges, self.joint_upper_rad, self.joint_speed_radps,
                                 [self.foot_force_n] * 6])
         lower = -upper
         lower[10:10 + n] = self.joint_lower_rad
@@ -92,12 +92,16 @@ class SensorFrame:
                 ('imu.linear_acceleration', self.imu_linear_acceleration_body,
                  limits.accel_range_mps2),
                 ('imu.angular_velocity', self.imu_angular_velocity_body, limits.gyro_range_radps),
-                ('joint_states.velocity', self.joint_velocity_radps, limits.joint_speed_radps),
                 *((f'foot_contact/{s.value}.force', f, limits.foot_force_n)
                   for s, f in self.foot_force_sole.items())):
             peak = float(np.max(np.abs(value)))
             if peak > bound:
                 raise StateError(f'{name} reads {peak:.4g}, beyond the sensor range {bound:.4g}')
+        speed = np.abs(self.joint_velocity_radps)
+        if np.any(speed > limits.joint_speed_radps):
+            i = int(np.flatnonzero(speed > limits.joint_speed_radps)[0])
+            raise StateError(f'joint_states.velocity[{i}] reads {speed[i]:.4g}, beyond the '
+                             f'plausible {limits.joint_speed_radps[i]:.4g} rad/s')
         position = self.joint_position_rad
         if float(np.max(limits.joint_lower_rad - position)) > 0.0 or \
                 float(np.max(position - limits.joint_upper_rad)) > 0.0:

@@ -417,6 +417,17 @@ def imu_template(frame_id: str) -> Template:
                                'linear_acceleration': (linear, 3)})
 
 
+def no_plan_template(frame_id: str) -> Template:
+    """MultiDOFJointTrajectory with no joint and no point: the planner's answer to a state
+    it could not plan for (lock-step waits for an answer to every state)."""
+    w = CdrWriter()
+    stamp = w.stamp()
+    w.string(frame_id)
+    w.strings([])
+    w.u32(0)
+    return Template(w, stamp, {})
+
+
 def point_stamped_template(frame_id: str) -> Template:
     w = CdrWriter()
     stamp = w.stamp()

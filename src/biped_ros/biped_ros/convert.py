@@ -12,6 +12,7 @@ decoders read the CDR bytes (biped_ros.cdr): rclpy's Python message objects cost
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -24,8 +25,8 @@ from biped_core.side import Side
 from biped_core.state import RobotState
 
 from .cdr import (JointStateData, OdometryData, SwingPointData, WrenchData,
-                  joint_state_template, odometry_template, swing_reference_template,
-                  wrench_stamped_template)
+                  joint_state_template, no_plan_template, odometry_template,
+                  swing_reference_template, wrench_stamped_template)
 from .topics import BASE_FRAME, ODOM_FRAME
 
 
@@ -142,6 +143,11 @@ class SwingReferenceEncoder:
     def __init__(self) -> None:
         self._templates = {side: swing_reference_template(side.prefix + 'ankle')
                            for side in Side}
+        self._no_plan = no_plan_template(ODOM_FRAME)
+
+    def no_plan(self, stamp_ns: int) -> bytes:
+        """The answer to a state the planner could not plan for (no joint, no point)."""
+        return self._no_plan.serialize(stamp_ns)
 
     def encode(self, ref: SwingReference, swing_time_s: float) -> bytes:
         t = self._templates[ref.stance_side.other]
@@ -149,6 +155,21 @@ class SwingReferenceEncoder:
         t.set('twist', ref.swing_velocity_world.tolist() + [0.0, 0.0, 0.0])
         t.set_duration('time_from_start', max(0, round(swing_time_s * 1e9)))
         return t.serialize(ref.stamp_ns)
+
+
+@dataclass(frozen=True)
+class NoPlan:
+    """The planner answered the state of ``stamp_ns`` without a plan (its log says why)."""
+
+    stamp_ns: int
+
+
+def plan_message(data: SwingPointData) -> SwingReference | NoPlan:
+    """/planner/swing_reference: a plan, or the planner's explicit "no plan" (an empty
+    trajectory)."""
+    if not data.joint_names and not data.translations:
+        return NoPlan(data.stamp_ns)
+    return swing_reference(data)
 
 
 def swing_reference(data: SwingPointData) -> SwingReference:

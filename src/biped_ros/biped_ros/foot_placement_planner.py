@@ -71,8 +71,11 @@ class FootPlacementPlannerNode(StackNode):
                                         {side: msgs[side.value] for side in Side})
             plan = self._planner.update(state)
         except BipedError as exc:
-            self.get_logger().error(f'no plan for stamp {frame.stamp_ns}: {exc}')
+            self.get_logger().error(f'no plan for stamp {frame.stamp_ns}: {exc}',
+                                    throttle_duration_sec=1.0)
             self.loop_stats.fault(str(exc))
+            # an explicit answer: the controller does not wait for a plan that never comes
+            self._reference_pub.publish(self._reference.no_plan(frame.stamp_ns))
             return
         elapsed = time.perf_counter() - start
         self._reference_pub.publish(self._reference.encode(plan.reference(),

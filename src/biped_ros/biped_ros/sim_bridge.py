@@ -137,7 +137,7 @@ class SimBridgeNode(StackNode):
         needs += [graph.subscribed_by(self, t, topics.RECORDER_NODE)
                   for t in self._cfg.recorded_topics]
         graph.wait_for(spin, needs, self._cfg.peer_timeout_s, self._cfg.discovery_settle_s,
-                       'controller/planner')
+                       'estimator/controller/planner')
 
     def _estimator_subscribed(self) -> int:
         return int(any(i.node_name == topics.ESTIMATOR_NODE

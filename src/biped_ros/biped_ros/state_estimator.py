@@ -16,6 +16,7 @@ true base state /sim/odom, stamped as it is, and the sensors are not read.
 """
 from __future__ import annotations
 
+import re
 import time
 
 import numpy as np
@@ -41,6 +42,7 @@ from .params import declare_config
 from .synced import Input, SyncedInputs
 
 INVALID_COVARIANCE = -1.0          # covariance[0] of an estimate not to be used
+_NUMBERS = re.compile(r'-?\d+(\.\d+)?(e-?\d+)?')
 _IDENTITY_POSE = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
 
 
@@ -133,14 +135,16 @@ class StateEstimatorNode(StackNode):
             foot_force_sole={side: np.array(msgs[side.value].force) for side in Side}))
 
     def _report(self, stamp_ns: int, estimate: Estimate) -> None:
-        """One ERROR per new cause (log and diagnostic), one INFO when valid again."""
-        if estimate.cause and estimate.cause != self._cause:
+        """One ERROR per new kind of cause (log and diagnostic; the numbers in a cause do
+        not make it new), one INFO when valid again."""
+        kind = _NUMBERS.sub('#', estimate.cause)
+        if kind and kind != self._cause:
             self.get_logger().error(f'estimate invalid at stamp {stamp_ns}: {estimate.cause}')
             self.loop_stats.fault(f'estimate invalid: {estimate.cause}')
-        elif not estimate.cause and self._cause:
+        elif not kind and self._cause:
             self.get_logger().info(f'estimate valid again at stamp {stamp_ns}')
             self.loop_stats.publish({'valid': 'True'})
-        self._cause = estimate.cause
+        self._cause = kind
 
 
 def main(args: list[str] | None = None) -> int:

@@ -29,7 +29,7 @@ from biped_core.tasks import TASK_NAMES
 from . import topics
 from .cdr import (joint_state_template, odometry_template, read_joint_state,
                   read_multi_dof_trajectory, read_odometry, wrench_stamped_template)
-from .convert import CommandEncoder, StateDecoder, swing_reference
+from .convert import CommandEncoder, NoPlan, StateDecoder, plan_message
 from .diagnostics import LoopStats
 from .node_config import ControllerNodeConfig, NodeConfig
 from .node_tools import StackNode, run_node, spin_events, urdf_path
@@ -68,7 +68,7 @@ class WbosControllerNode(StackNode):
             [Input(JointState, topics.JOINT_STATES, 'joints', read_joint_state, state_qos),
              Input(Odometry, topics.ODOM, 'odom', read_odometry, state_qos),
              Input(MultiDOFJointTrajectory, topics.SWING_REFERENCE, 'plan',
-                   lambda d: swing_reference(read_multi_dof_trajectory(d)),
+                   lambda d: plan_message(read_multi_dof_trajectory(d)),
                    topics.plan_subscription_qos(mode))], self._tick)
         self._command = CommandEncoder(model.actuated_names, self.get_name())
         self._internals = InternalsEncoder()
@@ -86,7 +86,12 @@ class WbosControllerNode(StackNode):
         start = time.perf_counter()
         try:
             state = self._decoder.state(frame.items['joints'], frame.items['odom'])
-            guarded = self._guard.compute(state, frame.partner)
+            if isinstance(frame.partner, NoPlan):
+                guarded = self._guard.reject(
+                    stamp, f'the planner had no plan for stamp {frame.partner.stamp_ns} (see '
+                    'its log)', state.joint_velocity_radps)
+            else:
+                guarded = self._guard.compute(state, frame.partner)
         except BipedError as exc:           # the message itself is unusable
             guarded = self._guard.reject(stamp, str(exc))
         elapsed = time.perf_counter() - start

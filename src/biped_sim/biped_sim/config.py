@@ -19,6 +19,11 @@ class PhysicsConfig:
     solver_iterations: int = param(50, 'MuJoCo constraint solver iterations', 1, 1000)
     solver_tolerance: float = param(1e-10, 'MuJoCo solver tolerance', 0.0, 1e-2)
     cone: str = param('elliptic', 'friction cone', choices=('pyramidal', 'elliptic'))
+    impratio: float = param(
+        10.0, 'MuJoCo frictional-to-normal impedance ratio (elliptic cones): at 1, MuJoCo\'s '
+        'soft friction lets a loaded stance foot creep about 5 mm/s, which a leg-kinematics '
+        'estimator reads as base velocity; 10 stiffens friction (docs/estimator.md)',
+        1.0, 1000.0)
 
 
 @dataclass(frozen=True)

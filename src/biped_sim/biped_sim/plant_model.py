@@ -43,6 +43,7 @@ def build_spec(urdf_path: Path, config: SimConfig, obstacles: tuple[Box, ...] = 
     spec.option.integrator = getattr(mujoco.mjtIntegrator,
                                      'mjINT_' + config.physics.integrator.upper())
     spec.option.cone = getattr(mujoco.mjtCone, 'mjCONE_' + config.physics.cone.upper())
+    spec.option.impratio = config.physics.impratio
     spec.option.iterations = config.physics.solver_iterations
     spec.option.tolerance = config.physics.solver_tolerance
     spec.body('base_link').add_freejoint(name=ROOT_JOINT)

@@ -87,7 +87,7 @@ def estimator_errors(arrays: dict[str, np.ndarray], settle_time_s: float
     time: base height [m], horizontal velocity (the norm of the world-frame xy error)
     [m/s], tilt (the angle between the estimated and true body z axes) [deg]. None when
     the run has no estimate (``sensing.ground_truth``)."""
-    n = arrays['estimate_position_world'].shape[0]
+    n = min(arrays['estimate_position_world'].shape[0], arrays['time_s'].shape[0])
     if n == 0:
         return None
     settled = arrays['time_s'][:n] >= settle_time_s

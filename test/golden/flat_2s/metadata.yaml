@@ -74,50 +74,6 @@ rosbag2_bagfile_information:
       type_description_hash: ''
     message_count: 2000
   - topic_metadata:
-      name: /imu
-      type: sensor_msgs/msg/Imu
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: transient_local
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: ''
-    message_count: 2000
-  - topic_metadata:
-      name: /joint_states
-      type: sensor_msgs/msg/JointState
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: transient_local
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: ''
-    message_count: 2000
-  - topic_metadata:
       name: /joint_commands
       type: sensor_msgs/msg/JointState
       serialization_format: cdr
@@ -142,6 +98,50 @@ rosbag2_bagfile_information:
   - topic_metadata:
       name: /planner/swing_reference
       type: trajectory_msgs/msg/MultiDOFJointTrajectory
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: ''
+    message_count: 2000
+  - topic_metadata:
+      name: /imu
+      type: sensor_msgs/msg/Imu
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: ''
+    message_count: 2000
+  - topic_metadata:
+      name: /joint_states
+      type: sensor_msgs/msg/JointState
       serialization_format: cdr
       offered_qos_profiles:
       - history: unknown
@@ -245,12 +245,12 @@ rosbag2_bagfile_information:
       2000, "out_of_order": 0, "publishers": 1, "lost": 0, "missed_before_start":
       0}, "/foot_contact/right": {"received": 2000, "first_sequence": 1, "last_sequence":
       2000, "out_of_order": 0, "publishers": 1, "lost": 0, "missed_before_start":
+      0}, "/joint_commands": {"received": 2000, "first_sequence": 1, "last_sequence":
+      2000, "out_of_order": 0, "publishers": 1, "lost": 0, "missed_before_start":
+      0}, "/planner/swing_reference": {"received": 2000, "first_sequence": 1, "last_sequence":
+      2000, "out_of_order": 0, "publishers": 1, "lost": 0, "missed_before_start":
       0}, "/imu": {"received": 2000, "first_sequence": 1, "last_sequence": 2000, "out_of_order":
       0, "publishers": 1, "lost": 0, "missed_before_start": 0}, "/joint_states": {"received":
-      2000, "first_sequence": 1, "last_sequence": 2000, "out_of_order": 0, "publishers":
-      1, "lost": 0, "missed_before_start": 0}, "/joint_commands": {"received": 2000,
-      "first_sequence": 1, "last_sequence": 2000, "out_of_order": 0, "publishers":
-      1, "lost": 0, "missed_before_start": 0}, "/planner/swing_reference": {"received":
       2000, "first_sequence": 1, "last_sequence": 2000, "out_of_order": 0, "publishers":
       1, "lost": 0, "missed_before_start": 0}, "/sim/scenario": {"received": 1, "first_sequence":
       1, "last_sequence": 1, "out_of_order": 0, "publishers": 1, "lost": 0, "missed_before_start":
