@@ -1,8 +1,9 @@
 """Every benchmark in one command, about 25 minutes on this machine.
 
 Runs, in this order, each as its own script so each can also run alone: the paper's
-experiments (bench/paper.py), the controller on identical recorded states (WBOS vs the
-Pinocchio floor vs the QP baseline, planner tick: bench/qp_vs_wbos.py), the core runner
+experiments on the estimate (bench/paper.py), the controller on identical recorded states
+(WBOS vs the Pinocchio floor vs the QP baseline, planner tick: bench/qp_vs_wbos.py), the
+state estimator's cost and error (bench/estimator.py), the core runner
 (bench/core_rtf.py), the bare rclpy ping-pong and one message's cost (bench/pingpong.py,
 bench/message_cost.py), realtime and lock-step walks over DDS (bench/realtime.py), the CPU
 of each node (bench/cpu_per_node.py), the recorder's cost (bench/recorder.py) and a killed
@@ -29,6 +30,7 @@ RESULTS = HERE / 'results'
 STEPS = [
     ('paper', ['paper.py']),
     ('qp_vs_wbos', ['qp_vs_wbos.py']),
+    ('estimator', ['estimator.py']),
     ('core_rtf', ['core_rtf.py', '--duration', '20', '--repeats', '3']),
     ('pingpong', ['pingpong.py', '--count', '10000']),
     ('message_cost', ['message_cost.py', '--count', '5000']),
@@ -40,6 +42,7 @@ STEPS = [
 SMOKE = {                       # the same steps, seconds long (CI: it runs, nothing asserted)
     'paper': None,              # five scenarios of 40-300 s: no seconds-long form
     'qp_vs_wbos': ['--duration', '1.0', '--passes', '1'],
+    'estimator': ['--duration', '6', '--passes', '1'],
     'core_rtf': ['--duration', '1', '--repeats', '1'],
     'pingpong': ['--count', '100', '--warmup', '10'],
     'message_cost': ['--count', '200'],
@@ -133,6 +136,42 @@ def table(r: dict[str, dict]) -> list[Row]:
         ('recorder: messages lost', str(rec['messages_lost']), '0', '',
          all(n == 0 for n in rec['messages_lost']), None, ''),
     ]
+    return rows + estimator_rows(r)
+
+
+def estimator_rows(r: dict[str, dict]) -> list[Row]:
+    """The state estimation targets: the paper's scenarios walked on the estimate, the
+    estimator's error on the 300 s flat walk (bench/paper.py), its cost per update."""
+    rows: list[Row] = []
+    update = r['estimator']['update_us']['compiled']
+    rows.append(('state estimator update (compiled predict/correct), median / p99',
+                 f"{update['median_us']:.0f} / {update['p99_us']:.0f} us", 'reported', '', None,
+                 None, f"numpy reference {r['estimator']['update_us']['numpy']['median_us']:.0f}"
+                 ' us median'))
+    paper = r.get('paper')
+    if not paper:
+        return rows
+    runs = {x['name']: x for x in paper['runs']}
+    walked = [n for n, x in runs.items() if not x['fell'] and not x['fault']]
+    pushes = [p for x in runs.values() for p in x['pushes']]
+    rows.append(('paper scenarios on the estimate (core, lock-step): walked, push recovered',
+                 f"{len(walked)} / {len(runs)}, " + ', '.join(
+                     'recovered' if p['recovered'] else 'NOT recovered' for p in pushes),
+                 'all, recovered', '', len(walked) == len(runs) and all(
+                     p['recovered'] for p in pushes), None,
+                 'failed: ' + ', '.join(n for n in runs if n not in walked) if
+                 len(walked) < len(runs) else ''))
+    est = runs.get('flat', {}).get('estimator')
+    if est:
+        v, h = est['horizontal_velocity_error_mps']['rms'], est['height_error_m']['rms']
+        tilt = est['tilt_error_deg']['rms']
+        rows.append((f"estimator error, {runs['flat']['sim_time_s']:.0f} s flat walk: "
+                     'horizontal velocity / height / tilt (RMS)',
+                     f'{v:.4f} m/s / {h * 1e3:.2f} mm / {tilt:.2f} deg',
+                     '<= 0.05 m/s / 1 cm / 0.5 deg', '<= 0.025 / 0.5 cm / 0.25 deg',
+                     v <= 0.05 and h <= 0.01 and tilt <= 0.5,
+                     v <= 0.025 and h <= 0.005 and tilt <= 0.25,
+                     'tilt: the IMU\'s own attitude error (3DM-GX5-25: 0.25 deg) dominates'))
     return rows
 
 

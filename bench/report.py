@@ -21,6 +21,8 @@ RESULTS = ROOT / 'bench' / 'results'
 PAGE = ROOT / 'docs' / 'benchmarks.md'
 README = ROOT / 'README.md'
 BEGIN, END = '<!-- paper-table: bench/report.py -->', '<!-- /paper-table -->'
+MARGINS_BEGIN, MARGINS_END = ('<!-- margins-table: bench/report.py -->',
+                              '<!-- /margins-table -->')
 Json = dict[str, Any]
 
 # the commands of result files written before benchmarks recorded their own command line
@@ -150,6 +152,67 @@ def section_sweeps() -> str:
                           f"{r['successes']} / {r['trials']}", f"{r['rate']:.0%}",
                           f"{r['box_step_fraction']:.0%}"] for r in terrain['rates']])]
     return '\n\n'.join(parts) if len(parts) > 1 else ''
+
+
+def section_estimator(paper: Json | None, est: Json | None) -> str:
+    """The estimate against the truth on the paper's scenarios, and its cost."""
+    parts = ['## State estimation (docs/estimator.md)']
+    if paper:
+        rows = []
+        for r in paper['runs']:
+            e = r.get('estimator')
+            if not e or not e.get('samples'):
+                continue
+            rows.append([r['name'], f"{r['sim_time_s']:.0f} s",
+                         'no' if not r['fell'] and not r['fault'] else 'YES',
+                         f"{e['horizontal_velocity_error_mps']['rms']:.4f} / "
+                         f"{e['horizontal_velocity_error_mps']['max']:.3f}",
+                         f"{e['height_error_m']['rms'] * 1e3:.2f} / "
+                         f"{e['height_error_m']['max'] * 1e3:.1f}",
+                         f"{e['tilt_error_deg']['rms']:.2f} / {e['tilt_error_deg']['max']:.2f}"])
+        parts += [source('paper.json', paper) + ': the paper\'s scenarios walked on the '
+                  'estimate; errors after the settle time, RMS / max.',
+                  table(['run', 'walked', 'fell or fault', 'horizontal velocity [m/s]',
+                         'height [mm]', 'tilt [deg]'], rows)]
+    if est:
+        u = est['update_us']
+        parts += [source('estimator.json', est),
+                  f"One update (checks, attitude, leg kinematics, predict, correct) on the "
+                  f"{est['frames']} frames of a {est['duration_s']:.0f} s walk, "
+                  f"{est['passes']} interleaved passes: compiled "
+                  f"{u['compiled']['median_us']:.1f} us median ({u['compiled']['p99_us']:.1f} "
+                  f"p99), numpy reference {u['numpy']['median_us']:.1f} us "
+                  f"({u['numpy']['p99_us']:.1f})."]
+    return '\n\n'.join(parts) if len(parts) > 1 else ''
+
+
+def margins_rows(margins: Json) -> list[list[str]]:
+    rows = []
+    for t in margins['trials']:
+        case = t['case']
+        walked = 'yes' if t['walked'] else f"NO ({t['walked_s']:.1f} s)"
+        recovered = {True: 'yes', False: 'NO', None: '-'}[t['push_recovered']]
+        band = '-' if t['com_band_m'] is None else f"{t['com_band_m'] * 1e3:.1f}"
+        target = 'walk + push' if case.get('push_required', True) else 'walk'
+        met = t['walked'] and (t['push_recovered'] or not case.get('push_required', True))
+        rows.append([case['label'], 'goal' if case['goal'] else 'bar', target,
+                     'yes' if met else 'NO', walked, band, recovered])
+    return rows
+
+
+def margins_table(margins: Json) -> str:
+    return table(['error (alone)', 'bar or goal', 'target', 'met',
+                  f"walked {margins['config']['duration_s']:.0f} s", 'CoM band [mm]',
+                  f"{margins['config']['push_Ns']:.1f} N s push recovered"],
+                 margins_rows(margins))
+
+
+def section_margins(margins: Json | None) -> str:
+    if not margins:
+        return ''
+    return '\n\n'.join(['## Sim-to-real margins (docs/margins.md)',
+                        source('sweeps/sweep_margins.json', margins), margins_table(margins),
+                        '![margins](../bench/results/sweeps/margins.png)'])
 
 
 def section_controller(qp: Json) -> str:
@@ -289,6 +352,7 @@ def page() -> str:
     steps: list[tuple[str, Callable[[], str]]] = [
         ('all.json', lambda: section_targets(load('all.json'))),
         ('paper.json', lambda: section_paper(load('paper.json'))),
+        ('estimator.json', lambda: section_estimator(load('paper.json'), load('estimator.json'))),
         ('core_rtf.json', lambda: section_core(load('core_rtf.json'))),
         ('qp_vs_wbos.json', lambda: section_controller(load('qp_vs_wbos.json'))),
     ]
@@ -301,17 +365,30 @@ def page() -> str:
     if recorders:
         parts.append('## What recording costs (docs/bags.md)')
         parts += [section_recorder(n, load(n)) for n in recorders]
-    parts += [section_sweeps(), section_safety(load('kill_controller.json'), load('soak.json'))]
+    parts += [section_sweeps(), section_margins(load('sweeps/sweep_margins.json')),
+              section_safety(load('kill_controller.json'), load('soak.json'))]
     return '\n\n'.join(p for p in parts if p) + '\n'
 
 
+def _between(text: str, begin: str, end: str, body: str) -> str:
+    if begin not in text:
+        return text
+    head, rest = text.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    return f'{head}{begin}\n{body}\n{end}{tail}'
+
+
 def readme_with_table(readme: str) -> str:
-    paper = load('paper.json')
-    if paper is None or BEGIN not in readme:
-        return readme
-    head, rest = readme.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    return f'{head}{BEGIN}\n{paper_table(paper)}\n{END}{tail}'
+    """The README's paper table and margins table, from the results."""
+    paper, margins = load('paper.json'), load('sweeps/sweep_margins.json')
+    if paper is not None:
+        readme = _between(readme, BEGIN, END, paper_table(paper))
+    if margins is not None:
+        readme = _between(readme, MARGINS_BEGIN, MARGINS_END,
+                          margins_table(margins) + f"\n\n`{margins['command']}` "
+                          f"({margins['machine']['cpu']}, {margins['machine']['cpu_count']} "
+                          'cores)')
+    return readme
 
 
 def main() -> int:

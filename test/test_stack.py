@@ -53,3 +53,30 @@ def test_two_stacks_on_the_same_states_agree_whatever_ran_in_between(robot, stac
         other.cycle(cycles[-1][0])                   # unrelated work on the same model
         np.testing.assert_array_equal(stack.cycle(state).command.torque_nm,
                                       cycle.command.torque_nm)
+
+
+def test_the_params_file_gives_the_model_error_to_every_node_with_a_model(tmp_path):
+    """A scenario's model_error reaches the estimator, controller and planner (their models),
+    never the simulator; the bridge waits for the estimator's /joint_states subscription,
+    except when /odom is the ground-truth relay."""
+    from biped_cli.dds import params_tree
+    from biped_core.params import build
+    from biped_core.resources import default_config
+    from biped_sim.scenario import ScenarioConfig
+    from biped_cli.stack import load_stack_config
+    scenario = build(ScenarioConfig, {'model_error.mass_scale': 1.1,
+                                      'model_error.torso_com_offset_m': [0.01, 0.0, 0.0]})
+    stack = load_stack_config(default_config())
+    tree = params_tree(stack, scenario, 'lockstep', tmp_path / 'r.json', tmp_path / 'bag')
+    for node in ('state_estimator', 'wbos_controller', 'foot_placement_planner'):
+        params = tree[node]['ros__parameters']
+        assert params['model_error.mass_scale'] == 1.1
+        assert params['model_error.torso_com_offset_m'] == [0.01, 0.0, 0.0]
+    bridge = tree['sim_bridge']['ros__parameters']
+    assert 'model_error.mass_scale' not in bridge and bridge['scenario.model_error.mass_scale'] \
+        == 1.1
+    assert bridge['state_subscribers'] == 4
+    truth = load_stack_config(default_config(), {'sensing.ground_truth': True})
+    tree = params_tree(truth, scenario, 'lockstep', tmp_path / 'r.json', None)
+    assert tree['sim_bridge']['ros__parameters']['state_subscribers'] == 2
+    assert tree['state_estimator']['ros__parameters']['sensing.ground_truth'] is True

@@ -158,6 +158,8 @@ def test_a_tiny_push_sweep_runs_end_to_end_through_the_cli(tmp_path: Path):
     (['terrain', '--heights', '0.01', '0.5'], '--heights'),
     (['terrain', '--seeds', '0'], '--seeds'),
     (['terrain', '--duration', '-1'], '--duration'),
+    (['margins', '--duration', '-1'], '--duration'),
+    (['margins', '--duration', '10', '--push-time', '12'], '--push-time'),
 ])
 def test_bad_arguments_exit_2_naming_the_argument(argv, named, tmp_path, capsys):
     assert main(['sweep', *argv, '--out', str(tmp_path / 'out')]) == 2
@@ -170,3 +172,36 @@ def test_a_malformed_number_exits_2_naming_the_argument(capsys):
     with pytest.raises(SystemExit) as exit_info:
         main(['sweep', 'push', '--max-impulse', 'lots'])
     assert exit_info.value.code == 2 and '--max-impulse' in capsys.readouterr().err
+
+
+def test_a_margins_sweep_runs_end_to_end_through_the_cli(tmp_path: Path):
+    """Two families, short walks: the JSON has every case with its outcome, the table and
+    the figure are written, the bar of finished trials is shown."""
+    out = tmp_path / 'margins'
+    proc = subprocess.run(
+        [sys.executable, '-m', 'biped_cli.main', 'sweep', 'margins', '--duration', '3',
+         '--push-time', '1.5', '--only', 'nominal', 'delay', '--jobs', '1', '--out', str(out)],
+        capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads((out / 'sweep_margins.json').read_text())
+    labels = [t['case']['label'] for t in report['trials']]
+    assert labels == ['nominal', 'delay 2 + 5 ms', 'delay 5 + 10 ms']
+    nominal = report['trials'][0]
+    assert nominal['walked'] and nominal['walked_s'] == 3.0 and nominal['fault'] is None
+    assert report['trials'][2]['case']['goal'] and not report['trials'][1]['case']['goal']
+    assert report['command'].startswith('biped sweep margins --duration 3.0')
+    assert (out / 'margins.png').stat().st_size > 1000
+    assert '| nominal | bar | walk + push |' in proc.stdout and 'trial' in proc.stderr
+    assert '| delay 2 + 5 ms | bar | walk |' in proc.stdout
+
+
+def test_margin_cases_cover_the_bars_and_goals():
+    from biped_sim.sweeps.margins import default_cases
+    cases = {c.label: c for c in default_cases()}
+    assert {'mass x0.9', 'mass x1.1', 'torso CoM x +1 cm', 'friction x0.6', 'friction x1.2',
+            'delay 2 + 5 ms'} <= {k for k, c in cases.items() if not c.goal}
+    assert {'mass x0.8', 'mass x1.2', 'torso CoM y +2 cm', 'friction x0.4', 'friction x1.5',
+            'delay 5 + 10 ms'} <= {k for k, c in cases.items() if c.goal}
+    delay = cases['delay 2 + 5 ms']
+    assert delay.overrides == {'delay.actuation_ms': 2.0, 'delay.sensing_ms': 5.0}
+    assert not delay.push_required and cases['mass x1.1'].push_required

@@ -1,6 +1,7 @@
 """PNG figures of a run, after the paper's Fig. 3 (CoM phase portraits), Fig. 4/9 (swing time
 per step), Fig. 5 (CoM height, vertical velocity and acceleration) and, for a run with a push,
-Fig. 7 (CoM y phase portrait around the push)."""
+Fig. 7 (CoM y phase portrait around the push); and the state estimate against the truth
+(biped_cli.estimator_figure)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -55,7 +56,9 @@ def write_figures(result: RunResult, out: Path) -> list[Path]:
     com_z_figure(result, paths[2])
     if result.pushes:
         paths.append(push_phase(result, out / 'push_phase.png'))
-    return paths
+    from .estimator_figure import estimator_figure
+    estimate = estimator_figure(result, out / 'estimator.png')
+    return paths + ([estimate] if estimate is not None else [])
 
 
 PUSH_WINDOW_S = (-1.0, 5.0)     # shown around each push [s]

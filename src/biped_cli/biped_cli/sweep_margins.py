@@ -50,8 +50,8 @@ def run_margins(args: argparse.Namespace, plant: Plant, pool, progress, info: di
     wall = time.perf_counter() - start
     report = {'command': command, 'config': asdict(config),
               'trials': [asdict(t) for t in trials],
-              'bars_met': all(t.walked and t.push_recovered for t in trials if not t.case.goal),
-              'goals_met': all(t.walked and t.push_recovered for t in trials),
+              'bars_met': all(t.case.met(t) for t in trials if not t.case.goal),
+              'goals_met': all(t.case.met(t) for t in trials),
               'wall_time_s': wall, 'machine': info}
     (args.out / 'sweep_margins.json').write_text(json.dumps(report, indent=2) + '\n')
     margins_figure(trials, args.out / 'margins.png')
@@ -67,15 +67,17 @@ def _mark(value: bool | None) -> str:
 
 def margins_table(trials: list[MarginTrial]) -> str:
     """Markdown: one row per case."""
-    rows = ['| case | bar or goal | walked | CoM band [mm] | push recovered | '
-            'estimator velocity RMS [m/s] |', '|---|---|---|---|---|---|']
+    rows = ['| case | bar or goal | target | met | walked | CoM band [mm] | push recovered | '
+            'estimator velocity RMS [m/s] |', '|---|---|---|---|---|---|---|---|']
     for t in trials:
         band = '-' if t.com_band_m is None else f'{t.com_band_m * 1e3:.1f}'
         vel = '-' if t.estimator_velocity_rms_mps is None else \
             f'{t.estimator_velocity_rms_mps:.3f}'
         walked = 'yes' if t.walked else f'NO ({t.walked_s:.1f} s)'
-        rows.append(f'| {t.case.label} | {"goal" if t.case.goal else "bar"} | {walked} | '
-                    f'{band} | {_mark(t.push_recovered)} | {vel} |')
+        target = 'walk + push' if t.case.push_required else 'walk'
+        rows.append(f'| {t.case.label} | {"goal" if t.case.goal else "bar"} | {target} | '
+                    f'{_mark(t.case.met(t))} | {walked} | {band} | {_mark(t.push_recovered)} | '
+                    f'{vel} |')
     return '\n'.join(rows)
 
 
@@ -91,7 +93,7 @@ def margins_figure(trials: list[MarginTrial], path: Path) -> None:
     fig, axes = plt.subplots(1, len(families), figsize=(14, 3.6), sharey=True)
     for ax, (family, xlabel) in zip(axes, families):
         for t in (t for t in trials if t.case.family == family):
-            ok = t.walked and bool(t.push_recovered)
+            ok = t.case.met(t)
             marker = 's' if 'y +' in t.case.label else 'o'
             band = 0.0 if t.com_band_m is None else t.com_band_m * 1e3
             ax.scatter([t.case.magnitude], [band], s=60, marker=marker,
@@ -106,9 +108,9 @@ def margins_figure(trials: list[MarginTrial], path: Path) -> None:
         ax.grid(alpha=0.3)
     axes[0].set_ylabel('CoM height band [mm]')
     if nominal is not None and nominal.com_band_m is not None:
-        axes[0].legend(loc='upper left', fontsize=8)
-    fig.suptitle('Sim-to-real margins (green: walked 60 s and recovered the 4.2 N s push; '
-                 'red: not; black edge: goal magnitude)', fontsize=10)
+        axes[0].legend(loc='lower left', fontsize=8)
+    fig.suptitle('Sim-to-real margins (green: target met - walked and recovered the 4.2 N s '
+                 'push; delays: walked; red: not; black edge: goal magnitude)', fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

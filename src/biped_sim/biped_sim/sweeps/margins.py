@@ -27,13 +27,17 @@ class MarginCase:
     label: str                           # e.g. 'mass x1.1'
     overrides: dict[str, Any] = field(default_factory=dict)   # scenario keys
     magnitude: float = 0.0               # the number the figure's x axis shows
-    goal: bool = False                   # the issue's goal (past its bar)
+    goal: bool = False                   # a goal magnitude (past the bar's)
+    push_required: bool = True           # the target: walk and recover the push, or walk
+
+    def met(self, trial: 'MarginTrial') -> bool:
+        return trial.walked and (bool(trial.push_recovered) or not self.push_required)
 
 
 def default_cases() -> list[MarginCase]:
     """The bars and goals of the margins: masses +-10 % (+-20 %), torso CoM 1 cm (2 cm)
-    forward and sideways, friction 0.6-1.2 (0.4-1.5) of nominal, delays 2 + 5 ms
-    (5 + 10 ms)."""
+    forward and sideways, friction 0.6-1.2 (0.4-1.5) of nominal: each walks and recovers
+    the push; delays 2 + 5 ms (5 + 10 ms): each walks without a fall."""
     cases = [MarginCase('nominal', 'nominal')]
     cases += [MarginCase('mass', f'mass x{s:g}', {'model_error.mass_scale': s}, s,
                          abs(s - 1.0) > 0.15) for s in (0.8, 0.9, 1.1, 1.2)]
@@ -44,7 +48,8 @@ def default_cases() -> list[MarginCase]:
     cases += [MarginCase('friction', f'friction x{s:g}', {'friction_scale': s}, s,
                          s < 0.5 or s > 1.3) for s in (0.4, 0.6, 1.2, 1.5)]
     cases += [MarginCase('delay', f'delay {a:g} + {s:g} ms',
-                         {'delay.actuation_ms': a, 'delay.sensing_ms': s}, a + s, a > 3)
+                         {'delay.actuation_ms': a, 'delay.sensing_ms': s}, a + s, a > 3,
+                         push_required=False)           # the target: a 60 s walk, no fall
               for a, s in ((2.0, 5.0), (5.0, 10.0))]
     return cases
 
