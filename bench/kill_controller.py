@@ -32,7 +32,7 @@ from biped_core.params import build
 from biped_core.resources import default_config
 from biped_sim.scenario import ScenarioConfig
 
-NODES = ('wbos_controller', 'foot_placement_planner', 'sim_bridge')
+NODES = ('state_estimator', 'wbos_controller', 'foot_placement_planner', 'sim_bridge')
 
 
 def trial(out: Path, domain: int, transports: str) -> dict:

@@ -30,7 +30,7 @@ CONTRACT = ('/clock', '/joint_states', '/imu', '/odom', '/sim/odom', '/foot_cont
             '/foot_contact/right', '/joint_commands', '/planner/swing_reference',
             '/planner/foot_target', '/planner/touchdown', '/wbos/task_reference',
             '/wbos/task_state', '/wbos/com', '/wbos/grf', '/wbos/status', '/diagnostics',
-            '/sim/com', '/sim/push', '/sim/scenario')
+            '/sim/com', '/sim/push', '/sim/scenario', '/robot_description')
 
 
 def env(domain: int) -> dict[str, str]:

@@ -1,4 +1,4 @@
-# The compiled WBOS tick and the estimator's Kalman steps: a Python extension against the Pinocchio that the Python `pin`
+# The compiled WBOS tick and the state estimator's update: a Python extension against the Pinocchio that the Python `pin`
 # package uses (the C++ headers and libraries the `pin` wheel installs under cmeel.prefix,
 # or a system Pinocchio when `pin` is one). Built by `pip install` (scikit-build-core, via
 # `make setup`) or by `colcon build` (plain CMake).
@@ -25,7 +25,8 @@ execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
 find_package(nanobind CONFIG REQUIRED)
 find_package(pinocchio REQUIRED)
 
-nanobind_add_module(_wbos NB_STATIC src/bindings.cpp src/wbos_kernel.cpp src/kalman.cpp)
+nanobind_add_module(_wbos NB_STATIC src/bindings.cpp src/wbos_kernel.cpp src/kalman.cpp
+                    src/estimator_kernel.cpp)
 target_link_libraries(_wbos PRIVATE pinocchio::pinocchio)
 target_compile_options(_wbos PRIVATE -O2)
 

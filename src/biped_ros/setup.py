@@ -26,5 +26,6 @@ setup(
         'foot_placement_planner = biped_ros.foot_placement_planner:main',
         'recorder = biped_ros.recorder:main',
         'container = biped_ros.container:main',
+        'driver_template = biped_ros.driver_template:main',
     ]},
 )

@@ -9,7 +9,7 @@ import sys
 
 from biped_core.errors import BipedError
 
-from . import bag_cmd, params_cmd, report_cmd, sweep_cmd, topic, walk
+from . import bag_cmd, conformance_cmd, params_cmd, report_cmd, sweep_cmd, topic, walk
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -22,8 +22,10 @@ def build_parser() -> argparse.ArgumentParser:
     bag_cmd.add_play_arguments(sub.add_parser('play', help='republish a bag with its timing'))
     report_cmd.add_arguments(sub.add_parser('report', help='report.json, figures and '
                                             'report.html of a bag'))
-    sweep_cmd.add_arguments(sub.add_parser('sweep', help='push-recovery envelope and '
-                                           'unknown-terrain success'))
+    sweep_cmd.add_arguments(sub.add_parser('sweep', help='push-recovery envelope, '
+                                           'unknown-terrain success, sim-to-real margins'))
+    conformance_cmd.add_arguments(sub.add_parser(
+        'conformance', help='check a running robot driver against the driver contract'))
     return parser
 
 
@@ -37,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
         pass        # stderr is not a file (biped called in-process, e.g. by pytest)
     commands = {'walk': walk.run, 'params': params_cmd.run, 'topic': topic.run,
                 'bag': bag_cmd.run_bag, 'play': bag_cmd.run_play, 'report': report_cmd.run,
-                'sweep': sweep_cmd.run}
+                'sweep': sweep_cmd.run, 'conformance': conformance_cmd.run}
     try:
         return commands[args.command](args)
     except BipedError as exc:

@@ -51,6 +51,7 @@ P_, V_ = slice(0, 3), slice(3, 6)
 FOOT = {Side.LEFT: slice(6, 9), Side.RIGHT: slice(9, 12)}
 GRAVITY_WORLD = np.array([0.0, 0.0, -GRAVITY_MPS2])
 _DIAG = np.diag_indices(N_X)
+NATIVE_DIVERGING, NATIVE_RESTARTED = 1, 2      # biped_native EstimatorKernel.update
 PASSIVE_SPEED_FACTOR = 10.0    # a passive ankle spins freely at an impact: 10x the range
 _BASE_AT_ORIGIN = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
 
@@ -99,15 +100,34 @@ class StateEstimator:
         self._q: dict[tuple[bool, bool], np.ndarray] = {}     # process noise by stance
         self._h: dict[tuple[bool, bool], tuple[np.ndarray, np.ndarray]] = {}   # H, noise
         self._attitude = AttitudeFilter(config.attitude_time_constant_s)
-        # the predict and correct steps in C++ (biped_native), or numpy (the reference)
-        self._kernel = native('estimator backend') if config.kalman_backend == 'compiled' \
-            else None
+        # the update in C++ (biped_native), or numpy (the reference)
+        self._native = None
+        if config.kalman_backend == 'compiled':
+            self._native, self._out = self._native_kernel(native('estimator backend'))
+
+    def _native_kernel(self, module):
+        cfg, params = self._cfg, module.EstimatorParams()
+        for name in ('attitude_time_constant_s', 'acceleration_noise_mps2', 'position_noise_m',
+                     'stance_foot_noise_mps', 'swing_foot_noise_mps', 'kinematics_noise_m',
+                     'ground_height_noise_m', 'ground_gate_m', 'ground_gate_timeout_s',
+                     'contact_force_n', 'contact_settle_s', 'divergence_nis',
+                     'divergence_time_s', 'max_gap_s'):
+            setattr(params, name, float(getattr(cfg, name)))
+        params.ankle_height_m = self.ankle_height_m
+        params.gravity_mps2 = GRAVITY_MPS2
+        model = self._model
+        kernel = module.EstimatorKernel(model.model.saveToString(),
+                                        model.contact_frame_id[Side.LEFT],
+                                        model.contact_frame_id[Side.RIGHT], params)
+        return kernel, np.zeros(module.EST_SIZE)
 
     def update(self, frame: SensorFrame) -> Estimate:
         try:
             self._check(frame)
         except StateError as exc:
             return self.reject(frame.stamp_ns, str(exc))
+        if self._native is not None:
+            return self._update_native(frame)
         last = self._last_stamp_ns
         gap_s = 0.0 if last is None else (frame.stamp_ns - last) / 1e9
         restart = gap_s > self._cfg.max_gap_s
@@ -139,11 +159,47 @@ class StateEstimator:
         self._last = state
         cause = self._divergence(dt_s, nis)
         if restart:
-            cause = (f'sensor frames {gap_s * 1e3:.1f} ms apart (limit '
-                     f'{self._cfg.max_gap_s * 1e3:.0f} ms): inputs went silent; the filter '
-                     f'restarts from this frame')
+            cause = self._restart_cause(gap_s)
         return Estimate(state, self._P[P_, P_].copy(), R.T @ self._P[V_, V_] @ R, not cause,
                         cause, stance, nis)
+
+    def _update_native(self, frame: SensorFrame) -> Estimate:
+        """The same update in one call of biped_native's EstimatorKernel."""
+        out, forces = self._out, frame.foot_force_sole
+        status = self._native.update(
+            frame.stamp_ns, frame.imu_orientation_xyzw, frame.imu_angular_velocity_body,
+            frame.imu_linear_acceleration_body,
+            frame.joint_position_rad[self._model.actuated_index],
+            float(forces[Side.LEFT][2]), float(forces[Side.RIGHT][2]), out)
+        self._last_stamp_ns = frame.stamp_ns
+        state = RobotState(
+            stamp_ns=frame.stamp_ns, base_position_world=out[0:3].copy(),
+            base_quat_xyzw=out[3:7].copy(), base_linear_velocity_body=out[7:10].copy(),
+            base_angular_velocity_body=np.asarray(frame.imu_angular_velocity_body, dtype=float),
+            joint_position_rad=frame.joint_position_rad,
+            joint_velocity_radps=frame.joint_velocity_radps, foot_force_sole=forces)
+        self._last = state
+        self._nis_mean = float(out[29])
+        cause = ''
+        if status == NATIVE_RESTARTED:
+            cause = self._restart_cause(float(out[32]))
+        elif status == NATIVE_DIVERGING:
+            cause = self._diverging_cause()
+        return Estimate(state, out[10:19].reshape(3, 3).copy(), out[19:28].reshape(3, 3).copy(),
+                        not cause, cause, {Side.LEFT: bool(out[30]), Side.RIGHT: bool(out[31])},
+                        float(out[28]))
+
+    def _restart_cause(self, gap_s: float) -> str:
+        return (f'sensor frames {gap_s * 1e3:.1f} ms apart (limit '
+                f'{self._cfg.max_gap_s * 1e3:.0f} ms): inputs went silent; the filter '
+                f'restarts from this frame')
+
+    def _diverging_cause(self) -> str:
+        cfg = self._cfg
+        return (f'estimate diverging: the stance feet disagree with the leg kinematics '
+                f'(normalized innovation {self._nis_mean:.2f} averaged over '
+                f'{cfg.divergence_time_s * 1e3:.0f} ms > {cfg.divergence_nis:.2f}): a foot '
+                f'slipping, or a wrong model')
 
     # --- steps -----------------------------------------------------------------------------
     def _check(self, frame: SensorFrame) -> None:
@@ -194,9 +250,6 @@ class StateEstimator:
                  stance: dict[Side, bool]) -> None:
         """x <- F x + [a dt^2/2, a dt, 0], P <- F P F^T + Q with F = I + dt (p <- v)."""
         a = R @ accel_body + GRAVITY_WORLD
-        if self._kernel is not None:
-            self._kernel.kf_predict(self._x, self._P, dt, a, self._process_noise(stance))
-            return
         x = self._x
         x[P_] += x[V_] * dt + 0.5 * dt * dt * a
         x[V_] += a * dt
@@ -273,9 +326,6 @@ class StateEstimator:
         H, noise = self._measurement(grounded)
         z = [R @ rel[Side.LEFT], R @ rel[Side.RIGHT]]
         z += [np.array([self.ankle_height_m])] * (grounded[Side.LEFT] + grounded[Side.RIGHT])
-        if self._kernel is not None:
-            return self._kernel.kf_correct(self._x, self._P, H, noise, np.concatenate(z),
-                                           stance[Side.LEFT], stance[Side.RIGHT])
         innovation = np.concatenate(z) - H @ self._x
         PHt = self._P @ H.T
         S = H @ PHt
@@ -299,12 +349,7 @@ class StateEstimator:
         cfg = self._cfg
         keep = math.exp(-dt_s / cfg.divergence_time_s) if cfg.divergence_time_s > 0 else 0.0
         self._nis_mean = keep * self._nis_mean + (1.0 - keep) * nis
-        if self._nis_mean <= cfg.divergence_nis:
-            return ''
-        return (f'estimate diverging: the stance feet disagree with the leg kinematics '
-                f'(normalized innovation {self._nis_mean:.2f} averaged over '
-                f'{cfg.divergence_time_s * 1e3:.0f} ms > {cfg.divergence_nis:.2f}): a foot '
-                f'slipping, or a wrong model')
+        return '' if self._nis_mean <= cfg.divergence_nis else self._diverging_cause()
 
     def reject(self, stamp_ns: int, cause: str) -> Estimate:
         """The invalid estimate of a tick whose input is unusable (``cause`` says why): the

@@ -3,9 +3,11 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/string.h>
+
+#include <cstdint>
 #include <pinocchio/config.hpp>
 
-#include "kalman.hpp"
+#include "estimator_kernel.hpp"
 #include "wbos_kernel.hpp"
 
 namespace nb = nanobind;
@@ -46,30 +48,39 @@ NB_MODULE(_wbos, m) {
            nb::arg("q"), nb::arg("v"), nb::arg("stance_is_left"), nb::arg("swing_position"),
            nb::arg("swing_velocity"), nb::arg("out"),
            "One tick into ``out``; returns '' or the reason it could not act.");
-  using Vec12 = nb::ndarray<double, nb::shape<biped::KF_N>, nb::c_contig, nb::device::cpu>;
-  using Mat12 = nb::ndarray<double, nb::shape<biped::KF_N, biped::KF_N>, nb::c_contig,
-                            nb::device::cpu>;
-  using Rows = nb::ndarray<const double, nb::shape<-1>, nb::c_contig, nb::device::cpu>;
-  using RowsH = nb::ndarray<const double, nb::shape<-1, biped::KF_N>, nb::c_contig,
-                            nb::device::cpu>;
-  m.def("kf_predict",
-        [](Vec12 x, Mat12 P, double dt, const Vec3 &a_world,
-           nb::ndarray<const double, nb::shape<biped::KF_N>, nb::c_contig, nb::device::cpu> q) {
-          biped::kf_predict(x.data(), P.data(), dt, a_world, q.data());
-        },
-        nb::arg("x"), nb::arg("P"), nb::arg("dt"), nb::arg("a_world"), nb::arg("q"),
-        "The estimator's predict step, x and P in place.");
-  m.def("kf_correct",
-        [](Vec12 x, Mat12 P, RowsH H, Rows noise, Rows z, bool stance_left, bool stance_right) {
-          const int rows = static_cast<int>(H.shape(0));
-          if (rows > biped::KF_MAX_ROWS || noise.shape(0) != H.shape(0) ||
-              z.shape(0) != H.shape(0)) {
-            throw nb::value_error("H, noise and z must have the same rows (at most 8)");
-          }
-          return biped::kf_correct(x.data(), P.data(), H.data(), noise.data(), z.data(), rows,
-                                   stance_left, stance_right);
-        },
-        nb::arg("x"), nb::arg("P"), nb::arg("H"), nb::arg("noise"), nb::arg("z"),
-        nb::arg("stance_left"), nb::arg("stance_right"),
-        "The estimator's Kalman update, x and P in place; returns the stance legs' NIS.");
+  m.attr("EST_SIZE") = static_cast<int>(biped::EST_SIZE);
+  nb::class_<biped::EstimatorParams>(m, "EstimatorParams")
+      .def(nb::init<>())
+      .def_rw("attitude_time_constant_s", &biped::EstimatorParams::attitude_time_constant_s)
+      .def_rw("acceleration_noise_mps2", &biped::EstimatorParams::acceleration_noise_mps2)
+      .def_rw("position_noise_m", &biped::EstimatorParams::position_noise_m)
+      .def_rw("stance_foot_noise_mps", &biped::EstimatorParams::stance_foot_noise_mps)
+      .def_rw("swing_foot_noise_mps", &biped::EstimatorParams::swing_foot_noise_mps)
+      .def_rw("kinematics_noise_m", &biped::EstimatorParams::kinematics_noise_m)
+      .def_rw("ground_height_noise_m", &biped::EstimatorParams::ground_height_noise_m)
+      .def_rw("ground_gate_m", &biped::EstimatorParams::ground_gate_m)
+      .def_rw("ground_gate_timeout_s", &biped::EstimatorParams::ground_gate_timeout_s)
+      .def_rw("contact_force_n", &biped::EstimatorParams::contact_force_n)
+      .def_rw("contact_settle_s", &biped::EstimatorParams::contact_settle_s)
+      .def_rw("divergence_nis", &biped::EstimatorParams::divergence_nis)
+      .def_rw("divergence_time_s", &biped::EstimatorParams::divergence_time_s)
+      .def_rw("max_gap_s", &biped::EstimatorParams::max_gap_s)
+      .def_rw("ankle_height_m", &biped::EstimatorParams::ankle_height_m)
+      .def_rw("gravity_mps2", &biped::EstimatorParams::gravity_mps2);
+  nb::class_<biped::EstimatorKernel>(m, "EstimatorKernel")
+      .def(nb::init<const std::string &, int, int, const biped::EstimatorParams &>(),
+           nb::arg("model_text"), nb::arg("left_ankle_frame"), nb::arg("right_ankle_frame"),
+           nb::arg("params"))
+      .def("update",
+           [](biped::EstimatorKernel &k, std::int64_t stamp_ns, const Eigen::Vector4d &quat,
+              const Vec3 &gyro, const Vec3 &accel, const Vec6 &q_actuated, double force_left_z,
+              double force_right_z,
+              nb::ndarray<double, nb::shape<biped::EST_SIZE>, nb::c_contig, nb::device::cpu> out) {
+             return k.update(stamp_ns, quat, gyro, accel, q_actuated, force_left_z,
+                             force_right_z, out.data());
+           },
+           nb::arg("stamp_ns"), nb::arg("quat_xyzw"), nb::arg("gyro"), nb::arg("accel"),
+           nb::arg("q_actuated"), nb::arg("force_left_z"), nb::arg("force_right_z"),
+           nb::arg("out"),
+           "One checked sensor frame into ``out``; returns 0 valid, 1 diverging, 2 restarted.");
 }

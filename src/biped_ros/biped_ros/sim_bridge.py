@@ -91,7 +91,7 @@ class SimBridgeNode(StackNode):
                 return
             torque = command_torques(msg, self._actuated)
         except StateError as exc:
-            self.get_logger().error(f'rejected command: {exc}')
+            self.get_logger().error(f'rejected command: {exc}', throttle_duration_sec=1.0)
             authority.invalid()
             return
         self._safety.feed(self._schedule.clock_ns(msg.stamp_ns))

@@ -11,6 +11,9 @@ convention for "not available"), an ERROR diagnostic naming the cause, and an ER
 controller then commands its safe state (biped_ros.convert.StateDecoder rejects an invalid
 /odom).
 
+It also publishes the URDF on /robot_description (std_msgs/String, transient local, as
+robot_state_publisher does), so RViz or Foxglove can load the robot.
+
 ``sensing.ground_truth`` (simulation only, for comparison): /odom relays the simulator's
 true base state /sim/odom, stamped as it is, and the sensors are not read.
 """
@@ -22,7 +25,9 @@ import time
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import String
 
 from biped_core.config import EstimatorConfig, ModelErrorConfig
 from biped_core.errors import BipedError
@@ -90,6 +95,10 @@ class StateEstimatorNode(StackNode):
         mode = node_cfg.timing_mode
         self.loop_stats = LoopStats(self, topics.ESTIMATOR_NODE)
         self._odom_pub = self.create_publisher(Odometry, topics.ODOM, topics.stream_qos(mode))
+        self._description = self.create_publisher(String, topics.ROBOT_DESCRIPTION, QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self._description.publish(String(data=urdf_path(node_cfg).read_text()))
         sub_qos = topics.stream_subscription_qos(mode)
         self.ground_truth = own.sensing.ground_truth
         if self.ground_truth:

@@ -1,0 +1,56 @@
+"""``biped conformance``: check a running robot driver against the driver contract
+(docs/driver.md): one line per clause, exit 1 when one fails."""
+from __future__ import annotations
+
+import argparse
+
+from biped_core.errors import ConfigError
+from biped_core.resources import default_urdf
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument('--timing', choices=('realtime', 'lockstep'), default='realtime',
+                        help='the driver\'s timing (lock-step: start the kit first; it is '
+                        'the commander)')
+    parser.add_argument('--duration', type=float, default=5.0,
+                        help='probe length [s], plus the stopped phase')
+    parser.add_argument('--wait', type=float, default=30.0,
+                        help='wait this long for the driver\'s first /joint_states [s]')
+    parser.add_argument('--watchdog-ms', type=float, default=30.0,
+                        help='the contract\'s command watchdog [ms]')
+    parser.add_argument('--command-timeout', type=float, default=2.0,
+                        help='lock-step: the driver\'s wait for a command before safe mode [s]')
+    parser.add_argument('--command-source', default='wbos_controller',
+                        help='the frame_id the driver obeys')
+    parser.add_argument('--damping', type=float, default=5.0,
+                        help='the safe command\'s joint damping [N m s/rad]')
+    parser.add_argument('--min-rate', type=float, default=0.95,
+                        help='S3: the share of the control rate required (the contract: 0.95)')
+    parser.add_argument('--slack-ms', type=float, default=None,
+                        help='W1: damping at most this long after the watchdog (the contract: '
+                        'two control periods)')
+
+
+def run(args: argparse.Namespace) -> int:
+    for name, value, low in (('--duration', args.duration, 1.0), ('--wait', args.wait, 0.1),
+                             ('--watchdog-ms', args.watchdog_ms, 1.0),
+                             ('--command-timeout', args.command_timeout, 0.01),
+                             ('--min-rate', args.min_rate, 0.01)):
+        if not value >= low:
+            raise ConfigError(f'{name} must be >= {low:g}, got {value:g}')
+    from biped_ros.conformance import KitConfig, run_kit
+    from biped_ros.contract import CONTRACT_VERSION, FAIL
+    config = KitConfig(timing=args.timing, duration_s=args.duration, wait_s=args.wait,
+                       command_source=args.command_source, watchdog_s=args.watchdog_ms / 1e3,
+                       command_timeout_s=args.command_timeout,
+                       damping_nm_per_radps=args.damping, rate_fraction=args.min_rate,
+                       slack_s=None if args.slack_ms is None else args.slack_ms / 1e3)
+    print(f'driver contract version {CONTRACT_VERSION} (docs/driver.md), {args.timing}; '
+          f'probing for about {args.duration:.0f} s ...', flush=True)
+    verdicts = run_kit(config, str(default_urdf()))
+    for verdict in verdicts:
+        print(verdict.line())
+    failed = [v.clause for v in verdicts if v.result == FAIL]
+    print(f'{len(verdicts) - len(failed)} of {len(verdicts)} clauses pass or do not apply'
+          + (f'; FAILED: {", ".join(failed)}' if failed else ''))
+    return 1 if failed else 0

@@ -1,0 +1,104 @@
+"""The conformance kit (`biped conformance`, docs/driver.md) against real drivers over DDS:
+the simulator bridge in both timings and the driver template pass every clause; each
+deliberately broken stand-in fails with its clause named."""
+from __future__ import annotations
+
+import itertools
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip('rclpy', reason='ROS 2 Python (rclpy) is not installed')
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / 'config' / 'biped.yaml'
+BROKEN = ROOT / 'test' / 'fixtures' / 'broken_driver.py'
+_domains = itertools.count(60 + os.getpid() % 15)   # 0-101: see docs/ros.md, Discovery
+# the contract's timing bars (95 % of the rate, damping within 2 periods of the watchdog)
+# are for the robot computer; this machine runs the kit, the driver and other tests at once
+LOADED = ('--min-rate', '0.8', '--slack-ms', '15')
+
+
+def env(domain: int) -> dict[str, str]:
+    return {**os.environ, 'ROS_DOMAIN_ID': str(domain),
+            'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'PYTHONUNBUFFERED': '1'}
+
+
+def kit(domain: int, *args: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, '-m', 'biped_cli.main', 'conformance', *args],
+                            env=env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+
+
+def driver(domain: int, command: list[str], tmp: Path) -> subprocess.Popen:
+    return subprocess.Popen(command, env=env(domain), stdout=open(tmp / 'driver.log', 'w'),
+                            stderr=subprocess.STDOUT)
+
+
+def probe(tmp: Path, command: list[str], *kit_args: str, kit_first: bool = False) -> tuple:
+    """Run the driver and the kit; (kit exit code, kit output)."""
+    domain = next(_domains)
+    procs = []
+    try:
+        if kit_first:
+            procs.append(kit(domain, *kit_args))
+            time.sleep(1.0)
+            procs.append(driver(domain, command, tmp))
+        else:
+            procs.append(driver(domain, command, tmp))
+            procs.append(kit(domain, *kit_args))
+        checker = procs[0] if kit_first else procs[1]
+        out, _ = checker.communicate(timeout=180)
+        return checker.returncode, out
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.send_signal(2)
+                try:
+                    p.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+
+
+def bridge(timing: str) -> list[str]:
+    return [sys.executable, '-m', 'biped_ros.sim_bridge', '--ros-args', '--params-file',
+            str(CONFIG), '-p', f'timing_mode:={timing}', '-p', 'state_subscribers:=0',
+            '-p', 'stop_on_fall:=false', '-p', 'scenario.duration_s:=60.0']
+
+
+def verdicts(out: str) -> dict[str, str]:
+    return {line.split()[0]: line.split()[1] for line in out.splitlines()
+            if line[:2] in ('J1', 'I1', 'F1', 'S1', 'S2', 'S3', 'S4', 'K2', 'K3', 'K4', 'W1')}
+
+
+@pytest.mark.parametrize('timing', ['realtime', 'lockstep'])
+def test_the_simulator_bridge_meets_the_contract(tmp_path, timing):
+    code, out = probe(tmp_path, bridge(timing), '--timing', timing, '--duration', '3', *LOADED,
+                      kit_first=timing == 'lockstep')
+    assert code == 0, out + (tmp_path / 'driver.log').read_text()[-3000:]
+    results = verdicts(out)
+    assert len(results) == 11 and set(results.values()) == {'PASS'}, out
+
+
+def test_the_driver_template_meets_the_contract(tmp_path):
+    code, out = probe(tmp_path, [sys.executable, '-m', 'biped_ros.driver_template',
+                                 '--ros-args', '--params-file', str(CONFIG)],
+                      '--duration', '3', *LOADED)
+    assert code == 0, out + (tmp_path / 'driver.log').read_text()[-3000:]
+    assert set(verdicts(out).values()) == {'PASS'}, out
+
+
+@pytest.mark.parametrize('fault,clause', [
+    ('wrong_names', 'J1'), ('missing_imu', 'I1'), ('low_rate', 'S3'),
+    ('non_monotonic', 'S2'), ('nan', 'S4'), ('no_safe_command', 'W1')])
+def test_a_broken_driver_fails_the_clause_it_breaks(tmp_path, fault, clause):
+    code, out = probe(tmp_path, [sys.executable, str(BROKEN), fault, '--ros-args',
+                                 '--params-file', str(CONFIG)], '--duration', '2', *LOADED)
+    assert code == 1, out
+    results = verdicts(out)
+    assert results[clause] == 'FAIL', out
+    assert 'FAILED: ' in out and clause in out.splitlines()[-1]
