@@ -243,3 +243,24 @@ def test_report_of_a_bag_writes_figures_snapshots_video_and_html(tmp_path):
     assert names <= {p.name for p in out.iterdir()}
     html = (out / 'report.html').read_text()
     assert 'snapshots.png' in html and '<video' in html and 'flat' in html
+
+
+def test_a_walk_refuses_a_domain_that_already_has_a_stack(tmp_path):
+    """Another stack's node in the asked ROS_DOMAIN_ID: the run is refused, naming the domain
+    and the node, before anything starts."""
+    import rclpy
+    from rclpy.context import Context
+    domain = next(_domains)
+    context = Context()
+    rclpy.init(context=context, domain_id=domain)
+    other = rclpy.create_node('wbos_controller', context=context)
+    try:
+        proc = biped('walk', '--mode', 'dds', '--duration', '2', '--out', str(tmp_path / 'w'),
+                     '--no-figures', domain=domain, timeout=120)
+    finally:
+        other.destroy_node()
+        rclpy.shutdown(context=context)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert f'ROS_DOMAIN_ID={domain} already has a biped stack running' in proc.stderr
+    assert 'wbos_controller' in proc.stderr
+    assert not (tmp_path / 'w' / 'bag').exists()

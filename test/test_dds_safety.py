@@ -217,6 +217,41 @@ def test_second_publisher_on_joint_commands_is_rejected_and_reported(tmp_path):
     assert "rejected /joint_commands from 'intruder'" in stack.log('sim_bridge')
 
 
+def test_a_spoofer_with_the_controllers_name_is_never_obeyed(tmp_path):
+    """A node that answers every state first, naming itself wbos_controller in frame_id,
+    with 50 N m on every joint: none of its commands is applied (they lack the run's command
+    token), the robot keeps walking, an ERROR names the node."""
+    stack = Stack(tmp_path, 'lockstep', 5.0)
+    start_all(stack)
+    context = Context()
+    rclpy.init(context=context, domain_id=stack.domain)
+    node = rclpy.create_node('spoofer', context=context, enable_rosout=False)
+    pub = node.create_publisher(JointState, '/joint_commands', 10)
+    names = ['l_hip_roll', 'l_hip_pitch', 'l_knee', 'r_hip_roll', 'r_hip_pitch', 'r_knee']
+
+    def answer(state: JointState) -> None:
+        msg = JointState(name=names, effort=[50.0] * 6)
+        msg.header.stamp = state.header.stamp
+        msg.header.frame_id = 'wbos_controller'
+        pub.publish(msg)
+    node.create_subscription(JointState, '/joint_states', answer, 100)
+    from rclpy.executors import SingleThreadedExecutor
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        while stack.procs['sim_bridge'].poll() is None:
+            executor.spin_once(timeout_sec=0.01)
+        result = stack.bridge_result()
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+        stack.stop()
+    safety = result['safety']
+    assert safety['rejected_commands'].get('wbos_controller', 0) > 100, safety
+    assert not result['fell'] and result['sim_time_s'] == 5.0
+    assert "second publisher on /joint_commands: node 'spoofer'" in stack.log('sim_bridge')
+
+
 def test_runtime_parameter_changes_are_validated_and_applied_between_ticks(tmp_path):
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter

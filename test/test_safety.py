@@ -176,3 +176,25 @@ def test_command_authority_obeys_one_source_and_reports_others_once():
     assert authority.rejected == {'intruder': 2}
     assert authority.new_foreign({'wbos_controller', 'intruder'}) == ['intruder']
     assert authority.new_foreign({'intruder'}) == []                    # reported once
+
+
+def test_command_authority_wants_the_runs_token_and_holds_safe_on_two_claimants():
+    authority = CommandAuthority('wbos_controller', 'a1b2')
+    assert authority.accepts('wbos_controller/a1b2')
+    assert not authority.accepts('wbos_controller')          # the name alone is not enough
+    assert not authority.accepts('wbos_controller/other')
+    assert authority.rejected == {'wbos_controller': 1, 'wbos_controller/other': 1}
+    assert not authority.claimants(1) and not authority.impostor
+    assert authority.claimants(2) and 'wbos_controller' in authority.impostor
+    assert not authority.claimants(2)                         # reported once
+    assert CommandAuthority('wbos_controller').accepts('wbos_controller')   # no token
+
+
+def test_the_driver_is_held_safe_while_two_claim_to_be_the_controller():
+    safety = DriverSafety(DriverSafetyConfig(), np.full(6, 50.0))
+    safety.feed(0)
+    assert not safety.decide(1_000_000, np.ones(6), np.zeros(6)).safe
+    safety.authority.claimants(2)
+    out = safety.decide(2_000_000, np.ones(6), np.full(6, 0.1))
+    assert out.safe and out.entered and 'publishers of /joint_commands' in out.cause
+    np.testing.assert_allclose(out.torque_nm, -0.5)

@@ -17,6 +17,7 @@ import ctypes
 import ctypes.util
 import json
 import os
+import secrets
 import shutil
 import signal
 import subprocess
@@ -71,8 +72,11 @@ def placement(compose: str, pin: bool) -> dict[str, str]:
 
 def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
                 result_path: Path, bag: Path | None, cpus: dict[str, str] | None = None,
-                realtime: bool = True) -> dict[str, Any]:
-    """The params file of a run: one section per node (``ros2 run ... --params-file``)."""
+                realtime: bool = True, token: str | None = None) -> dict[str, Any]:
+    """The params file of a run: one section per node (``ros2 run ... --params-file``).
+    ``token``: the run's command token (the bridge obeys only the controller that carries
+    it: another stack's or a spoofer's commands are rejected); None: a fresh one."""
+    token = secrets.token_hex(8) if token is None else token
     stats = {name: {'stats_path': str(result_path.parent / f'{name}_stats.json'),
                     'realtime.enabled': realtime, 'realtime.cpus': (cpus or {}).get(name, '')}
              for name in CONTROL_NODES}
@@ -85,6 +89,7 @@ def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
         'sim_bridge': {'ros__parameters': {
             **flatten(stack.sim), 'result_path': str(result_path), **stats['sim_bridge'],
             # /joint_states: estimator (not as a ground-truth relay), controller, planner, recorder
+            'command_token': token,
             'state_subscribers': (4 if bag is not None else 3)
             - stack.estimator_node.sensing.ground_truth,
             'recorded_topics': list(stack.recorder.topics) if bag is not None else [],
@@ -94,6 +99,7 @@ def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
                                                 **stats['state_estimator']}},
         'wbos_controller': {'ros__parameters': {**flatten(stack.controller),
                                                 **flatten(stack.controller_node), **model_error(),
+                                                'command_token': token,
                                                 **stats['wbos_controller']}},
         'foot_placement_planner': {'ros__parameters': {**flatten(stack.planner),
                                                        **flatten(stack.planner_node),
@@ -139,6 +145,11 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
                                                  placement(compose, pin_cpus), scheduling),
                                      sort_keys=False))
     env = node_env()
+    from .domain import claim_domain
+    domain, note = claim_domain(env)
+    if note:
+        print(f'biped walk: {note}', file=sys.stderr, flush=True)
+    env['ROS_DOMAIN_ID'] = str(domain)
     commands = processes(compose, record)
     names = [c[0] for c in commands]
     driver = names[-1]

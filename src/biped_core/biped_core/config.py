@@ -205,6 +205,10 @@ class DriverSafetyConfig:
     command_source: str = param('wbos_controller', '/joint_commands are accepted only with '
                                 'this header.frame_id (the commanding node); others are '
                                 'rejected and reported')
+    command_token: str = param('', 'a per-run token the commander appends to its frame_id '
+                               '(<command_source>/<token>; biped walk draws one per run) so '
+                               'that another stack\'s or a spoofer\'s commands are rejected; '
+                               'empty: the frame_id is the source alone')
     command_watchdog_s: float = param(0.03, 'safe mode when no valid command came for this '
                                       'long [s of the driver clock]; shorter gaps keep the '
                                       'last command (a biped falls in damping)', 0.001, 10.0)

@@ -204,13 +204,15 @@ class CommandAuthority:
     counted; other nodes seen publishing commands are kept as ``foreign``. Not security
     (SROS2 is): it stops an accidental second commander."""
 
-    def __init__(self, source: str) -> None:
+    def __init__(self, source: str, token: str = '') -> None:
         self.source = source
+        self._expected = f'{source}/{token}' if token else source
         self.rejected: dict[str, int] = {}
         self.foreign: set[str] = set()
+        self.impostor = ''           # why the robot is held safe: two claim to be the source
 
     def accepts(self, source: str) -> bool:
-        if source == self.source:
+        if source == self._expected:
             return True
         self.rejected[source] = self.rejected.get(source, 0) + 1
         return False
@@ -228,6 +230,15 @@ class CommandAuthority:
         new = sorted(publishers - {self.source} - self.foreign)
         self.foreign.update(new)
         return new
+
+    def claimants(self, count: int) -> bool:
+        """``count`` publisher endpoints are named as the source: more than one holds the
+        robot in its safe state (which one commands cannot be told). True when that is new."""
+        if count <= 1 or self.impostor:
+            return False
+        self.impostor = (f'{count} publishers of /joint_commands are named {self.source!r}: '
+                         'another stack in this ROS domain, or an impostor')
+        return True
 
 
 @dataclass(slots=True)
@@ -252,7 +263,7 @@ class DriverSafety:
 
     def __init__(self, config: DriverSafetyConfig, effort_limit_nm: np.ndarray) -> None:
         self.config = config
-        self.authority = CommandAuthority(config.command_source)
+        self.authority = CommandAuthority(config.command_source, config.command_token)
         self.watchdog = Watchdog(round(config.command_watchdog_s * 1e9))
         self.supervisor = SafetySupervisor(round(config.command_recovery_s * 1e9))
         self._limit = np.asarray(effort_limit_nm, dtype=float)
@@ -265,7 +276,7 @@ class DriverSafety:
                joint_velocity_radps: np.ndarray, missing: str = 'no command') -> DriverOutput:
         """The torque to apply now. ``command_nm`` None: the expected command is missing
         (``missing`` says why); ``joint_velocity_radps`` of the actuated joints."""
-        cause = missing if command_nm is None else ''
+        cause = missing if command_nm is None else self.authority.impostor
         if not cause and self.watchdog.expired(now_ns):
             age_ms = (self.watchdog.age_ns(now_ns) or 0) / 1e6
             cause = (f'no valid command for {age_ms:.1f} ms (watchdog '

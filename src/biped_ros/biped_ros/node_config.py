@@ -115,9 +115,12 @@ class RecorderConfig:
 
 @dataclass(frozen=True)
 class ControllerNodeConfig:
-    """wbos_controller node parameters beside the core's ControllerConfig: /wbos/*."""
+    """wbos_controller node parameters beside the core's ControllerConfig: /wbos/*, the
+    command token."""
 
     introspection: IntrospectionConfig = field(default_factory=IntrospectionConfig)
+    command_token: str = param('', 'appended to the commands\' frame_id (<node>/<token>): the '
+                               'driver\'s command_token (biped walk draws one per run)')
 
 
 @dataclass(frozen=True)

@@ -171,11 +171,15 @@ class SimBridgeNode(StackNode):
         return self._result(time.perf_counter() - wall_start)
 
     def _check_command_publishers(self) -> None:
-        """A second publisher on /joint_commands is reported (its commands are rejected)."""
-        nodes = {i.node_name for i in self.get_publishers_info_by_topic(topics.JOINT_COMMANDS)}
-        for node in self._safety.authority.new_foreign(nodes):
+        """A second publisher on /joint_commands is reported (its commands are rejected);
+        two endpoints named as the commander hold the robot safe."""
+        infos = self.get_publishers_info_by_topic(topics.JOINT_COMMANDS)
+        authority = self._safety.authority
+        for node in authority.new_foreign({i.node_name for i in infos}):
             self._error(f'second publisher on /joint_commands: node {node!r} (only '
-                        f'{self._safety.authority.source!r} is accepted)')
+                        f'{authority.source!r} is accepted)')
+        if authority.claimants(sum(i.node_name == authority.source for i in infos)):
+            self._error(f'{authority.impostor}: safe mode until restarted')
 
     def _report_safety(self, decision: DriverOutput, time_s: float) -> None:
         if decision.entered:

@@ -55,8 +55,10 @@ class WbosControllerNode(StackNode):
         self._guard = GuardedController(model, config)
         ctrl = self._guard.controller
         allow_runtime_changes(self, ControllerConfig, lambda: ctrl.config, ctrl.reconfigure)
-        self._introspection_every = \
-            declare_config(self, ControllerNodeConfig).introspection.publish_every
+        own = declare_config(self, ControllerNodeConfig)
+        self._introspection_every = own.introspection.publish_every
+        commander = f'{self.get_name()}/{own.command_token}' if own.command_token \
+            else self.get_name()
         self._decoder = StateDecoder(model.joint_names)
         mode = node_cfg.timing_mode
         self._ticks = 0
@@ -70,7 +72,7 @@ class WbosControllerNode(StackNode):
              Input(MultiDOFJointTrajectory, topics.SWING_REFERENCE, 'plan',
                    lambda d: plan_message(read_multi_dof_trajectory(d)),
                    topics.plan_subscription_qos(mode))], self._tick)
-        self._command = CommandEncoder(model.actuated_names, self.get_name())
+        self._command = CommandEncoder(model.actuated_names, commander)
         self._internals = InternalsEncoder()
         qos = topics.stream_qos(mode)
         self._command_pub = self.create_publisher(JointState, topics.JOINT_COMMANDS,
