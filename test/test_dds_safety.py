@@ -19,6 +19,7 @@ pytest.importorskip('rclpy', reason='ROS 2 Python (rclpy) is not installed')
 
 import rclpy  # noqa: E402
 from rclpy.context import Context  # noqa: E402
+from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from biped_bag.reader import Bag  # noqa: E402
@@ -35,13 +36,15 @@ class Stack:
     """The nodes of one run, started one by one so a test can kill and restart them."""
 
     def __init__(self, tmp: Path, timing: str, duration_s: float, record: bool = False,
-                 nodes: dict[str, dict] | None = None, **bridge) -> None:
+                 nodes: dict[str, dict] | None = None, autostart: bool = True,
+                 **bridge) -> None:
         self.tmp, self.domain = tmp, next(_domains)
         self.result = tmp / 'bridge_result.json'
         self.bag = tmp / 'bag' if record else None
         tree = params_tree(load_stack_config(default_config()),
                            build(ScenarioConfig, {'duration_s': duration_s}), timing,
-                           self.result, self.bag, realtime=timing == 'realtime')
+                           self.result, self.bag, realtime=timing == 'realtime',
+                           autostart=autostart)
         tree['sim_bridge']['ros__parameters'].update(bridge)
         for name, params in (nodes or {}).items():
             tree[name]['ros__parameters'].update(params)
@@ -326,6 +329,136 @@ def test_a_plan_that_never_comes_does_not_stall_the_lockstep_controller():
                      lambda _: later, QoSProfile(depth=1))
         inputs.receive(plan, b'')
         assert ticks == [(0, None)]                 # it will not: a safe tick, no stall
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()
+
+
+def _call(executor, client, request, timeout_s: float = 20.0):
+    deadline = time.monotonic() + timeout_s
+    while not client.service_is_ready():
+        assert time.monotonic() < deadline, f'no service {client.srv_name}'
+        executor.spin_once(timeout_sec=0.05)
+    future = client.call_async(request)
+    while not future.done():
+        assert time.monotonic() < deadline, f'no answer from {client.srv_name}'
+        executor.spin_once(timeout_sec=0.05)
+    return future.result()
+
+
+def test_lifecycle_transitions_and_the_emergency_stop_over_dds(tmp_path):
+    """The managed nodes wait unconfigured; configure, activate: the walk starts; the
+    emergency stop puts damping on the joints within a few control periods and keeps it;
+    deactivate, activate: the controller commands again."""
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState, GetState
+    from rclpy.executors import SingleThreadedExecutor
+    from std_srvs.srv import Trigger
+    stack = Stack(tmp_path, 'realtime', 14.0, autostart=False, stop_on_fall=False)
+    start_all(stack)
+    context = Context()
+    rclpy.init(context=context, domain_id=stack.domain)
+    node = rclpy.create_node('lifecycle_test', context=context, enable_rosout=False)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    managed = ('state_estimator', 'wbos_controller', 'foot_placement_planner')
+    change = {n: node.create_client(ChangeState, f'/{n}/change_state') for n in managed}
+    get = {n: node.create_client(GetState, f'/{n}/get_state') for n in managed}
+    stamps: list[int] = []
+    node.create_subscription(JointState, '/joint_states', lambda m: stamps.append(
+        m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec), qos_profile_sensor_data)
+
+    def states() -> set[str]:
+        return {_call(executor, get[n], GetState.Request()).current_state.label
+                for n in managed}
+
+    def transition(which: int, names=managed) -> None:
+        for n in names:
+            assert _call(executor, change[n], ChangeState.Request(
+                transition=Transition(id=which))).success, n
+    try:
+        assert states() == {'unconfigured'}
+        transition(Transition.TRANSITION_CONFIGURE)
+        assert states() == {'inactive'}
+        transition(Transition.TRANSITION_ACTIVATE)
+        assert states() == {'active'}
+        deadline = time.monotonic() + 90
+        while 'biped-progress 4.000' not in stack.log('sim_bridge'):
+            assert time.monotonic() < deadline, stack.log('sim_bridge')
+            executor.spin_once(timeout_sec=0.05)
+        stop = node.create_client(Trigger, '/wbos_controller/emergency_stop')
+        while not stop.service_is_ready():
+            executor.spin_once(timeout_sec=0.01)
+        assert stamps                              # the walk is running
+        reply = _call(executor, stop, Trigger.Request())
+        assert reply.success and 'emergency stop' in reply.message
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.01)
+        transition(Transition.TRANSITION_DEACTIVATE, ('wbos_controller',))
+        assert _call(executor, get['wbos_controller'], GetState.Request()
+                     ).current_state.label == 'inactive'
+        transition(Transition.TRANSITION_ACTIVATE, ('wbos_controller',))
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.01)
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+        stack.stop()
+    # the first safe command answers the state after the last one the controller had when
+    # the call came (the bridge's time runs with the wall clock; the command reaches the
+    # bridge within the latency of any command)
+    import re
+    log = stack.log('wbos_controller')
+    stamp_at_call = int(re.search(r'called after the state of stamp (\d+) ns', log).group(1))
+    safe_stamp = int(re.search(r'safe mode \(joint damping\) at stamp (\d+): emergency stop',
+                               log).group(1))
+    delay_ms = (safe_stamp - stamp_at_call) / 1e6
+    print(f'emergency stop: the safe command answers the state {delay_ms:.1f} ms after the '
+          'newest one at the call')
+    assert 0 < delay_ms <= 5.0
+    log = stack.log('wbos_controller')
+    assert 'emergency stop' in log and 'inactive: answering with the safe output' in log
+    assert log.count('active') >= 2
+
+
+def test_a_node_waiting_for_a_peer_names_the_topic(monkeypatch):
+    """Lock-step, states without a plan: after a second the controller's inputs say they wait
+    for /planner/swing_reference (a WARN log and diagnostic), at most once a second."""
+    from types import SimpleNamespace
+    from biped_core.sync import StampSync, TimingPolicy
+    from biped_ros import synced
+    from biped_ros.synced import Input, SyncedInputs
+    from rclpy.qos import QoSProfile
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+    from nav_msgs.msg import Odometry
+    rclpy.init(domain_id=next(_domains))
+    try:
+        node = rclpy.create_node('waiting_test')
+        said: list[str] = []
+        clock = [100.0]
+        monkeypatch.setattr(synced.time, 'monotonic', lambda: clock[0])
+        qos = QoSProfile(depth=1)
+        joints = Input(JointState, '/joint_states', 'joints',
+                       lambda d: SimpleNamespace(stamp_ns=int(d)), qos)
+        odom = Input(Odometry, '/odom', 'odom', lambda d: SimpleNamespace(stamp_ns=int(d)), qos)
+        plan = Input(MultiDOFJointTrajectory, '/planner/swing_reference', 'plan',
+                     lambda d: SimpleNamespace(stamp_ns=int(d)), qos)
+        inputs = SyncedInputs(node, StampSync(TimingPolicy.LOCKSTEP, ('joints', 'odom'),
+                                              partner='plan'),
+                              [joints, odom, plan], lambda frame: None, said.append)
+        inputs.receive(joints, b'0')
+        inputs.receive(odom, b'0')
+        clock[0] += 0.5
+        inputs.receive(joints, b'1000000')
+        assert said == []                              # not yet a second
+        clock[0] += 0.7
+        inputs.receive(odom, b'1000000')
+        assert len(said) == 1 and 'waiting for /planner/swing_reference (stamp 0 ns)' in said[0]
+        clock[0] += 0.2
+        inputs.receive(joints, b'2000000')
+        assert len(said) == 1                          # throttled
         node.destroy_node()
     finally:
         rclpy.shutdown()

@@ -33,6 +33,7 @@ from biped_core.params import flatten
 from biped_ros.node_config import PROGRESS_PREFIX
 from biped_sim.scenario import ScenarioConfig
 
+from .lifecycle import MANAGED, drive
 from .stack import StackConfig
 
 NODES = ('recorder', 'state_estimator', 'wbos_controller', 'foot_placement_planner',
@@ -72,14 +73,18 @@ def placement(compose: str, pin: bool) -> dict[str, str]:
 
 def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
                 result_path: Path, bag: Path | None, cpus: dict[str, str] | None = None,
-                realtime: bool = True, token: str | None = None) -> dict[str, Any]:
+                realtime: bool = True, token: str | None = None,
+                autostart: bool = True) -> dict[str, Any]:
     """The params file of a run: one section per node (``ros2 run ... --params-file``).
     ``token``: the run's command token (the bridge obeys only the controller that carries
-    it: another stack's or a spoofer's commands are rejected); None: a fresh one."""
+    it: another stack's or a spoofer's commands are rejected); None: a fresh one.
+    ``autostart`` false: the managed nodes wait for their lifecycle transitions."""
     token = secrets.token_hex(8) if token is None else token
     stats = {name: {'stats_path': str(result_path.parent / f'{name}_stats.json'),
                     'realtime.enabled': realtime, 'realtime.cpus': (cpus or {}).get(name, '')}
              for name in CONTROL_NODES}
+    for name in MANAGED:                  # biped walk drives their transitions
+        stats[name]['autostart'] = autostart
 
     def model_error() -> dict[str, Any]:     # a fresh copy per node: YAML aliases are not
         return {f'model_error.{k}': v       # allowed in a ROS params file
@@ -142,7 +147,8 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
     # the kernel's RT throttling. Real time sleeps every tick (docs/realtime.md).
     scheduling = realtime and timing_mode == 'realtime'
     params.write_text(yaml.safe_dump(params_tree(stack, scenario, timing_mode, result_path, bag,
-                                                 placement(compose, pin_cpus), scheduling),
+                                                 placement(compose, pin_cpus), scheduling,
+                                                 autostart=False),
                                      sort_keys=False))
     env = node_env()
     from .domain import claim_domain
@@ -164,6 +170,7 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
                 env=env, stdout=subprocess.PIPE if name == driver else logs[name],
                 stderr=subprocess.STDOUT, text=True, preexec_fn=die_with_parent)
         bridge = procs[driver]
+        drive(domain, MANAGED, out, alive=lambda: all(p.poll() is None for p in procs.values()))
         assert bridge.stdout is not None
         for line in bridge.stdout:
             logs[driver].write(line)

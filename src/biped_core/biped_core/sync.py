@@ -93,6 +93,16 @@ class StampSync:
         self._consume(stamp)
         return frame
 
+    def waiting_for(self) -> tuple[int, list[str]] | None:
+        """What the oldest held stamp waits for: (stamp, the missing streams, or the
+        partner), or None when nothing is held."""
+        if self._complete:
+            return min(self._complete), [self._partner_name or '']
+        if not self._pending:
+            return None
+        stamp = min(self._pending)
+        return stamp, [s for s in self._streams if s not in self._pending[stamp]]
+
     def discard_before(self, stamp_ns: int) -> None:
         """Forget everything stamped before ``stamp_ns``: for the node that owns the clock
         (the driver), whose tick has moved on; an answer to an earlier tick is stale."""

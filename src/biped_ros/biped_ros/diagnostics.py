@@ -38,6 +38,12 @@ class LoopStats:
         if len(self._times) >= self._every:
             self.publish(values or {})
 
+    def warn(self, message: str) -> None:
+        """A WARN diagnostic (e.g. waiting for a peer)."""
+        self._last_fault = message
+        self.publish({}, level=DiagnosticStatus.WARN)
+        self._last_fault = ''
+
     def fault(self, message: str) -> None:
         self.faults += 1
         self._last_fault = message
@@ -46,7 +52,7 @@ class LoopStats:
     def publish(self, values: dict[str, str], level: bytes = DiagnosticStatus.OK) -> None:
         times = np.array(self._times) if self._times else np.zeros(1)
         status = DiagnosticStatus(level=level, name=self._name, hardware_id='biped')
-        status.message = self._last_fault if level == DiagnosticStatus.ERROR else 'running'
+        status.message = self._last_fault if level != DiagnosticStatus.OK else 'running'
         pairs = {'ticks': str(self.ticks), 'deadline_misses': str(self.deadline_misses),
                  'faults': str(self.faults),
                  'compute_time_median_us': f'{np.median(times) * 1e6:.1f}',

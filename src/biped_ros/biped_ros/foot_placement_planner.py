@@ -25,18 +25,22 @@ from .cdr import (point_stamped_template, read_joint_state, read_odometry,
                   read_wrench_stamped)
 from .convert import StateDecoder, SwingReferenceEncoder, set_stamp
 from .diagnostics import LoopStats
-from .node_config import NodeConfig, PlannerNodeConfig
-from .node_tools import StackNode, run_node, spin_events, urdf_path
+from .node_config import PlannerNodeConfig
+from .managed import ManagedStackNode
+from .node_tools import run_node, spin_events, urdf_path
 from .params import declare_config
 from .synced import Input, SyncedInputs
 
 
-class FootPlacementPlannerNode(StackNode):
+class FootPlacementPlannerNode(ManagedStackNode):
+    """A managed node (biped_ros.managed): inactive, it answers every state with "no
+    plan"."""
+
     def __init__(self) -> None:
         super().__init__('foot_placement_planner')
-        node_cfg = declare_config(self, NodeConfig)
-        self.stats_path = node_cfg.stats_path
-        self.realtime = node_cfg.realtime
+
+    def configure(self) -> None:
+        node_cfg = self.node_cfg
         # the model may be made wrong on purpose (scenario model_error: docs/margins.md)
         model_error = declare_config(self, ModelErrorConfig, prefix='model_error.')
         self._model = RobotModel(urdf_path(node_cfg), model_error)
@@ -53,9 +57,11 @@ class FootPlacementPlannerNode(StackNode):
             [Input(JointState, topics.JOINT_STATES, 'joints', read_joint_state, sub_qos),
              Input(Odometry, topics.ODOM, 'odom', read_odometry, sub_qos),
              *(Input(WrenchStamped, topics.FOOT_CONTACT[side], side.value, read_wrench_stamped,
-                     sub_qos) for side in Side)], self._tick)
-        qos = topics.stream_qos(mode)
+                     sub_qos) for side in Side)], self._tick, on_wait=self.loop_stats.warn)
         self._reference = SwingReferenceEncoder()
+
+    def create_publishers(self) -> None:
+        qos = topics.stream_qos(self.node_cfg.timing_mode)
         self._target = point_stamped_template(topics.ODOM_FRAME)
         self._reference_pub = self.create_publisher(MultiDOFJointTrajectory,
                                                     topics.SWING_REFERENCE, qos)
@@ -64,6 +70,11 @@ class FootPlacementPlannerNode(StackNode):
                                                     topics.event_qos())
 
     def _tick(self, frame: Frame) -> None:
+        if not self._publishing:                    # configured, never activated yet
+            return
+        if not self.active:
+            self._reference_pub.publish(self._reference.no_plan(frame.stamp_ns))
+            return
         msgs = frame.items
         start = time.perf_counter()
         try:

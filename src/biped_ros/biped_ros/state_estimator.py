@@ -41,8 +41,9 @@ from . import topics
 from .cdr import odometry_template, read_imu, read_joint_state, read_wrench_stamped
 from .convert import StateDecoder
 from .diagnostics import LoopStats
-from .node_config import EstimatorNodeConfig, NodeConfig
-from .node_tools import StackNode, run_node, spin_events, urdf_path
+from .node_config import EstimatorNodeConfig
+from .managed import ManagedStackNode
+from .node_tools import run_node, spin_events, urdf_path
 from .params import declare_config
 from .synced import Input, SyncedInputs
 
@@ -83,29 +84,25 @@ class EstimateEncoder:
         return t.serialize(stamp_ns)
 
 
-class StateEstimatorNode(StackNode):
+class StateEstimatorNode(ManagedStackNode):
+    """A managed node (biped_ros.managed): inactive, it publishes /odom marked invalid."""
+
     def __init__(self) -> None:
         super().__init__(topics.ESTIMATOR_NODE)
-        node_cfg = declare_config(self, NodeConfig)
-        self.stats_path = node_cfg.stats_path
-        self.realtime = node_cfg.realtime
+
+    def configure(self) -> None:
+        node_cfg = self.node_cfg
         config = declare_config(self, EstimatorConfig)
         model_error = declare_config(self, ModelErrorConfig, prefix='model_error.')
         own = declare_config(self, EstimatorNodeConfig)
         mode = node_cfg.timing_mode
         self.loop_stats = LoopStats(self, topics.ESTIMATOR_NODE)
-        self._odom_pub = self.create_publisher(Odometry, topics.ODOM, topics.stream_qos(mode))
-        self._description = self.create_publisher(String, topics.ROBOT_DESCRIPTION, QoSProfile(
-            depth=1, reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL))
-        self._description.publish(String(data=urdf_path(node_cfg).read_text()))
         sub_qos = topics.stream_subscription_qos(mode)
         self.ground_truth = own.sensing.ground_truth
         if self.ground_truth:
             self.get_logger().warning('sensing.ground_truth: /odom relays the simulator\'s '
                                       'true base state (/sim/odom); not for a robot')
-            self.create_subscription(Odometry, topics.SIM_ODOM, self._odom_pub.publish,
-                                     sub_qos, raw=True)
+            self.create_subscription(Odometry, topics.SIM_ODOM, self._relay, sub_qos, raw=True)
             return
         model = RobotModel(urdf_path(node_cfg), model_error)
         self._estimator = StateEstimator(model, config)
@@ -117,11 +114,26 @@ class StateEstimatorNode(StackNode):
             [Input(Imu, topics.IMU, 'imu', read_imu, sub_qos),
              Input(JointState, topics.JOINT_STATES, 'joints', read_joint_state, sub_qos),
              *(Input(WrenchStamped, topics.FOOT_CONTACT[side], side.value, read_wrench_stamped,
-                     sub_qos) for side in Side)], self._tick)
+                     sub_qos) for side in Side)], self._tick, on_wait=self.loop_stats.warn)
+
+    def create_publishers(self) -> None:
+        mode = self.node_cfg.timing_mode
+        self._odom_pub = self.create_publisher(Odometry, topics.ODOM, topics.stream_qos(mode))
+        self._description = self.create_publisher(String, topics.ROBOT_DESCRIPTION, QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self._description.publish(String(data=urdf_path(self.node_cfg).read_text()))
+
+    def _relay(self, data: bytes) -> None:
+        if self.active:
+            self._odom_pub.publish(data)
 
     def _tick(self, frame: Frame) -> None:
+        if not self._publishing:                    # configured, never activated yet
+            return
         start = time.perf_counter()
-        estimate = self._estimate(frame)
+        estimate = self._estimate(frame) if self.active else \
+            self._estimator.reject(frame.stamp_ns, 'estimator inactive (lifecycle)')
         self._odom_pub.publish(self._encoder.encode(frame.stamp_ns, estimate))
         self._report(frame.stamp_ns, estimate)
         self.loop_stats.tick(time.perf_counter() - start,

@@ -8,6 +8,10 @@ Every input goes through biped_core.safety.GuardedController: bad, stale or miss
 (or a planner silent for ``safety.planner_timeout_s``) commands joint damping, publishes an
 ERROR diagnostic naming the cause, and is left after ``safety.recovery_time_s`` of valid
 input. No non-finite or over-limit torque is ever published.
+
+A managed node (biped_ros.managed): inactive it answers every state with the safe command;
+the ``~/emergency_stop`` service (std_srvs/Trigger) commands the safe state at once and keeps
+it until the node is deactivated and activated again.
 """
 from __future__ import annotations
 
@@ -16,6 +20,7 @@ import time
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from biped_core.config import ControllerConfig, ModelErrorConfig
@@ -31,8 +36,9 @@ from .cdr import (joint_state_template, odometry_template, read_joint_state,
                   read_multi_dof_trajectory, read_odometry, wrench_stamped_template)
 from .convert import CommandEncoder, NoPlan, StateDecoder, plan_message
 from .diagnostics import LoopStats
-from .node_config import ControllerNodeConfig, NodeConfig
-from .node_tools import StackNode, run_node, spin_events, urdf_path
+from .node_config import ControllerNodeConfig
+from .managed import ManagedStackNode
+from .node_tools import run_node, spin_events, urdf_path
 from .params import allow_runtime_changes, declare_config
 from .synced import Input, SyncedInputs
 
@@ -42,12 +48,16 @@ STATUS_NAMES = ('compute_time_s', 'condition_number', 'stance_is_left', 'saturat
                 'normal_force_n', 'safe_mode', 'contact_corrected')
 
 
-class WbosControllerNode(StackNode):
+class WbosControllerNode(ManagedStackNode):
+    """A managed node (biped_ros.managed): inactive, or after an emergency stop, it answers
+    every state with the safe command."""
+
     def __init__(self) -> None:
+        self.estopped = ''
         super().__init__('wbos_controller')
-        node_cfg = declare_config(self, NodeConfig)
-        self.stats_path = node_cfg.stats_path
-        self.realtime = node_cfg.realtime
+
+    def configure(self) -> None:
+        node_cfg = self.node_cfg
         # the model may be made wrong on purpose (scenario model_error: docs/margins.md)
         model_error = declare_config(self, ModelErrorConfig, prefix='model_error.')
         model = RobotModel(urdf_path(node_cfg), model_error)
@@ -71,9 +81,16 @@ class WbosControllerNode(StackNode):
              Input(Odometry, topics.ODOM, 'odom', read_odometry, state_qos),
              Input(MultiDOFJointTrajectory, topics.SWING_REFERENCE, 'plan',
                    lambda d: plan_message(read_multi_dof_trajectory(d)),
-                   topics.plan_subscription_qos(mode))], self._tick)
+                   topics.plan_subscription_qos(mode))], self._tick,
+            on_wait=self.loop_stats.warn)
         self._command = CommandEncoder(model.actuated_names, commander)
         self._internals = InternalsEncoder()
+        self._last_velocity = None                  # of the last state (the safe command)
+        self._last_stamp_ns = 0
+        self.create_service(Trigger, '~/emergency_stop', self._emergency_stop)
+
+    def create_publishers(self) -> None:
+        mode = self.node_cfg.timing_mode
         qos = topics.stream_qos(mode)
         self._command_pub = self.create_publisher(JointState, topics.JOINT_COMMANDS,
                                                   topics.command_qos(mode))
@@ -83,12 +100,40 @@ class WbosControllerNode(StackNode):
         self._grf_pub = self.create_publisher(WrenchStamped, topics.GRF, qos)
         self._status_pub = self.create_publisher(JointState, topics.STATUS, qos)
 
+    def _emergency_stop(self, request: Trigger.Request, response: Trigger.Response
+                        ) -> Trigger.Response:
+        """The safe command at once, and on every tick until deactivated and activated."""
+        self.estopped = 'emergency stop (service call): deactivate and activate to resume'
+        self.get_logger().error(f'{self.estopped} (called after the state of stamp '
+                                f'{self._last_stamp_ns} ns)')
+        if self._publishing:
+            self._command_pub.publish(self._command.encode(
+                self._last_stamp_ns, self._guard.safe_torque(self._last_velocity)))
+            self.loop_stats.fault(self.estopped)
+        response.success, response.message = True, self.estopped
+        return response
+
+    def on_activate(self, state):
+        self.estopped = ''
+        return super().on_activate(state)
+
+    def on_inactive(self) -> None:
+        if self._publishing:                        # the safe command now, not at the next tick
+            self._command_pub.publish(self._command.encode(
+                self._last_stamp_ns, self._guard.safe_torque(self._last_velocity)))
+
     def _tick(self, frame: Frame) -> None:
+        if not self._publishing:                    # configured, never activated yet
+            return
         stamp = frame.stamp_ns
         start = time.perf_counter()
         try:
             state = self._decoder.state(frame.items['joints'], frame.items['odom'])
-            if isinstance(frame.partner, NoPlan):
+            self._last_velocity, self._last_stamp_ns = state.joint_velocity_radps, stamp
+            if not self.active or self.estopped:
+                guarded = self._guard.reject(stamp, self.estopped or 'controller inactive '
+                                             '(lifecycle)', state.joint_velocity_radps)
+            elif isinstance(frame.partner, NoPlan):
                 guarded = self._guard.reject(
                     stamp, f'the planner had no plan for stamp {frame.partner.stamp_ns} (see '
                     'its log)', state.joint_velocity_radps)

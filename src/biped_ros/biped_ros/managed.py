@@ -1,0 +1,93 @@
+"""Managed (lifecycle) nodes: the estimator, the controller and the planner, as ros2_control's
+controllers are (docs/driver.md, "Managed nodes").
+
+    unconfigured --configure--> inactive --activate--> active --deactivate--> inactive
+    configure:   declare and validate the node's parameters, build its parts, subscribe
+    activate:    the first time, create the publishers (a driver waiting for them, as the
+                 simulator bridge does, starts only once the node is active); then act
+    deactivate:  answer every input with the safe output (the controller: joint damping;
+                 the planner: "no plan"; the estimator: /odom marked invalid), so a driver
+                 in lock-step never waits for an answer that does not come
+
+``autostart`` (default true: what `ros2 run` users expect) configures and activates at
+start; `biped walk` sets it false and drives the transitions (lifecycle_msgs/ChangeState).
+Cleanup is not supported (the node's parameters are read once): restart the node.
+"""
+from __future__ import annotations
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.lifecycle import LifecycleNodeMixin, LifecycleState, TransitionCallbackReturn
+
+from biped_core.errors import BipedError
+
+from .node_config import NodeConfig
+from .node_tools import StackNode
+from .params import declare_config
+
+SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
+
+
+class ManagedStackNode(LifecycleNodeMixin, StackNode):
+    def __init__(self, name: str) -> None:
+        StackNode.__init__(self, name)
+        LifecycleNodeMixin.__init__(self, enable_communication_interface=True)
+        self.node_cfg = declare_config(self, NodeConfig)
+        self.stats_path = self.node_cfg.stats_path
+        self.realtime = self.node_cfg.realtime
+        self.active = False
+        self._publishing = False
+        self.configure_error: BipedError | None = None
+        autostart = self.declare_parameter('autostart', True, ParameterDescriptor(
+            description='configure and activate at start (false: wait for lifecycle '
+            'transitions, as biped walk drives them)', read_only=True)).value
+        if autostart:
+            self.trigger_configure()
+            if self.configure_error is not None:
+                raise self.configure_error
+            self.trigger_activate()
+
+    # --- what a node implements -----------------------------------------------------------
+    def configure(self) -> None:
+        """Declare and validate parameters, build the parts, subscribe (raise BipedError)."""
+        raise NotImplementedError
+
+    def create_publishers(self) -> None:
+        """The node's publishers (created at the first activation)."""
+        raise NotImplementedError
+
+    def on_inactive(self) -> None:
+        """Called when the node is deactivated (e.g. send the safe command at once)."""
+
+    # --- the transitions ------------------------------------------------------------------
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        try:
+            self.configure()
+        except BipedError as exc:
+            self.configure_error = exc
+            self.get_logger().error(f'configure failed: {exc}')
+            return FAILURE
+        self.get_logger().info('configured')
+        return SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        if not self._publishing:
+            self.create_publishers()
+            self._publishing = True
+        self.active = True
+        self.get_logger().info('active')
+        return SUCCESS
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.active = False
+        self.on_inactive()
+        self.get_logger().warning('inactive: answering with the safe output')
+        return SUCCESS
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.get_logger().error('cleanup is not supported (parameters are read once): '
+                                'restart the node')
+        return FAILURE
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.active = False
+        return SUCCESS
