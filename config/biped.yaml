@@ -83,6 +83,7 @@ wbos_controller:
       planner_timeout_s: 0.05
     introspection:
       publish_every: 10              # /wbos/* every 10 ticks (docs/realtime.md, message budget)
+    command_token: ''                # biped walk draws one per run (docs/safety.md)
 
 foot_placement_planner:
   ros__parameters:

@@ -412,7 +412,7 @@ def test_lifecycle_transitions_and_the_emergency_stop_over_dds(tmp_path):
     import re
     log = stack.log('wbos_controller')
     stamp_at_call = int(re.search(r'called after the state of stamp (\d+) ns', log).group(1))
-    safe_stamp = int(re.search(r'safe mode \(joint damping\) at stamp (\d+): emergency stop',
+    safe_stamp = int(re.search(r'emergency stop: the safe command answers stamp (\d+)',
                                log).group(1))
     delay_ms = (safe_stamp - stamp_at_call) / 1e6
     print(f'emergency stop: the safe command answers the state {delay_ms:.1f} ms after the '

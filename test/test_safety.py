@@ -185,13 +185,17 @@ def test_command_authority_wants_the_runs_token_and_holds_safe_on_two_claimants(
     assert not authority.accepts('wbos_controller/other')
     assert authority.rejected == {'wbos_controller': 1, 'wbos_controller/other': 1}
     assert not authority.claimants(1) and not authority.impostor
-    assert authority.claimants(2) and 'wbos_controller' in authority.impostor
-    assert not authority.claimants(2)                         # reported once
-    assert CommandAuthority('wbos_controller').accepts('wbos_controller')   # no token
+    assert 'wbos_controller' in authority.claimants(2)       # reported ...
+    assert not authority.impostor                             # ... the token rejects it
+    assert not authority.claimants(2)                         # once per episode
+    plain = CommandAuthority('wbos_controller')               # no token
+    assert plain.accepts('wbos_controller')
+    assert 'safe mode' in plain.claimants(2) and plain.impostor
+    assert not plain.claimants(1) and not plain.impostor      # over when one is left
 
 
 def test_the_driver_is_held_safe_while_two_claim_to_be_the_controller():
-    safety = DriverSafety(DriverSafetyConfig(), np.full(6, 50.0))
+    safety = DriverSafety(DriverSafetyConfig(command_token=''), np.full(6, 50.0))
     safety.feed(0)
     assert not safety.decide(1_000_000, np.ones(6), np.zeros(6)).safe
     safety.authority.claimants(2)

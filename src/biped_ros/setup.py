@@ -27,5 +27,6 @@ setup(
         'recorder = biped_ros.recorder:main',
         'container = biped_ros.container:main',
         'driver_template = biped_ros.driver_template:main',
+        'ros2_control_adapter = biped_ros.ros2_control_adapter:main',
     ]},
 )

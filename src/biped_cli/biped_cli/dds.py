@@ -130,7 +130,7 @@ def node_env() -> dict[str, str]:
 
 def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode: str,
             on_progress, pin_cpus: bool = True, record: bool = True, compose: str = 'none',
-            realtime: bool = True) -> dict[str, Any]:
+            realtime: bool = True, keep_going: bool = False) -> dict[str, Any]:
     """Run the scenario over DDS; returns the bridge's result (report fields + timing) and,
     when recording, ``bag``: the bag directory."""
     result_path = out / 'bridge_result.json'
@@ -146,10 +146,11 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
     # the container's own middleware threads stopped matching new subscribers) and meets
     # the kernel's RT throttling. Real time sleeps every tick (docs/realtime.md).
     scheduling = realtime and timing_mode == 'realtime'
-    params.write_text(yaml.safe_dump(params_tree(stack, scenario, timing_mode, result_path, bag,
-                                                 placement(compose, pin_cpus), scheduling,
-                                                 autostart=False),
-                                     sort_keys=False))
+    tree = params_tree(stack, scenario, timing_mode, result_path, bag,
+                       placement(compose, pin_cpus), scheduling, autostart=False)
+    if keep_going:
+        tree['sim_bridge']['ros__parameters']['stop_on_fall'] = False
+    params.write_text(yaml.safe_dump(tree, sort_keys=False))
     env = node_env()
     from .domain import claim_domain
     domain, note = claim_domain(env)

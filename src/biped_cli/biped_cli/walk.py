@@ -48,6 +48,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='dds mode: do not pin the nodes to CPUs (docs/realtime.md)')
     parser.add_argument('--no-realtime', action='store_true',
                         help='dds mode: normal scheduling instead of SCHED_FIFO')
+    parser.add_argument('--keep-going', action='store_true',
+                        help='dds mode: keep simulating after a fall, to the end of the '
+                        'scenario (the bridge\'s stop_on_fall: false)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar')
     parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
     parser.add_argument('--no-bag', action='store_true',
@@ -73,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
             bridge = run_dds(stack, scenario, out, args.timing, progress.update,
                              pin_cpus=not args.no_pinning, record=not args.no_bag,
                              compose=composition(args.compose, args.timing),
-                             realtime=not args.no_realtime)
+                             realtime=not args.no_realtime, keep_going=args.keep_going)
         finally:
             progress.close()
         return finish_dds(args, bridge, time.perf_counter() - wall_start, overrides, stack,

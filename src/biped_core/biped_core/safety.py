@@ -206,10 +206,12 @@ class CommandAuthority:
 
     def __init__(self, source: str, token: str = '') -> None:
         self.source = source
+        self.token = token
         self._expected = f'{source}/{token}' if token else source
         self.rejected: dict[str, int] = {}
         self.foreign: set[str] = set()
         self.impostor = ''           # why the robot is held safe: two claim to be the source
+        self._claimed = False
 
     def accepts(self, source: str) -> bool:
         if source == self._expected:
@@ -231,14 +233,23 @@ class CommandAuthority:
         self.foreign.update(new)
         return new
 
-    def claimants(self, count: int) -> bool:
-        """``count`` publisher endpoints are named as the source: more than one holds the
-        robot in its safe state (which one commands cannot be told). True when that is new."""
-        if count <= 1 or self.impostor:
-            return False
-        self.impostor = (f'{count} publishers of /joint_commands are named {self.source!r}: '
-                         'another stack in this ROS domain, or an impostor')
-        return True
+    def claimants(self, count: int) -> str:
+        """``count`` publisher endpoints are named as the source: more than one is reported
+        (the text returned, once per episode). Without a token it also holds the robot in its
+        safe state while it lasts (which one commands cannot be told); with a token the
+        impostor's commands are rejected anyway, and a killed controller's endpoint, which
+        lingers in the graph for its lease after a restart, must not stop the robot."""
+        if count <= 1:
+            self.impostor, self._claimed = '', False
+            return ''
+        if self._claimed:
+            return ''
+        self._claimed = True
+        text = (f'{count} publishers of /joint_commands are named {self.source!r}: another '
+                'stack in this ROS domain, an impostor, or a restarted controller\'s old '
+                'endpoint')
+        self.impostor = '' if self.token else text
+        return text + ('' if not self.impostor else ': safe mode while it lasts')
 
 
 @dataclass(slots=True)

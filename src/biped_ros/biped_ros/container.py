@@ -18,21 +18,24 @@ import sys
 
 
 from .foot_placement_planner import FootPlacementPlannerNode
+from .ros2_control_adapter import Ros2ControlAdapterNode
 from .node_tools import run_nodes, spin_events
 from .sim_bridge import SimBridgeNode, spin_bridge
 from .state_estimator import StateEstimatorNode
 from .wbos_controller import WbosControllerNode
 
-NODES = {'state_estimator': StateEstimatorNode, 'wbos_controller': WbosControllerNode,
+NODES = {'ros2_control_adapter': Ros2ControlAdapterNode, 'state_estimator': StateEstimatorNode,
+         'wbos_controller': WbosControllerNode,
          'foot_placement_planner': FootPlacementPlannerNode,
          'sim_bridge': SimBridgeNode}        # constructed in this order: the bridge last
+DEFAULT = ('state_estimator', 'wbos_controller', 'foot_placement_planner', 'sim_bridge')
 
 
 def main(args: list[str] | None = None) -> int:
     argv = sys.argv[1:] if args is None else args
     split = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
     parser = argparse.ArgumentParser(prog='container', description=__doc__.splitlines()[0])
-    parser.add_argument('--nodes', nargs='+', default=list(NODES), metavar='NODE',
+    parser.add_argument('--nodes', nargs='+', default=list(DEFAULT), metavar='NODE',
                         help=f'the nodes to compose, of {", ".join(NODES)}')
     chosen = parser.parse_args(argv[:split]).nodes
     unknown = sorted(set(chosen) - set(NODES))

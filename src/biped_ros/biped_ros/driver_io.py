@@ -8,6 +8,7 @@ import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
@@ -20,12 +21,18 @@ from .convert import StateEncoder
 
 
 class StatePublisher:
-    def __init__(self, node: Node, joint_names: tuple[str, ...], timing_mode: str) -> None:
-        qos = topics.stream_qos(timing_mode)
+    def __init__(self, node: Node, joint_names: tuple[str, ...], timing_mode: str,
+                 imu_topic: str = topics.IMU,
+                 contact_topics: dict[Side, str] | None = None,
+                 qos: QoSProfile | None = None) -> None:
+        """``imu_topic``, ``contact_topics``, ``qos``: other names and QoS for those streams
+        (a driver that publishes as ros2_control's broadcasters do)."""
+        qos = qos or topics.stream_qos(timing_mode)
         self.joints = node.create_publisher(JointState, topics.JOINT_STATES, qos)
-        self.contacts = {s: node.create_publisher(WrenchStamped, topics.FOOT_CONTACT[s], qos)
+        contact_topics = contact_topics or topics.FOOT_CONTACT
+        self.contacts = {s: node.create_publisher(WrenchStamped, contact_topics[s], qos)
                          for s in Side}
-        self.imu = node.create_publisher(Imu, topics.IMU, qos)
+        self.imu = node.create_publisher(Imu, imu_topic, qos)
         self.clock = node.create_publisher(Clock, topics.CLOCK, 10)
         self._encoder = StateEncoder(joint_names)
         self._imu = imu_template(topics.BASE_FRAME)

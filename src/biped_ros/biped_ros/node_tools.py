@@ -29,11 +29,14 @@ class StackNode(Node):
     ``stats_path`` (NodeConfig) is set, and real-time settings for its process."""
 
     loop_stats = None          # a diagnostics.LoopStats, set by the node
+    realtime_applied = None    # what biped_ros.realtime applied to the process
     stats_path = ''
     realtime = RealtimeConfig(enabled=False)
 
     def write_stats(self) -> None:
         if self.stats_path and self.loop_stats is not None:
+            if self.loop_stats.realtime is None:
+                self.loop_stats.realtime = self.realtime_applied
             path = Path(self.stats_path)
             path.parent.mkdir(parents=True, exist_ok=True)
             # what it subscribed, as run: no control node reads a /sim/ topic (tested)
@@ -82,8 +85,10 @@ def apply_realtime(nodes: list[Node], process: str) -> None:
     node.get_logger().info(f'{process}: {applied.policy} priority {applied.priority}, CPUs '
                            f'{applied.cpus or "any"}, memory locked: {applied.memory_locked}')
     for n in nodes:
-        if isinstance(n, StackNode) and n.loop_stats is not None:
-            n.loop_stats.realtime = applied
+        if isinstance(n, StackNode):
+            n.realtime_applied = applied        # a managed node's statistics come later
+            if n.loop_stats is not None:
+                n.loop_stats.realtime = applied
 
 
 def run_node(name: str, make: Callable[[], Node], spin: Callable[[list[Node]], None],

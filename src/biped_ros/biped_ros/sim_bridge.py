@@ -73,12 +73,19 @@ class SimBridgeNode(StackNode):
         self._safety_log: list[dict[str, Any]] = []
         self._joint_digest = hashlib.sha256()    # of every /joint_states payload, in order
         self.loop_stats = LoopStats(self, 'sim_bridge', deadline_s=self._period_s)
-        self.state_out = StatePublisher(self, plant.joint_names, mode)
+        self.state_out = self.make_state_publisher(plant.joint_names, mode)
         self.truth_out = SimTruthPublisher(self, scenario, mode)
-        self.create_subscription(JointState, topics.JOINT_COMMANDS, self._on_command,
-                                 topics.command_subscription_qos(), raw=True)
+        self.subscribe_commands()
         self.create_subscription(TransformStamped, topics.TOUCHDOWN, self._on_touchdown,
                                  topics.event_qos())
+
+    # --- what a stand-in for another driver interface replaces ------------------------------
+    def make_state_publisher(self, joint_names: tuple[str, ...], mode: str) -> StatePublisher:
+        return StatePublisher(self, joint_names, mode)
+
+    def subscribe_commands(self) -> None:
+        self.create_subscription(JointState, topics.JOINT_COMMANDS, self._on_command,
+                                 topics.command_subscription_qos(), raw=True)
 
     def _on_command(self, data: bytes) -> None:
         authority = self._safety.authority
@@ -178,8 +185,9 @@ class SimBridgeNode(StackNode):
         for node in authority.new_foreign({i.node_name for i in infos}):
             self._error(f'second publisher on /joint_commands: node {node!r} (only '
                         f'{authority.source!r} is accepted)')
-        if authority.claimants(sum(i.node_name == authority.source for i in infos)):
-            self._error(f'{authority.impostor}: safe mode until restarted')
+        claim = authority.claimants(sum(i.node_name == authority.source for i in infos))
+        if claim:
+            self._error(claim)
 
     def _report_safety(self, decision: DriverOutput, time_s: float) -> None:
         if decision.entered:

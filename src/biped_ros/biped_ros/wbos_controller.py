@@ -104,6 +104,7 @@ class WbosControllerNode(ManagedStackNode):
                         ) -> Trigger.Response:
         """The safe command at once, and on every tick until deactivated and activated."""
         self.estopped = 'emergency stop (service call): deactivate and activate to resume'
+        self._estop_answered = False
         self.get_logger().error(f'{self.estopped} (called after the state of stamp '
                                 f'{self._last_stamp_ns} ns)')
         if self._publishing:
@@ -130,6 +131,10 @@ class WbosControllerNode(ManagedStackNode):
         try:
             state = self._decoder.state(frame.items['joints'], frame.items['odom'])
             self._last_velocity, self._last_stamp_ns = state.joint_velocity_radps, stamp
+            if self.estopped and not self._estop_answered:
+                self._estop_answered = True
+                self.get_logger().error(f'emergency stop: the safe command answers stamp '
+                                        f'{stamp} ns')
             if not self.active or self.estopped:
                 guarded = self._guard.reject(stamp, self.estopped or 'controller inactive '
                                              '(lifecycle)', state.joint_velocity_radps)
