@@ -259,6 +259,7 @@ def test_a_walk_refuses_a_domain_that_already_has_a_stack(tmp_path):
     context = Context()
     rclpy.init(context=context, domain_id=domain)
     other = rclpy.create_node('wbos_controller', context=context)
+    time.sleep(1.0)                    # announced before the walk looks
     try:
         proc = biped('walk', '--mode', 'dds', '--duration', '2', '--out', str(tmp_path / 'w'),
                      '--no-figures', domain=domain, timeout=120)

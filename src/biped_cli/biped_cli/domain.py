@@ -13,7 +13,7 @@ from biped_core.errors import BipedError
 STACK_NODES = frozenset({'sim_bridge', 'state_estimator', 'wbos_controller',
                          'foot_placement_planner', 'recorder', 'container', 'driver_template',
                          'conformance_kit'})
-LISTEN_S = 0.7                 # discovery on this host: a few hundred ms
+LISTEN_S = 1.5                 # discovery on this host: 0.1-2 s (a loaded machine)
 DOMAINS = range(1, 102)        # the domain ids whose ports do not collide (docs/ros.md)
 
 
