@@ -66,7 +66,8 @@ def main() -> None:
         for rate in args.rates:
             out = Path(tmp) / f'rate_{rate:.0f}'
             r = figures(walk(args.rate_duration, 'realtime', out, 72, '--bag',
-                             '--set', f'control_period_s={1.0 / rate}'))
+                             '--set', f'control_period_s={1.0 / rate}',
+                             '--set', f'imu.rate_hz={float(rate)}'))   # a sample a tick
             r['rate_hz'] = rate
             result['rates'].append(r)
             print(f"{rate:.0f} Hz: fell={r['fell']} missed {r['missed_deadline_rate'] * 100:.2f} %",

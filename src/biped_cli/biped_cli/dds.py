@@ -171,7 +171,16 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
                 env=env, stdout=subprocess.PIPE if name == driver else logs[name],
                 stderr=subprocess.STDOUT, text=True, preexec_fn=die_with_parent)
         bridge = procs[driver]
-        drive(domain, MANAGED, out, alive=lambda: all(p.poll() is None for p in procs.values()))
+        try:
+            drive(domain, MANAGED, out, exited=lambda: next(
+                (f'{n} exited with code {p.returncode}; see {out / (n + ".log")}'
+                 for n, p in procs.items() if p.poll() is not None), ''))
+        except BipedError as exc:
+            if bridge.poll() is not None and bridge.stdout is not None:
+                tail = bridge.stdout.read()          # the driver's output is piped: keep it
+                logs[driver].write(tail)
+                raise BipedError(f'{exc}\n{tail[-2000:]}') from None
+            raise
         assert bridge.stdout is not None
         for line in bridge.stdout:
             logs[driver].write(line)

@@ -13,9 +13,9 @@ MANAGED = ('state_estimator', 'wbos_controller', 'foot_placement_planner')
 
 
 def drive(domain: int, nodes: tuple[str, ...], logs: Path, timeout_s: float = 60.0,
-          alive=lambda: True) -> None:
-    """Configure, then activate, each of ``nodes`` in ROS domain ``domain``. ``alive()``
-    False (a process died) stops the wait at once."""
+          exited=lambda: '') -> None:
+    """Configure, then activate, each of ``nodes`` in ROS domain ``domain``. ``exited()``
+    naming a process of the run that ended stops the wait at once."""
     import rclpy
     from lifecycle_msgs.msg import Transition
     from lifecycle_msgs.srv import ChangeState
@@ -34,12 +34,13 @@ def drive(domain: int, nodes: tuple[str, ...], logs: Path, timeout_s: float = 60
                                   (Transition.TRANSITION_ACTIVATE, 'activate')):
             for name, client in clients.items():
                 while not client.service_is_ready():
-                    _check(deadline, alive, f'{name}: no lifecycle service /{name}/change_state')
+                    _check(deadline, exited, f'{name}: no lifecycle service '
+                           f'/{name}/change_state')
                     executor.spin_once(timeout_sec=0.05)
                 future = client.call_async(ChangeState.Request(
                     transition=Transition(id=transition)))
                 while not future.done():
-                    _check(deadline, alive, f'{name}: no answer to {label}')
+                    _check(deadline, exited, f'{name}: no answer to {label}')
                     executor.spin_once(timeout_sec=0.05)
                 if not future.result().success:
                     raise BipedError(f'{name} refused to {label}; see {logs / (name + ".log")} '
@@ -49,8 +50,8 @@ def drive(domain: int, nodes: tuple[str, ...], logs: Path, timeout_s: float = 60
         rclpy.try_shutdown(context=context)
 
 
-def _check(deadline: float, alive, what: str) -> None:
-    if not alive():
-        raise BipedError(f'{what}: a process of the run exited')
+def _check(deadline: float, exited, what: str) -> None:
+    if (gone := exited()):
+        raise BipedError(f'{what}: {gone}')
     if time.monotonic() > deadline:
         raise BipedError(f'{what} within the timeout')

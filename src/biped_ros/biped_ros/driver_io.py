@@ -4,6 +4,8 @@ robot senses (biped_core.sensors.SensorFrame), as serialized templates (biped_ro
 A driver publishes no /odom: the state_estimator does, from these."""
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from rclpy.duration import Duration
@@ -12,12 +14,14 @@ from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
+from biped_core.errors import StateError
+from biped_core.safety import CommandAuthority
 from biped_core.sensors import SensorFrame
 from biped_core.side import Side
 
 from . import topics
-from .cdr import clock_template, imu_template
-from .convert import StateEncoder
+from .cdr import JointStateData, clock_template, imu_template, read_joint_state
+from .convert import StateEncoder, command_torques
 
 
 class StatePublisher:
@@ -59,3 +63,23 @@ class StatePublisher:
         """Wait until every reliable subscriber (a recorder) has acknowledged."""
         for pub in (self.joints, self.imu, *self.contacts.values()):
             pub.wait_for_all_acked(Duration(seconds=timeout_s))
+
+
+def read_command(data: bytes, authority: CommandAuthority, actuated_names,
+                 report: Callable[[str], None]) -> tuple[JointStateData, np.ndarray] | None:
+    """A /joint_commands message as any driver takes it (docs/driver.md, K1-K4): decoded, from
+    the one commander, one finite effort per actuated joint (``actuated_names`` order). None
+    when rejected; ``report(text)`` says why (the first rejection of each foreign commander,
+    every malformed command: throttle it)."""
+    try:
+        msg = read_joint_state(data)
+        if not authority.accepts(msg.frame_id):
+            if authority.first_rejection(msg.frame_id):
+                report(f'rejected /joint_commands from {msg.frame_id!r}: only '
+                       f'{authority.source!r} may command this robot')
+            return None
+        return msg, command_torques(msg, actuated_names)
+    except StateError as exc:
+        report(f'rejected command: {exc}')
+        authority.invalid()
+        return None

@@ -21,7 +21,6 @@ import numpy as np
 from sensor_msgs.msg import JointState
 
 from biped_core.config import DriverSafetyConfig
-from biped_core.errors import StateError
 from biped_core.model import RobotModel
 from biped_core.safety import DriverSafety
 from biped_core.sensors import SensorFrame
@@ -29,10 +28,8 @@ from biped_core.side import Side
 from biped_sim.config import SimConfig
 
 from . import topics
-from .cdr import read_joint_state
-from .convert import command_torques
 from .diagnostics import LoopStats
-from .driver_io import StatePublisher
+from .driver_io import StatePublisher, read_command
 from .node_config import NodeConfig
 from .node_tools import StackNode, make_executor, run_node, urdf_path
 from .params import declare_config
@@ -113,21 +110,11 @@ class DriverTemplateNode(StackNode):
 
     # --- the contract (keep) ----------------------------------------------------------------
     def _on_command(self, data: bytes) -> None:
-        authority = self.safety.authority
-        try:
-            msg = read_joint_state(data)
-            if not authority.accepts(msg.frame_id):
-                if authority.first_rejection(msg.frame_id):
-                    self._error(f'rejected /joint_commands from {msg.frame_id!r}: only '
-                                f'{authority.source!r} may command this robot')
-                return
-            torque = command_torques(msg, self.model.actuated_names)
-        except StateError as exc:                                   # contract K3
-            self._error(f'rejected command: {exc}')
-            authority.invalid()
-            return
-        self.safety.feed(time.monotonic_ns())
-        self._command = torque
+        got = read_command(data, self.safety.authority, self.model.actuated_names,
+                           self._error)                              # contract K1-K4
+        if got is not None:
+            self.safety.feed(time.monotonic_ns())
+            self._command = got[1]
 
     def _error(self, text: str) -> None:
         self.get_logger().error(text, throttle_duration_sec=1.0)

@@ -37,8 +37,8 @@ from biped_core.side import Side
 
 from . import topics
 from .cdr import read_joint_state
-from .convert import command_torques
 from .diagnostics import LoopStats
+from .driver_io import read_command
 from .node_config import NodeConfig
 from .node_tools import StackNode, run_node, spin_events, urdf_path
 from .params import declare_config
@@ -105,19 +105,10 @@ class Ros2ControlAdapterNode(StackNode):
         self._commands.publish(self._message)
 
     def _on_command(self, data: bytes) -> None:
-        authority = self.safety.authority
-        try:
-            msg = read_joint_state(data)
-            if not authority.accepts(msg.frame_id):
-                if authority.first_rejection(msg.frame_id):
-                    self._error(f'rejected /joint_commands from {msg.frame_id!r}: only '
-                                f'{authority.source!r} may command this robot')
-                return
-            torque = command_torques(msg, self._actuated)
-        except StateError as exc:
-            self._error(f'rejected command: {exc}')
-            authority.invalid()
+        got = read_command(data, self.safety.authority, self._actuated, self._error)
+        if got is None:
             return
+        torque = got[1]
         self.safety.feed(time.monotonic_ns())
         self._command = torque
         if not self.safety.supervisor.safe:

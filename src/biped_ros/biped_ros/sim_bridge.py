@@ -22,7 +22,6 @@ from geometry_msgs.msg import TransformStamped
 from sensor_msgs.msg import JointState
 
 from biped_core.config import DriverSafetyConfig
-from biped_core.errors import StateError
 from biped_core.safety import DriverOutput, DriverSafety
 from biped_core.side import Side
 from biped_core.sync import StampSync, TimingPolicy
@@ -34,10 +33,9 @@ from biped_sim.trace import Touchdown
 
 from . import graph, topics
 from .bridge_timing import LatencyBook, Lockstep, Realtime
-from .cdr import read_joint_state
-from .convert import command_torques, stamp_to_ns
+from .convert import stamp_to_ns
 from .diagnostics import LoopStats
-from .driver_io import StatePublisher
+from .driver_io import StatePublisher, read_command
 from .node_config import PROGRESS_PREFIX, BridgeConfig, NodeConfig
 from .node_tools import StackNode, make_executor, run_node, urdf_path
 from .params import declare_config
@@ -71,6 +69,7 @@ class SimBridgeNode(StackNode):
         self._effort = np.zeros(len(plant.joint_names))
         self._touchdowns: list[Touchdown] = []
         self._safety_log: list[dict[str, Any]] = []
+        self._last_error_s = 0.0
         self._joint_digest = hashlib.sha256()    # of every /joint_states payload, in order
         self.loop_stats = LoopStats(self, 'sim_bridge', deadline_s=self._period_s)
         self.state_out = self.make_state_publisher(plant.joint_names, mode)
@@ -88,19 +87,10 @@ class SimBridgeNode(StackNode):
                                  topics.command_subscription_qos(), raw=True)
 
     def _on_command(self, data: bytes) -> None:
-        authority = self._safety.authority
-        try:
-            msg = read_joint_state(data)
-            if not authority.accepts(msg.frame_id):
-                if authority.first_rejection(msg.frame_id):
-                    self._error(f'rejected /joint_commands from {msg.frame_id!r}: only '
-                                f'{authority.source!r} may command this robot')
-                return
-            torque = command_torques(msg, self._actuated)
-        except StateError as exc:
-            self.get_logger().error(f'rejected command: {exc}', throttle_duration_sec=1.0)
-            authority.invalid()
+        got = read_command(data, self._safety.authority, self._actuated, self._error)
+        if got is None:
             return
+        msg, torque = got
         self._safety.feed(self._schedule.clock_ns(msg.stamp_ns))
         self.book.answered(msg.stamp_ns, self.sim.plant.time_s)
         self._commands.put('command', msg.stamp_ns, torque)
@@ -113,6 +103,10 @@ class SimBridgeNode(StackNode):
         self._touchdowns.append(Touchdown(t, side, t - last, np.array([p.x, p.y, p.z])))
 
     def _error(self, text: str) -> None:
+        now = time.monotonic()                     # at most one report a second
+        if now - self._last_error_s < 1.0 and text.startswith('rejected command'):
+            return
+        self._last_error_s = now
         self.get_logger().error(text)
         self.loop_stats.fault(text)
 
