@@ -77,6 +77,8 @@ def paper_rows(paper: Json) -> list[list[str]]:
     runs = {r['name']: r for r in paper['runs']}
 
     def walk(r: Json) -> str:
+        if r.get('fault'):           # the controller gave up: on a robot, its safe mode
+            return f"controller fault at {r['sim_time_s']:.1f} s (safe mode: a fall)"
         fell = f"FELL at {r['fall_time_s']:.1f} s" if r['fell'] else 'no fall'
         return f"{fell} in {r['sim_time_s']:.0f} s"
     rows = []
