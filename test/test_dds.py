@@ -173,8 +173,9 @@ def test_realtime_walk_follows_the_wall_clock(tmp_path):
           f"{timing['missed_deadline_rate'] * 100:.2f} %, latency p99 "
           f"{timing['command_latency_s']['p99'] * 1e3:.2f} ms")
     assert timing['mode'] == 'realtime' and report['composed'] == 'control'
-    # --keep-going: the loop runs the whole scenario, a fall or not
-    assert report['sim_time_s'] == pytest.approx(11.0) and timing['ticks'] == 11_000
+    # --keep-going: the loop runs the whole scenario, a fall or not (the report's time comes
+    # from the bag's /sim/com, best effort in real time: a few samples may be missing)
+    assert timing['ticks'] == 11_000 and report['sim_time_s'] == pytest.approx(11.0, rel=0.02)
     assert timing['command_latency_s']['count'] > 0.9 * 11_000
     assert 0.0 <= timing['missed_deadline_rate'] <= 1.0
     assert 0.9 * 10.0 < timing['wall_time_s'] < 1.5 * 10.0 + 4.0     # the wall clock's pace
