@@ -28,7 +28,7 @@ from rclpy.serialization import serialize_message  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
-# copied unchanged from ../shared/fixtures/rosbag2 (rosbag2's own test bags, Apache-2.0)
+# copied unchanged from rosbag2's own test bags (Apache-2.0)
 FIXTURES = Path(__file__).resolve().parent / 'fixtures' / 'rosbag2'
 V9_KEYS = {'version', 'storage_identifier', 'duration', 'starting_time', 'message_count',
            'topics_with_message_count', 'compression_format', 'compression_mode',

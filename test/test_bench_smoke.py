@@ -44,7 +44,7 @@ def test_the_core_ab_benchmark_compares_a_source_directory_with_the_working_tree
 def test_the_core_ab_benchmark_takes_its_a_side_from_a_git_revision():
     if not (ROOT / '.git').exists():
         pytest.skip('not a git checkout: --ref extracts its A side with git archive (the '
-                    'comparison itself is tested with --ref-dir)')
+                    'comparison itself is tested with --ref-dir by the test above)')
     assert 'A (HEAD)' in ab_core('--ref', 'HEAD')
 
 

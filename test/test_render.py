@@ -113,7 +113,9 @@ def frames(urdf_path: Path, stack_config: StackConfig, model: mujoco.MjModel
         return render_frames(urdf_path, stack_config.sim, obstacles, qpos_seq, WIDTH, HEIGHT)
     except BagError as exc:       # EGL works on the CI machines (ENVIRONMENT.md), so this runs
         # there; without GL the frame selection is still tested above, without rendering
-        pytest.skip(f'offscreen MuJoCo rendering unavailable: {exc}')
+        pytest.skip(f'offscreen MuJoCo rendering unavailable: {exc} (the frame selection and '
+                    'the qpos are tested without rendering above; test_dds.py renders a report '
+                    'where GL works)')
 
 
 def test_rendered_frames_are_distinct_uint8_images(frames: list[np.ndarray]) -> None:

@@ -1,6 +1,6 @@
 """Write a rosbag2 bag directory: ``metadata.yaml`` (version 9) + ``<dir>_0.mcap``.
 
-The MCAP file follows the ``ros2`` profile (../shared/CONVENTIONS.md): ``ros2msg`` schemas
+The MCAP file follows the ``ros2`` profile of rosbag2's MCAP storage: ``ros2msg`` schemas
 with every dependency embedded, ``cdr`` channels carrying ``offered_qos_profiles`` and
 ``topic_type_hash``, messages whose data are the serialized CDR bytes, and a ``rosbag2``
 metadata record with ``serialized_metadata`` (so rosbag2 parses the QoS strings as

@@ -4,7 +4,7 @@ Any rosbag2 bag biped_bag reads: ours, or rosbag2's own (split into several file
 version 4-9). Each topic is published with the reliability and durability it was recorded
 with; reliable topics keep all samples, so a burst (rosbag2's test bags put thousands of
 messages into a few hundred nanoseconds) reaches a reliable subscriber whole. Discovery is
-asymmetric (../shared/CONVENTIONS.md): the player waits ``start_delay_s`` after creating its
+asymmetric (docs/ros.md, Discovery): the player waits ``start_delay_s`` after creating its
 publishers (and, with ``wait_for_subscribers``, until every topic has that many) before the
 first message.
 """
