@@ -29,6 +29,11 @@ class LoopStats:
         self.realtime = None            # biped_ros.realtime.Applied, set at start-up
         self._last_fault = ''
 
+    @property
+    def due(self) -> bool:
+        """The next tick publishes (build its values only then)."""
+        return len(self._times) + 1 >= self._every
+
     def tick(self, compute_s: float, values: dict[str, str] | None = None) -> None:
         self.ticks += 1
         self._times.append(compute_s)

@@ -136,9 +136,10 @@ class StateEstimatorNode(ManagedStackNode):
             self._estimator.reject(frame.stamp_ns, 'estimator inactive (lifecycle)')
         self._odom_pub.publish(self._encoder.encode(frame.stamp_ns, estimate))
         self._report(frame.stamp_ns, estimate)
-        self.loop_stats.tick(time.perf_counter() - start,
-                             {'valid': str(estimate.valid), 'nis': f'{estimate.nis:.2f}',
-                              'cause': estimate.cause})
+        stats = self.loop_stats              # the diagnostic's values: once a publish, not a tick
+        stats.tick(time.perf_counter() - start,
+                   {'valid': str(estimate.valid), 'nis': f'{estimate.nis:.2f}',
+                    'cause': estimate.cause} if stats.due else None)
 
     def _estimate(self, frame: Frame) -> Estimate:
         msgs = frame.items
@@ -158,7 +159,7 @@ class StateEstimatorNode(ManagedStackNode):
     def _report(self, stamp_ns: int, estimate: Estimate) -> None:
         """One ERROR per new kind of cause (log and diagnostic; the numbers in a cause do
         not make it new), one INFO when valid again."""
-        kind = _NUMBERS.sub('#', estimate.cause)
+        kind = _NUMBERS.sub('#', estimate.cause) if estimate.cause else ''
         if kind and kind != self._cause:
             self.get_logger().error(f'estimate invalid at stamp {stamp_ns}: {estimate.cause}')
             self.loop_stats.fault(f'estimate invalid: {estimate.cause}')
