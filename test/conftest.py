@@ -1,6 +1,7 @@
 """Shared fixtures: the robot model and configs, built once per session."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +13,9 @@ from biped_core.model import RobotModel
 from biped_core.resources import default_config, default_urdf
 
 ROOT = Path(__file__).resolve().parents[1]
+# the nodes the tests create in this process discover as the stacks they start do (biped walk's
+# default: docs/ros.md, Discovery); a mixed LOCALHOST/SUBNET pair depends on the host's network
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 
 @pytest.fixture(scope='session')

@@ -348,13 +348,15 @@ def _call(executor, client, request, timeout_s: float = 20.0):
 
 def test_lifecycle_transitions_and_the_emergency_stop_over_dds(tmp_path):
     """The managed nodes wait unconfigured; configure, activate: the walk starts; the
-    emergency stop puts damping on the joints within a few control periods and keeps it;
-    deactivate, activate: the controller commands again."""
+    emergency stop puts damping on the joints from the next control period on and keeps it;
+    deactivate, activate: the controller commands again. In lock-step, so that "the next
+    period" is a fact of the stamps, not of this machine's scheduling (how many milliseconds
+    that is on the wall clock is bench/realtime.py's latency figure)."""
     from lifecycle_msgs.msg import Transition
     from lifecycle_msgs.srv import ChangeState, GetState
     from rclpy.executors import SingleThreadedExecutor
     from std_srvs.srv import Trigger
-    stack = Stack(tmp_path, 'realtime', 14.0, autostart=False, stop_on_fall=False)
+    stack = Stack(tmp_path, 'lockstep', 14.0, autostart=False, stop_on_fall=False)
     start_all(stack)
     context = Context()
     rclpy.init(context=context, domain_id=stack.domain)
@@ -406,9 +408,8 @@ def test_lifecycle_transitions_and_the_emergency_stop_over_dds(tmp_path):
         node.destroy_node()
         rclpy.shutdown(context=context)
         stack.stop()
-    # the first safe command answers the state after the last one the controller had when
-    # the call came (the bridge's time runs with the wall clock; the command reaches the
-    # bridge within the latency of any command)
+    # the service answers with the safe command at once, and the first tick after it answers
+    # the next state: one control period after the newest one the controller had at the call
     import re
     log = stack.log('wbos_controller')
     stamp_at_call = int(re.search(r'called after the state of stamp (\d+) ns', log).group(1))
@@ -417,7 +418,7 @@ def test_lifecycle_transitions_and_the_emergency_stop_over_dds(tmp_path):
     delay_ms = (safe_stamp - stamp_at_call) / 1e6
     print(f'emergency stop: the safe command answers the state {delay_ms:.1f} ms after the '
           'newest one at the call')
-    assert 0 < delay_ms <= 5.0
+    assert delay_ms == pytest.approx(1.0)
     log = stack.log('wbos_controller')
     assert 'emergency stop' in log and 'inactive: answering with the safe output' in log
     assert log.count('active') >= 2

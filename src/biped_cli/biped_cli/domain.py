@@ -13,7 +13,8 @@ from biped_core.errors import BipedError
 STACK_NODES = frozenset({'sim_bridge', 'state_estimator', 'wbos_controller',
                          'foot_placement_planner', 'recorder', 'container', 'driver_template',
                          'conformance_kit'})
-LISTEN_S = 1.5                 # discovery on this host: 0.1-2 s (a loaded machine)
+LISTEN_S = 2.5                 # discovery on this host: 0.1-2 s (a loaded machine)
+POLL_S = 0.1
 DOMAINS = range(1, 102)        # the domain ids whose ports do not collide (docs/ros.md)
 
 
@@ -26,12 +27,15 @@ def stack_nodes_in(domain: int, listen_s: float = LISTEN_S) -> list[str]:
     try:
         node = rclpy.create_node('biped_walk_domain_probe', context=context,
                                  start_parameter_services=False)
-        time.sleep(listen_s)
-        names = set(node.get_node_names())
+        deadline = time.monotonic() + listen_s
+        found: set[str] = set()
+        while not found and time.monotonic() < deadline:   # a found stack ends the wait
+            time.sleep(POLL_S)
+            found = set(node.get_node_names()) & STACK_NODES
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
-    return sorted(names & STACK_NODES)
+    return sorted(found)
 
 
 def claim_domain(env: dict[str, str]) -> tuple[int, str]:
