@@ -58,6 +58,9 @@ state_estimator:
     contact_settle_s: 0.03
     divergence_nis: 3.0
     divergence_time_s: 0.05
+    slip_nis: 2.5
+    slip_time_s: 0.005
+    slip_limit: 2
     max_gap_s: 0.05
     accel_range_mps2: 78.45
     gyro_range_radps: 5.236

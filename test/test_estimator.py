@@ -133,20 +133,84 @@ def test_inputs_that_went_silent_are_an_input_fault_and_the_filter_restarts(
 
 def test_a_slipping_stance_foot_is_detected_as_divergence(standing, robot):
     """Both feet on the ground and the IMU still, but the left leg's kinematics say its
-    foot slides sideways at 0.5 m/s (the hip roll turning): the legs disagree, the estimate
-    is reported diverging within 0.2 s and marked invalid; standing still it never is."""
+    foot slides sideways at 0.5 m/s (the hip roll turning): the foot is released as slipping
+    within 0.15 s, slips again once it anchors, and the estimate is reported diverging
+    within 0.3 s and marked invalid; standing still it never is."""
     frame, estimator = standing
     for ms in range(300):
         assert estimator.update(later(frame, ms)).valid, ms
     roll = robot.joint_names.index('l_hip_roll')
+    first_slip = None
     for ms in range(300, 600):
         q = frame.joint_position_rad.copy()
         q[roll] += 0.5 / 0.9 * (ms - 300) * 1e-3          # ~0.5 m/s at the foot
         estimate = estimator.update(later(frame, ms, joint_position_rad=q))
+        if estimate.slipped and first_slip is None:
+            first_slip = ms
         if not estimate.valid:
             break
+    assert first_slip is not None and first_slip - 300 <= 150
     assert not estimate.valid and 'diverging' in estimate.cause, estimate.cause
-    assert ms - 300 <= 200
+    assert 'left foot slipped 2 times in one contact' in estimate.cause
+    assert ms - 300 <= 300
+
+
+@pytest.mark.parametrize('backend', ['compiled', 'numpy'])
+def test_a_foot_that_slips_once_is_released_and_does_not_drag_the_base(
+        standing, robot, stack_config, backend):
+    """Standing; the left leg's kinematics jump 2.7 cm once (the foot slid off an edge) and
+    hold: within a few ticks the left foot is released (reported in ``slipped``), it anchors again
+    after contact_settle_s, the estimate stays valid and the base stays within 1 mm. With the
+    release off (slip_nis huge) the same jump drags the base by more than 3 mm."""
+    if backend == 'compiled':
+        pytest.importorskip('biped_native', reason='biped_native is not built (make setup)')
+    frame, _ = standing
+    roll = robot.joint_names.index('l_hip_roll')
+    jumped = frame.joint_position_rad.copy()
+    jumped[roll] += 0.03
+
+    def run(slip_nis: float) -> tuple[list, np.ndarray]:
+        cfg = dataclasses.replace(stack_config.estimator, kalman_backend=backend,
+                                  slip_nis=slip_nis)
+        estimator = StateEstimator(robot, cfg)
+        estimates = [estimator.update(later(frame, ms)) for ms in range(300)]
+        start = estimates[-1].state.base_position_world.copy()
+        estimates += [estimator.update(later(frame, ms, joint_position_rad=jumped))
+                      for ms in range(300, 400)]
+        return estimates[300:], estimates[-1].state.base_position_world - start
+    after, moved = run(stack_config.estimator.slip_nis)
+    assert [e.slipped for e in after if e.slipped] == [(Side.LEFT,)]
+    at = next(k for k, e in enumerate(after) if e.slipped)           # within a few ticks
+    assert at <= 10 and all(e.valid for e in after), at
+    settle_ms = round(stack_config.estimator.contact_settle_s * 1e3)
+    assert not after[at + settle_ms - 1].stance[Side.LEFT]
+    assert after[at + settle_ms].stance[Side.LEFT]
+    assert np.abs(moved).max() <= 1e-3, moved
+    _, dragged = run(1e6)
+    assert np.abs(dragged).max() > 3e-3, dragged
+
+
+def test_compiled_and_numpy_estimators_agree_through_slips(standing, robot, stack_config):
+    """A stance foot sliding at 0.5 m/s: both backends release it on the same ticks, count
+    its slips alike and report the same divergence, with the same estimate to 1e-9."""
+    pytest.importorskip('biped_native', reason='biped_native is not built (make setup)')
+    frame, _ = standing
+    roll = robot.joint_names.index('l_hip_roll')
+    estimators = [StateEstimator(robot, dataclasses.replace(stack_config.estimator,
+                                                            kalman_backend=b))
+                  for b in ('compiled', 'numpy')]
+    slips = 0
+    for ms in range(600):
+        q = frame.joint_position_rad.copy()
+        q[roll] += 0.5 / 0.9 * max(0, ms - 300) * 1e-3
+        compiled, reference = (e.update(later(frame, ms, joint_position_rad=q))
+                               for e in estimators)
+        assert (compiled.valid, compiled.cause, compiled.slipped) == \
+            (reference.valid, reference.cause, reference.slipped), ms
+        assert np.abs(compiled.state.base_position_world
+                      - reference.state.base_position_world).max() <= 1e-9
+        slips += bool(compiled.slipped)
+    assert slips >= 1
 
 
 def test_the_estimator_fails_closed_on_a_low_friction_floor(urdf_path, stack_config):

@@ -154,6 +154,18 @@ class EstimatorConfig:
         '0.8, a foot rolling over an obstacle\'s edge below 2.3; a stance foot slipping at '
         '0.5 m/s passes 3 within 0.15 s)',
         0.01, 1e6)
+    slip_nis: float = param(
+        2.5, 'a stance foot whose own normalized innovation squared (its 3 kinematics rows), '
+        'averaged over slip_time_s, exceeds this slips: it is released and anchors again after '
+        'contact_settle_s (the outlier rejection of Bloesch et al. 2013; the paper\'s noise '
+        'scenario stays below 1.7, a foot sliding off an obstacle\'s edge passes 2.5 within '
+        '15 ms)', 0.01, 1e6)
+    slip_time_s: float = param(
+        0.005, 'averaging time constant of a foot\'s innovation for slip detection [s]', 0.0,
+        1.0)
+    slip_limit: int = param(
+        2, 'this many slips of one foot within one contact: the foot is sliding, the estimate '
+        'diverges', 1, 1000)
     divergence_time_s: float = param(
         0.05, 'averaging time constant of the innovation for divergence detection [s]',
         0.0, 10.0)

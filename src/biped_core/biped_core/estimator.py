@@ -17,6 +17,12 @@ frame (world, z up, the robot's start below its torso),
                                         than ``ground_gate_m`` off it stands on something
                                         else, and gives no height)
 
+A stance foot whose own kinematics disagree with the filter (its normalized innovation
+squared above ``slip_nis``) slips: it is released, as a swing foot, and anchors again after
+``contact_settle_s`` (the outlier rejection of M. Bloesch et al., "State Estimation for
+Legged Robots on Unstable and Slippery Terrain", IROS 2013): a foot sliding off an
+obstacle's edge then moves itself, not the base estimate.
+
 A foot anchors the estimate once it has been in contact for ``contact_settle_s``; a swing
 (or settling) ankle gets a large process noise, so it follows the kinematics, and an
 anchored one a small one, so the base moves against it. The base velocity is observed
@@ -24,10 +30,12 @@ through the anchored ankles' positions only: the stance-leg velocity pseudo-meas
 Bloesch et al. was tried and made the estimate worse here (the passive ankle keeps moving a
 little through stance, docs/estimator.md).
 
-Assumptions: the stance foot does not slip (its process noise allows a little); the
-ground is flat and at z = 0. A slipping foot breaks the first: the stance feet's normalized
-innovation squared, averaged, stays above ``divergence_nis``: the estimate is reported diverging
-and marked invalid, as a rejected input is (docs/estimator.md). Time is the frames' stamps.
+Assumptions: the stance foot does not slip (its process noise allows a little; a slip is
+released, above); the ground is flat and at z = 0. A foot that keeps sliding breaks the
+first: it slips ``slip_limit`` times in one contact, or the stance feet's normalized
+innovation squared, averaged, stays above ``divergence_nis``: the estimate is reported
+diverging and marked invalid, as a rejected input is (docs/estimator.md). Time is the
+frames' stamps.
 """
 from __future__ import annotations
 
@@ -51,6 +59,7 @@ P_, V_ = slice(0, 3), slice(3, 6)
 FOOT = {Side.LEFT: slice(6, 9), Side.RIGHT: slice(9, 12)}
 GRAVITY_WORLD = np.array([0.0, 0.0, -GRAVITY_MPS2])
 _DIAG = np.diag_indices(N_X)
+_EYE3 = np.diag_indices(3)
 NATIVE_DIVERGING, NATIVE_RESTARTED = 1, 2      # biped_native EstimatorKernel.update
 PASSIVE_SPEED_FACTOR = 10.0    # a passive ankle spins freely at an impact: 10x the range
 _BASE_AT_ORIGIN = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
@@ -65,6 +74,7 @@ class Estimate:
     cause: str
     stance: dict[Side, bool]
     nis: float                           # normalized innovation squared of the stance feet
+    slipped: tuple[Side, ...] = ()       # the stance feet released this tick (slip_nis)
 
 
 class StateEstimator:
@@ -95,7 +105,11 @@ class StateEstimator:
         self._last: RobotState | None = None
         self._nis_mean = 0.0
         self._contact_since_ns: dict[Side, int | None] = {s: None for s in Side}
+        self._slips: dict[Side, int] = {s: 0 for s in Side}      # in the current contact
+        self._slip_nis: dict[Side, float] = {s: 0.0 for s in Side}  # averaged, per foot
+        self._slipped: list[Side] = []                            # this tick
         self._on_ground: dict[Side, bool | None] = {s: None for s in Side}
+        self._foothold_z: dict[Side, float | None] = {s: None for s in Side}   # last anchor
         self._grounded_ns: int | None = None           # when a foot last stood on the ground
         self._q: dict[tuple[bool, bool], np.ndarray] = {}     # process noise by stance
         self._h: dict[tuple[bool, bool], tuple[np.ndarray, np.ndarray]] = {}   # H, noise
@@ -111,8 +125,9 @@ class StateEstimator:
                      'stance_foot_noise_mps', 'swing_foot_noise_mps', 'kinematics_noise_m',
                      'ground_height_noise_m', 'ground_gate_m', 'ground_gate_timeout_s',
                      'contact_force_n', 'contact_settle_s', 'divergence_nis',
-                     'divergence_time_s', 'max_gap_s'):
+                     'divergence_time_s', 'max_gap_s', 'slip_nis', 'slip_time_s'):
             setattr(params, name, float(getattr(cfg, name)))
+        params.slip_limit = int(cfg.slip_limit)
         params.ankle_height_m = self.ankle_height_m
         params.gravity_mps2 = GRAVITY_MPS2
         model = self._model
@@ -134,7 +149,10 @@ class StateEstimator:
         if restart:                    # no good frame for too long: start again from this one
             self._attitude.reset()
             self._contact_since_ns = {s: None for s in Side}
+            self._slips = {s: 0 for s in Side}
+            self._slip_nis = {s: 0.0 for s in Side}
             self._on_ground = {s: None for s in Side}
+            self._foothold_z = {s: None for s in Side}
             self._nis_mean = 0.0
         first = last is None or restart
         dt_s = 0.0 if first else gap_s
@@ -146,7 +164,7 @@ class StateEstimator:
             self._initialise(R, rel, self._x[:2].copy() if restart else np.zeros(2))
         else:
             self._predict(dt_s, R, frame.imu_linear_acceleration_body, stance)
-        nis = self._correct(frame.stamp_ns, R, rel, stance)
+        nis = self._correct(frame.stamp_ns, dt_s, R, rel, stance)
         self._last_stamp_ns = frame.stamp_ns
         state = RobotState(
             stamp_ns=frame.stamp_ns, base_position_world=self._x[P_].copy(),
@@ -161,7 +179,7 @@ class StateEstimator:
         if restart:
             cause = self._restart_cause(gap_s)
         return Estimate(state, self._P[P_, P_].copy(), R.T @ self._P[V_, V_] @ R, not cause,
-                        cause, stance, nis)
+                        cause, stance, nis, tuple(self._slipped))
 
     def _update_native(self, frame: SensorFrame) -> Estimate:
         """The same update in one call of biped_native's EstimatorKernel."""
@@ -180,6 +198,8 @@ class StateEstimator:
             joint_velocity_radps=frame.joint_velocity_radps, foot_force_sole=forces)
         self._last = state
         self._nis_mean = float(out[29])
+        slipped = tuple(s for s, flag in zip(Side, out[33:35]) if flag)
+        self._slips = {s: int(n) for s, n in zip(Side, out[35:37])}
         cause = ''
         if status == NATIVE_RESTARTED:
             cause = self._restart_cause(float(out[32]))
@@ -187,7 +207,7 @@ class StateEstimator:
             cause = self._diverging_cause()
         return Estimate(state, out[10:19].reshape(3, 3).copy(), out[19:28].reshape(3, 3).copy(),
                         not cause, cause, {Side.LEFT: bool(out[30]), Side.RIGHT: bool(out[31])},
-                        float(out[28]))
+                        float(out[28]), slipped)
 
     def _restart_cause(self, gap_s: float) -> str:
         return (f'sensor frames {gap_s * 1e3:.1f} ms apart (limit '
@@ -196,6 +216,11 @@ class StateEstimator:
 
     def _diverging_cause(self) -> str:
         cfg = self._cfg
+        sliding = [s for s in Side if self._slips[s] >= cfg.slip_limit]
+        if sliding:
+            return (f'estimate diverging: the {sliding[0].value} foot slipped '
+                    f'{self._slips[sliding[0]]} times in one contact (slip_limit '
+                    f'{cfg.slip_limit}): a foot sliding')
         return (f'estimate diverging: the stance feet disagree with the leg kinematics '
                 f'(normalized innovation {self._nis_mean:.2f} averaged over '
                 f'{cfg.divergence_time_s * 1e3:.0f} ms > {cfg.divergence_nis:.2f}): a foot '
@@ -219,6 +244,7 @@ class StateEstimator:
         for s in Side:
             if float(frame.foot_force_sole[s][2]) < cfg.contact_force_n:
                 since[s] = None
+                self._slips[s] = 0
             elif since[s] is None:
                 since[s] = frame.stamp_ns
             anchored[s] = since[s] is not None and \
@@ -275,19 +301,27 @@ class StateEstimator:
     def _grounded(self, stamp_ns: int, R: np.ndarray, rel: dict[Side, np.ndarray],
                   stance: dict[Side, bool]) -> dict[Side, bool]:
         """The anchored feet that stand on the ground (z = 0), decided once as each
-        anchors: its ankle within ``ground_gate_m`` of the flat-ground height. A foot on
-        something higher (an unknown box) anchors the kinematics but not the height. When
-        no foot has stood on the ground for ``ground_gate_timeout_s`` (the height estimate
-        itself may have drifted past the gate), the next foot to anchor is the ground."""
+        anchors: its ankle at most ``ground_gate_m`` above the flat-ground height (the
+        ground is the lowest surface the feet stand on: an ankle below it is on the ground,
+        and the height estimate had drifted up). A foot higher (an unknown box) anchors the
+        kinematics but not the height. When no foot has stood on the ground for
+        ``ground_gate_timeout_s`` (the estimate may have drifted past the gate), the next
+        foot to anchor no higher than the other foot's last foothold is the ground."""
         cfg = self._cfg
         for s in Side:
             if not stance[s]:
                 self._on_ground[s] = None
-            elif self._on_ground[s] is None:
+                continue
+            if self._on_ground[s] is None:
                 z = self._x[2] + float(R[2] @ rel[s])
                 stale = self._grounded_ns is None or \
                     stamp_ns - self._grounded_ns > cfg.ground_gate_timeout_s * 1e9
-                self._on_ground[s] = stale or abs(z - self.ankle_height_m) <= cfg.ground_gate_m
+                if stale:
+                    other = self._foothold_z[s.other]
+                    self._on_ground[s] = other is None or z <= other + cfg.ground_gate_m
+                else:
+                    self._on_ground[s] = z - self.ankle_height_m <= cfg.ground_gate_m
+            self._foothold_z[s] = float(self._x[FOOT[s].start + 2])
         if any(self._on_ground[s] for s in Side):
             self._grounded_ns = stamp_ns
         return {s: bool(self._on_ground[s]) for s in Side}
@@ -318,10 +352,11 @@ class StateEstimator:
         self._h[key] = (np.array(rows), np.array(noise))
         return self._h[key]
 
-    def _correct(self, stamp_ns: int, R: np.ndarray, rel: dict[Side, np.ndarray],
+    def _correct(self, stamp_ns: int, dt_s: float, R: np.ndarray, rel: dict[Side, np.ndarray],
                  stance: dict[Side, bool]) -> float:
         """The Kalman update; returns the anchored feet's normalized innovation squared
-        (their kinematics rows)."""
+        (their kinematics rows, a foot released this tick included)."""
+        nis = self._release_slipping(stamp_ns, dt_s, R, rel, stance)
         grounded = self._grounded(stamp_ns, R, rel, stance)
         H, noise = self._measurement(grounded)
         z = [R @ rel[Side.LEFT], R @ rel[Side.RIGHT]]
@@ -334,12 +369,45 @@ class StateEstimator:
         self._x += K @ innovation
         self._P -= K @ PHt.T
         self._P = 0.5 * (self._P + self._P.T)
-        nis = 0.0
-        for k, s in enumerate(Side):
-            if stance[s]:
-                r = slice(3 * k, 3 * k + 3)
-                nis += float(innovation[r] @ np.linalg.solve(S[r, r], innovation[r]))
         return nis
+
+    def _release_slipping(self, stamp_ns: int, dt_s: float, R: np.ndarray,
+                          rel: dict[Side, np.ndarray], stance: dict[Side, bool]) -> float:
+        """A stance foot whose kinematics rows alone give a normalized innovation squared,
+        averaged over ``slip_time_s`` (white encoder noise averages out, a slip grows), above
+        ``slip_nis`` slips: it leaves ``stance`` for this tick, its state starts again from
+        the kinematics (correlated as the base is, plus the kinematics noise), and it anchors
+        again after ``contact_settle_s`` of this contact. Returns the anchored feet's
+        normalized innovation squared (divergence: a foot that keeps sliding)."""
+        cfg, P, x = self._cfg, self._P, self._x
+        total = 0.0
+        keep = math.exp(-dt_s / cfg.slip_time_s) if cfg.slip_time_s > 0 else 0.0
+        self._slipped = []
+        for s in Side:
+            if not stance[s]:
+                self._slip_nis[s] = 0.0
+                continue
+            f = FOOT[s]
+            y = R @ rel[s] - (x[f] - x[P_])
+            S = P[f, f] + P[P_, P_] - P[f, P_] - P[P_, f]
+            S[_EYE3] += cfg.kinematics_noise_m ** 2
+            nis = float(y @ np.linalg.solve(S, y))
+            total += nis
+            mean = keep * self._slip_nis[s] + (1.0 - keep) * nis
+            self._slip_nis[s] = mean
+            if mean <= cfg.slip_nis:
+                continue
+            self._slip_nis[s] = 0.0
+            x[f] = x[P_] + R @ rel[s]
+            P[f, :] = P[P_, :]
+            P[:, f] = P[:, P_]
+            P[f, f] += cfg.kinematics_noise_m ** 2 * np.eye(3)
+            stance[s] = False
+            self._contact_since_ns[s] = stamp_ns
+            self._on_ground[s] = None
+            self._slips[s] += 1
+            self._slipped.append(s)
+        return total
 
     def _divergence(self, dt_s: float, nis: float) -> str:
         """The stance feet's NIS, averaged over ``divergence_time_s`` (an exponential
@@ -349,7 +417,10 @@ class StateEstimator:
         cfg = self._cfg
         keep = math.exp(-dt_s / cfg.divergence_time_s) if cfg.divergence_time_s > 0 else 0.0
         self._nis_mean = keep * self._nis_mean + (1.0 - keep) * nis
-        return '' if self._nis_mean <= cfg.divergence_nis else self._diverging_cause()
+        if self._nis_mean <= cfg.divergence_nis and \
+                max(self._slips.values()) < cfg.slip_limit:
+            return ''
+        return self._diverging_cause()
 
     def reject(self, stamp_ns: int, cause: str) -> Estimate:
         """The invalid estimate of a tick whose input is unusable (``cause`` says why): the

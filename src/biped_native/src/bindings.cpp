@@ -65,6 +65,9 @@ NB_MODULE(_wbos, m) {
       .def_rw("divergence_nis", &biped::EstimatorParams::divergence_nis)
       .def_rw("divergence_time_s", &biped::EstimatorParams::divergence_time_s)
       .def_rw("max_gap_s", &biped::EstimatorParams::max_gap_s)
+      .def_rw("slip_nis", &biped::EstimatorParams::slip_nis)
+      .def_rw("slip_time_s", &biped::EstimatorParams::slip_time_s)
+      .def_rw("slip_limit", &biped::EstimatorParams::slip_limit)
       .def_rw("ankle_height_m", &biped::EstimatorParams::ankle_height_m)
       .def_rw("gravity_mps2", &biped::EstimatorParams::gravity_mps2);
   nb::class_<biped::EstimatorKernel>(m, "EstimatorKernel")

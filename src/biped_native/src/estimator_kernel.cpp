@@ -42,6 +42,9 @@ int EstimatorKernel::update(std::int64_t stamp_ns, const Eigen::Vector4d &quat_x
     has_R_ = false;
     contact_since_ = {{-1, -1}};
     on_ground_ = {{-1, -1}};
+    slips_ = {{0, 0}};
+    slip_nis_ = {{0.0, 0.0}};
+    has_foothold_ = {{false, false}};
     nis_mean_ = 0.0;
   }
   const bool first = !has_last_ || restart;
@@ -78,6 +81,7 @@ int EstimatorKernel::update(std::int64_t stamp_ns, const Eigen::Vector4d &quat_x
   for (int k = 0; k < 2; ++k) {
     if (force[k] < p_.contact_force_n) {
       contact_since_[k] = -1;
+      slips_[k] = 0;
     } else if (contact_since_[k] < 0) {
       contact_since_[k] = stamp_ns;
     }
@@ -99,17 +103,28 @@ int EstimatorKernel::update(std::int64_t stamp_ns, const Eigen::Vector4d &quat_x
     }
     kf_predict(x_.data(), P_.data(), dt, a, qn);
   }
-  // the ground gate: decided once as each foot anchors
+  bool slipped[2] = {false, false};
+  // the anchored feet's NIS, a foot released this tick included (divergence)
+  const double nis = release_slipping(stamp_ns, dt, R, rel, stance, slipped);
+  // the ground gate: decided once as each foot anchors (the ground is the lowest surface)
   bool grounded[2];
   for (int k = 0; k < 2; ++k) {
     if (!stance[k]) {
       on_ground_[k] = -1;
-    } else if (on_ground_[k] < 0) {
+      grounded[k] = false;
+      continue;
+    }
+    if (on_ground_[k] < 0) {
       const double z = x_(2) + R.row(2).dot(rel[k]);
       const bool stale = !has_grounded_ || static_cast<double>(stamp_ns - grounded_ns_) >
                                                p_.ground_gate_timeout_s * 1e9;
-      on_ground_[k] = (stale || std::abs(z - p_.ankle_height_m) <= p_.ground_gate_m) ? 1 : 0;
+      const int o = 1 - k;
+      const bool ok = stale ? (!has_foothold_[o] || z <= foothold_z_[o] + p_.ground_gate_m)
+                            : z - p_.ankle_height_m <= p_.ground_gate_m;
+      on_ground_[k] = ok ? 1 : 0;
     }
+    foothold_z_[k] = x_(6 + 3 * k + 2);
+    has_foothold_[k] = true;
     grounded[k] = on_ground_[k] == 1;
   }
   if (grounded[0] || grounded[1]) {
@@ -138,7 +153,7 @@ int EstimatorKernel::update(std::int64_t stamp_ns, const Eigen::Vector4d &quat_x
     z[r] = p_.ankle_height_m;
     ++r;
   }
-  const double nis = kf_correct(x_.data(), P_.data(), H, noise, z, rows, stance[0], stance[1]);
+  kf_correct(x_.data(), P_.data(), H, noise, z, rows, stance[0], stance[1]);
   last_ns_ = stamp_ns;
   has_last_ = true;
   // divergence: the NIS averaged over divergence_time_s
@@ -158,8 +173,47 @@ int EstimatorKernel::update(std::int64_t stamp_ns, const Eigen::Vector4d &quat_x
   out[EST_STANCE_L] = stance[0];
   out[EST_STANCE_R] = stance[1];
   out[EST_GAP] = gap_s;
+  for (int k = 0; k < 2; ++k) {
+    out[EST_SLIPPED + k] = slipped[k];
+    out[EST_SLIPS + k] = slips_[k];
+  }
   if (restart) return EST_RESTARTED;
-  return nis_mean_ > p_.divergence_nis ? EST_DIVERGING : EST_VALID;
+  const bool sliding = std::max(slips_[0], slips_[1]) >= p_.slip_limit;
+  return (nis_mean_ > p_.divergence_nis || sliding) ? EST_DIVERGING : EST_VALID;
+}
+
+double EstimatorKernel::release_slipping(std::int64_t stamp_ns, double dt, const Eigen::Matrix3d &R,
+                                       const std::array<Eigen::Vector3d, 2> &rel,
+                                       bool stance[2], bool slipped[2]) {
+  const double kin = p_.kinematics_noise_m * p_.kinematics_noise_m;
+  const double keep = p_.slip_time_s > 0.0 ? std::exp(-dt / p_.slip_time_s) : 0.0;
+  double total = 0.0;
+  for (int k = 0; k < 2; ++k) {
+    if (!stance[k]) {
+      slip_nis_[k] = 0.0;
+      continue;
+    }
+    const int f = 6 + 3 * k;
+    const Eigen::Vector3d y = R * rel[k] - (x_.segment<3>(f) - x_.head<3>());
+    Eigen::Matrix3d S = P_.block<3, 3>(f, f) + P_.block<3, 3>(0, 0) - P_.block<3, 3>(f, 0) -
+                        P_.block<3, 3>(0, f);
+    S.diagonal().array() += kin;
+    const double nis = y.dot(S.ldlt().solve(y));
+    total += nis;
+    slip_nis_[k] = keep * slip_nis_[k] + (1.0 - keep) * nis;
+    if (slip_nis_[k] <= p_.slip_nis) continue;
+    slip_nis_[k] = 0.0;
+    x_.segment<3>(f) = x_.head<3>() + R * rel[k];
+    P_.block<3, KF_N>(f, 0) = P_.block<3, KF_N>(0, 0);
+    P_.block<KF_N, 3>(0, f) = P_.block<KF_N, 3>(0, 0);
+    P_.block<3, 3>(f, f).diagonal().array() += kin;
+    stance[k] = false;
+    contact_since_[k] = stamp_ns;
+    on_ground_[k] = -1;
+    ++slips_[k];
+    slipped[k] = true;
+  }
+  return total;
 }
 
 }  // namespace biped

@@ -1,6 +1,6 @@
 // The floating-base estimator's whole update compiled: attitude (gyro pulled to the IMU's
-// attitude), leg kinematics (Pinocchio), contact anchoring, the ground gate, the Kalman
-// predict and correct (kalman.hpp), divergence. The same algorithm as
+// attitude), leg kinematics (Pinocchio), contact anchoring, slip release, the ground gate,
+// the Kalman predict and correct (kalman.hpp), divergence. The same algorithm as
 // biped_core/estimator.py, which stays the tested reference (docs/estimator.md); the input
 // checks stay in Python (they name the field).
 #pragma once
@@ -22,15 +22,18 @@ struct EstimatorParams {
   double stance_foot_noise_mps, swing_foot_noise_mps, kinematics_noise_m;
   double ground_height_noise_m, ground_gate_m, ground_gate_timeout_s;
   double contact_force_n, contact_settle_s, divergence_nis, divergence_time_s, max_gap_s;
+  double slip_nis, slip_time_s;
+  int slip_limit;
   double ankle_height_m, gravity_mps2;
 };
 
 // Output layout (doubles): position (3), quat xyzw (4), velocity in base (3), position
 // covariance (9, row-major), velocity covariance in base (9), nis, nis mean, stance left,
-// stance right, gap [s].
+// stance right, gap [s], slipped this tick (left, right), slips in this contact (left, right).
 enum EstOut : int {
   EST_P = 0, EST_Q = 3, EST_V = 7, EST_PCOV = 10, EST_VCOV = 19, EST_NIS = 28,
-  EST_NIS_MEAN = 29, EST_STANCE_L = 30, EST_STANCE_R = 31, EST_GAP = 32, EST_SIZE = 33
+  EST_NIS_MEAN = 29, EST_STANCE_L = 30, EST_STANCE_R = 31, EST_GAP = 32, EST_SLIPPED = 33,
+  EST_SLIPS = 35, EST_SIZE = 37
 };
 
 // update() status
@@ -51,6 +54,10 @@ class EstimatorKernel {
  private:
   void initialise(const Eigen::Matrix3d &R, const std::array<Eigen::Vector3d, 2> &rel,
                   double x0, double y0);
+  // A stance foot whose kinematics rows alone exceed slip_nis: released (estimator.py).
+  double release_slipping(std::int64_t stamp_ns, double dt, const Eigen::Matrix3d &R,
+                        const std::array<Eigen::Vector3d, 2> &rel, bool stance[2],
+                        bool slipped[2]);
   pinocchio::Model model_;
   pinocchio::Data data_;
   std::array<pinocchio::FrameIndex, 2> ankle_;
@@ -63,6 +70,10 @@ class EstimatorKernel {
   std::int64_t last_ns_ = 0, grounded_ns_ = 0;
   std::array<std::int64_t, 2> contact_since_{{-1, -1}};
   std::array<int, 2> on_ground_{{-1, -1}};          // -1 undecided, 0 no, 1 yes
+  std::array<int, 2> slips_{{0, 0}};                 // in the current contact
+  std::array<double, 2> slip_nis_{{0.0, 0.0}};       // averaged over slip_time_s
+  std::array<double, 2> foothold_z_{{0.0, 0.0}};     // of the last anchor
+  std::array<bool, 2> has_foothold_{{false, false}};
   double nis_mean_ = 0.0;
 };
 

@@ -109,6 +109,7 @@ class StateEstimatorNode(ManagedStackNode):
         self._decoder = StateDecoder(model.joint_names)
         self._encoder = EstimateEncoder()
         self._cause = ''
+        self._slips = 0
         self.inputs = SyncedInputs(
             self, StampSync(TimingPolicy(mode), ('imu', 'joints', *(s.value for s in Side))),
             [Input(Imu, topics.IMU, 'imu', read_imu, sub_qos),
@@ -139,7 +140,7 @@ class StateEstimatorNode(ManagedStackNode):
         stats = self.loop_stats              # the diagnostic's values: once a publish, not a tick
         stats.tick(time.perf_counter() - start,
                    {'valid': str(estimate.valid), 'nis': f'{estimate.nis:.2f}',
-                    'cause': estimate.cause} if stats.due else None)
+                    'slips': str(self._slips), 'cause': estimate.cause} if stats.due else None)
 
     def _estimate(self, frame: Frame) -> Estimate:
         msgs = frame.items
@@ -159,6 +160,11 @@ class StateEstimatorNode(ManagedStackNode):
     def _report(self, stamp_ns: int, estimate: Estimate) -> None:
         """One ERROR per new kind of cause (log and diagnostic; the numbers in a cause do
         not make it new), one INFO when valid again."""
+        for side in estimate.slipped:
+            self._slips += 1
+            self.get_logger().warning(
+                f'{side.value} foot slipped at stamp {stamp_ns} (released: it anchors again '
+                f'after contact_settle_s; {self._slips} slips so far)', throttle_duration_sec=1.0)
         kind = _NUMBERS.sub('#', estimate.cause) if estimate.cause else ''
         if kind and kind != self._cause:
             self.get_logger().error(f'estimate invalid at stamp {stamp_ns}: {estimate.cause}')
