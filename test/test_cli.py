@@ -2,8 +2,10 @@
 from __future__ import annotations
 
 import json
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -34,6 +36,25 @@ def test_walk_writes_the_report_with_every_required_field(tmp_path: Path):
         assert Path(figure).stat().st_size > 1000
     assert 'sim s' in proc.stderr           # progress bar
     assert str(out / 'report.json') in proc.stdout
+
+
+def test_sigint_stops_a_walk_started_ignoring_it(tmp_path: Path):
+    """A shell's background job (`biped walk ... &`) starts with SIGINT ignored: `kill -INT`
+    still stops the run (exit 130, "interrupted"), it does not walk on to the end."""
+    walk = subprocess.Popen(
+        [sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'core', '--duration', '300',
+         '--out', str(tmp_path), '--no-figures'], stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    try:
+        deadline = time.monotonic() + 60
+        while walk.stderr.read(1) != '%':            # the progress bar: the walk runs
+            assert time.monotonic() < deadline and walk.poll() is None
+        walk.send_signal(signal.SIGINT)
+        code = walk.wait(timeout=20)
+    finally:
+        walk.kill()
+    assert code == 130 and 'biped walk: interrupted' in walk.stderr.read()
 
 
 def test_unknown_set_key_exits_non_zero_naming_it(tmp_path: Path):

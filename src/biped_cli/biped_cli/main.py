@@ -31,8 +31,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    # SIGTERM stops a run as Ctrl-C does (the nodes are stopped in order, the bag closed)
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    # SIGTERM stops a run as Ctrl-C does (the nodes are stopped in order, the bag closed);
+    # SIGINT too when started ignoring it (a shell's background job, `cmd &`): a user's
+    # `kill -INT` must stop the run, not leave it walking
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, signal.default_int_handler)
     try:            # `kill -USR1 PID`: every thread's stack to stderr (a hang's diagnosis)
         faulthandler.register(signal.SIGUSR1)
     except (io.UnsupportedOperation, AttributeError, ValueError):
