@@ -1,7 +1,9 @@
-"""Recover a bag whose writer died (SIGKILL, power loss): ``biped bag reindex BAG``.
+"""Recover a bag whose writer died (SIGKILL, power loss, a full disk): ``biped bag reindex BAG``.
 
 Each ``.mcap`` file of the directory is read record by record from the start; every complete
-chunk (its length on disk and its CRC intact) is kept, reading stops at the first torn record.
+chunk (its length on disk and its CRC intact) and every complete message outside a chunk is
+kept, reading stops at the first torn record, whatever record the cut tears (a file cut at
+any byte is recovered: test_bag_recovery.py).
 A file that was closed properly is kept as it is. A torn file is rewritten as a complete MCAP
 file (summary, indexes, ``rosbag2`` record) with the same name, the original is kept next to
 it as ``<name>.mcap.torn``, and ``metadata.yaml`` is rewritten from what was recovered.
@@ -12,7 +14,6 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
@@ -23,10 +24,6 @@ from .metadata import TopicInfo, read_metadata, write_metadata
 from .qos import parse_profiles
 from .writer import McapFile, bag_info
 
-try:
-    from zstandard import ZstdError
-except ImportError:               # zstandard is an mcap dependency; keep the import optional
-    ZstdError = ValueError
 
 
 @dataclass(frozen=True)
@@ -46,7 +43,7 @@ def _is_complete(path: Path) -> bool:
     try:
         with open(path, 'rb') as f:
             return make_reader(f).get_summary() is not None
-    except (McapError, ValueError, EOFError, OSError):
+    except Exception:        # noqa: BLE001 - a torn file fails in many ways (struct, mcap, zstd)
         return False
 
 
@@ -67,8 +64,8 @@ def _salvage(path: Path) -> tuple[dict, dict, list[Message], dict, int]:
                     else [record]
             except StopIteration:
                 break
-            except (McapError, ValueError, EOFError, ZstdError, IndexError, KeyError):
-                break                                        # the torn tail
+            except Exception:    # noqa: BLE001 - the torn tail: the reader fails there in many
+                break            # ways (struct, McapError, EOFError, zstd, a bad length)
             chunks += isinstance(record, Chunk)
             for r in inner:
                 if isinstance(r, Schema):
