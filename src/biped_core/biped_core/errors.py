@@ -27,3 +27,8 @@ class ControlError(BipedError):
 
 class BagError(BipedError):
     """A bag cannot be written, read or recovered (missing file, bad metadata, unknown type)."""
+
+
+class DiskFullError(BagError):
+    """The file system under a bag is full (or down to its reserve): what was written is kept,
+    nothing more can be (docs/bags.md, Full disk)."""
