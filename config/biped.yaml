@@ -123,3 +123,6 @@ recorder:
     discovery_period_s: 0.05
     queue_depth: 1000
     batch_period_s: 0.005
+    max_file_size_bytes: 0           # 0: one file; else split (rosbag2's --max-bag-size)
+    max_file_duration_s: 0.0         # 0: no limit (rosbag2's --max-bag-duration)
+    min_free_bytes: 33554432         # a full disk: stop recording with 32 MiB left (docs/bags.md)

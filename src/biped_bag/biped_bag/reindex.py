@@ -25,7 +25,6 @@ from .qos import parse_profiles
 from .writer import McapFile, bag_info
 
 
-
 @dataclass(frozen=True)
 class FileRecovery:
     name: str

@@ -100,6 +100,7 @@ class McapFile:
         self.counts: list[int] = []
         self._last_flush_ns: int | None = None
         self.closed = False
+        self.torn = False                # closing failed: the file ends without its summary
 
     def add_topic(self, topic: TopicInfo) -> int:
         """Register a topic; returns the index to pass to :meth:`write`."""
@@ -154,6 +155,8 @@ class McapFile:
         reserve: that is what it is kept for). A disk too full even for that raises
         DiskFullError; the file then ends at a record boundary (reindex recovers it)."""
         if self.closed:
+            if self.torn:
+                raise DiskFullError(f'{self.path} could not be finished (the disk was full)')
             return
         self.closed = True
         self._file.min_free_bytes = 0
@@ -161,6 +164,9 @@ class McapFile:
             self._mcap.add_metadata('rosbag2', {'serialized_metadata': info.serialized(),
                                                 'ROS_DISTRO': info.ros_distro})
             self._mcap.finish()
+        except DiskFullError:
+            self.torn = True
+            raise
         finally:
             self._file.close()
 

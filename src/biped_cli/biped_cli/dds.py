@@ -30,10 +30,11 @@ import yaml
 
 from biped_core.errors import BipedError
 from biped_core.params import flatten
-from biped_ros.node_config import PROGRESS_PREFIX
+from biped_ros.node_config import FAILURE_PREFIX, PROGRESS_PREFIX, RECORDING_FAILED
 from biped_sim.scenario import ScenarioConfig
 
 from .lifecycle import MANAGED, drive
+from .space import recorder_reserve
 from .stack import StackConfig
 
 NODES = ('recorder', 'state_estimator', 'wbos_controller', 'foot_placement_planner',
@@ -150,6 +151,10 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
                        placement(compose, pin_cpus), scheduling, autostart=False)
     if keep_going:
         tree['sim_bridge']['ros__parameters']['stop_on_fall'] = False
+    if record:                  # a full disk stops the recording with room for the trace
+        recorder = tree['recorder']['ros__parameters']
+        recorder['min_free_bytes'] = recorder_reserve(
+            scenario.duration_s, stack.sim.control_period_s, stack.recorder.min_free_bytes)
     params.write_text(yaml.safe_dump(tree, sort_keys=False))
     env = node_env()
     from .domain import claim_domain
@@ -206,12 +211,28 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
     result['timing']['nodes'] = node_stats(out)
     result['timing']['processes'] = names
     if bag is not None:
-        if recorder.returncode != 0 or not (bag / 'metadata.yaml').is_file():
+        if recorder.returncode == RECORDING_FAILED:         # a full disk: the run went on
+            result['recording_failure'] = recording_failure(out, bag)
+        elif recorder.returncode != 0 or not (bag / 'metadata.yaml').is_file():
             raise BipedError(f'recorder exited with code {recorder.returncode} without closing '
                              f'{bag}; see {out / "recorder.log"} (recover the bag with '
                              f'`biped bag reindex {bag}`)')
-        result['bag'] = str(bag)
+        else:
+            result['bag'] = str(bag)
     return result
+
+
+def recording_failure(out: Path, bag: Path) -> str:
+    """What the recorder said when it stopped (its log's line), or what is known without it
+    (the log sits on the same full disk)."""
+    try:
+        for line in (out / 'recorder.log').read_text().splitlines():
+            if line.startswith(FAILURE_PREFIX):
+                return line[len(FAILURE_PREFIX):]
+    except OSError:
+        pass
+    return (f'the recorder stopped early ({shutil.disk_usage(bag.parent).free} bytes free '
+            f'under {bag.parent}); recover what it wrote with `biped bag reindex {bag}`')
 
 
 def die_with_parent() -> None:

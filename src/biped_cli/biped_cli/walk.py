@@ -12,12 +12,14 @@ from typing import Any
 
 from biped_core.params import flatten
 from biped_core.resources import default_config, default_urdf
+from biped_ros.node_config import RECORDING_FAILED
 from biped_sim.report import summarize
 from biped_sim.runner import CoreLoop
 from biped_sim.scenario import load_scenario, scenario_path, split_overrides
 from biped_sim.trace import RunResult, load_run
 
 from .overrides import parse_overrides
+from .space import check_space
 from .stack import load_stack_config
 
 
@@ -51,6 +53,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--keep-going', action='store_true',
                         help='dds mode: keep simulating after a fall, to the end of the '
                         'scenario (the bridge\'s stop_on_fall: false)')
+    parser.add_argument('--no-space-check', action='store_true',
+                        help='start even when the estimated outputs do not fit on the disk '
+                        '(the recorder then stops when it is full)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar')
     parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
     parser.add_argument('--no-bag', action='store_true',
@@ -68,6 +73,9 @@ def run(args: argparse.Namespace) -> int:
     scenario = scen_file.scenario
     out = args.out or Path('bags') / f'{scenario.name}_{args.mode}'
     out.mkdir(parents=True, exist_ok=True)
+    if args.mode == 'dds' and not args.no_space_check:
+        check_space(out, scenario.duration_s, stack.sim.control_period_s, not args.no_bag,
+                    0 if args.no_bag else stack.recorder.min_free_bytes)
     progress = Progress(scenario.duration_s, enabled=not args.no_progress)
     wall_start = time.perf_counter()
     if args.mode == 'dds':
@@ -99,15 +107,25 @@ def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
                overrides: dict[str, Any], stack, scenario, out: Path) -> int:
     timing = bridge.pop('timing')
     bag = bridge.pop('bag', None)
+    failure = bridge.pop('recording_failure', None)
     report: dict[str, Any] = {'mode': args.mode, **bridge, 'timing_mode': args.timing,
                               'composed': composition(args.compose, args.timing),
                               'wall_time_s': timing['wall_time_s'],
                               'real_time_factor': timing['real_time_factor'],
                               'orchestration_wall_time_s': wall, 'timing': timing}
+    if failure is not None:       # a full disk: the report from the bridge's own trace
+        print(f'biped walk: recording failed: {failure}', file=sys.stderr)
+        report['recording'] = {'failed': True, 'cause': failure}
     if bag is None:
         result = load_run(out / 'bridge_result.npz', scenario, report['sim_time_s'],
                           report['fell'], report['fall_time_s'])
-        return write_report(args, report, result, overrides, stack, out)
+        try:
+            code = write_report(args, report, result, overrides, stack, out)
+        except OSError as exc:
+            print(f'biped walk: cannot write the report into {out}: {exc.strerror}',
+                  file=sys.stderr)
+            code = 0
+        return RECORDING_FAILED if failure is not None and code == 0 else code
     from .report_cmd import write_bag_report
     report = write_bag_report(Path(bag), out, {**report, **context(overrides, stack)},
                               render_media=not args.no_figures, figures=not args.no_figures)
@@ -144,6 +162,8 @@ def context(overrides: dict[str, Any], stack) -> dict[str, Any]:
 
 
 def exit_code(report: dict[str, Any]) -> int:
+    """0: walked; 1: fell, or a fault; 2 (from main): an error; 3: walked, but the recording
+    stopped early (a full disk; the report says why)."""
     return 1 if report['fell'] or report.get('fault') else 0
 
 

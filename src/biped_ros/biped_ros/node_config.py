@@ -52,6 +52,8 @@ class NodeConfig:
 
 PROGRESS_PREFIX = 'biped-progress'   # sim_bridge stdout line `<prefix> <sim time>`, read by
 #                                      `biped walk --mode dds` for its progress bar
+RECORDING_FAILED = 3          # the recorder's exit code: the recording stopped early (full disk)
+FAILURE_PREFIX = 'recorder: recording stopped: '     # and its one line on stdout then
 
 
 @dataclass(frozen=True)
@@ -111,6 +113,15 @@ class RecorderConfig:
     batch_period_s: float = param(0.005, 'after a wake-up, let messages queue this long before '
                                   'draining every queue (fewer wake-ups, less CPU) [s]',
                                   0.0, 0.1)
+    max_file_size_bytes: int = param(0, 'split the bag into <bag>_0.mcap, <bag>_1.mcap, ... '
+                                     'once a file is this large (0: no limit; rosbag2\'s '
+                                     '--max-bag-size) [bytes]', 0, 1 << 50)
+    max_file_duration_s: float = param(0.0, 'split the bag once a file spans this much log '
+                                       'time (0: no limit; rosbag2\'s --max-bag-duration) [s]',
+                                       0.0, 1e7)
+    min_free_bytes: int = param(32 << 20, 'stop recording (and close the bag) when the file '
+                                'system would have less free than this: room for closing the '
+                                'bag and for the run\'s trace and report [bytes]', 0, 1 << 50)
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,12 @@ ready queue completely: rclpy's executors call one Python callback per message a
 (slow) SingleThreadedExecutor passes the message info that carries the publisher's sequence
 number, which is how the recorder proves it lost nothing (biped_bag.counter).
 SIGINT/SIGTERM close the bag cleanly; after SIGKILL, ``biped bag reindex`` recovers it.
+
+A full disk (free space down to ``min_free_bytes``, or a write the disk refuses) ends the
+recording, not the node: the bag is closed with what was written (or left reindexable when
+even that does not fit), the subscriptions are dropped (no publisher waits on the recorder),
+one ERROR is logged and published on /diagnostics, and the node idles until it is stopped;
+it then exits with RECORDING_FAILED (3), which ``biped walk`` reports (docs/bags.md).
 """
 from __future__ import annotations
 
@@ -22,6 +28,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -29,12 +36,12 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from biped_bag.counter import TopicCount, totals
 from biped_bag.metadata import TopicInfo
 from biped_bag.qos import Qos
-from biped_bag.writer import BagWriter
-from biped_core.errors import BagError
+from biped_bag.writer import BagWriter, free_bytes
+from biped_core.errors import BagError, DiskFullError
 
 from . import topics
 from .msgtypes import message_class
-from .node_config import RealtimeConfig, RecorderConfig
+from .node_config import FAILURE_PREFIX, RECORDING_FAILED, RealtimeConfig, RecorderConfig
 from .node_tools import run_node
 from .params import declare_config
 
@@ -87,18 +94,26 @@ class RecorderNode(Node):
         path = Path(self._cfg.bag_path) if self._cfg.bag_path else \
             Path('bags') / datetime.now().strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
-        self.bag = BagWriter(path, compression=self._cfg.compression,
-                             chunk_size_bytes=self._cfg.chunk_size_bytes,
-                             flush_interval_ns=round(self._cfg.flush_interval_s * 1e9))
+        self.failed = ''                      # why the recording stopped early, if it did
+        self._diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         self._pending = list(dict.fromkeys(self._cfg.topics))
         self._recorded: dict[str, _Recorded] = {}
         self._clock_ns = 0
         self._stop = False
+        self.path = path
+        try:
+            self.bag = BagWriter(path, compression=self._cfg.compression,
+                                 chunk_size_bytes=self._cfg.chunk_size_bytes,
+                                 flush_interval_ns=round(self._cfg.flush_interval_s * 1e9),
+                                 max_file_size_bytes=self._cfg.max_file_size_bytes,
+                                 max_file_duration_ns=round(self._cfg.max_file_duration_s
+                                                            * 1e9),
+                                 min_free_bytes=self._cfg.min_free_bytes)
+        except DiskFullError as exc:        # no room even to start: nothing is recorded, but
+            self.bag = None                 # the topics are still subscribed (and dropped):
+            self._report_stop(exc, f'nothing was recorded into {path}')   # the bridge
+            return                          # waits for the recorder before its first tick
         self.get_logger().info(f'recording {len(self._pending)} topics into {path}')
-
-    @property
-    def path(self) -> Path:
-        return self.bag.directory
 
     def discover(self) -> None:
         """Subscribe every wanted topic that now has a publisher."""
@@ -119,8 +134,8 @@ class RecorderNode(Node):
             sub = self.create_subscription(msg_type, name, lambda _: None,
                                            subscription_qos(offered, self._cfg.queue_depth),
                                            raw=True)
-            index = self.bag.add_topic(TopicInfo(name, type_name,
-                                                 tuple(bag_qos(q) for q in offered[:1])))
+            index = -1 if self.bag is None else self.bag.add_topic(
+                TopicInfo(name, type_name, tuple(bag_qos(q) for q in offered[:1])))
             self._recorded[name] = _Recorded(sub, index, TopicCount(publishers=len(infos)),
                                              name == topics.CLOCK)
             self._pending.remove(name)
@@ -139,6 +154,10 @@ class RecorderNode(Node):
         taken = 0
         handle = rec.subscription.handle
         msg_type = rec.subscription.msg_type
+        if self.bag is None:                  # the disk was full from the start: dropped
+            while handle.take_message(msg_type, True) is not None:
+                taken += 1
+            return taken
         write = self.bag.write
         while True:
             got = handle.take_message(msg_type, True)
@@ -183,19 +202,66 @@ class RecorderNode(Node):
             wait_set.wait(round(self._cfg.discovery_period_s * 1e9))
             if self._cfg.batch_period_s > 0.0:
                 time.sleep(self._cfg.batch_period_s)      # let the queues fill: fewer wakes
-            for rec in recs:
-                self.drain(rec)
+            try:
+                for rec in recs:
+                    self.drain(rec)
+            except DiskFullError as exc:
+                self._stop_recording(exc)
+
+    def _stop_recording(self, exc: DiskFullError) -> None:
+        """The disk is full: close the bag with what it has, drop every subscription, say so
+        once (log and /diagnostics), and idle until stopped."""
+        for rec in self._recorded.values():
+            self.destroy_subscription(rec.subscription)
+        counts = {name: rec.count for name, rec in self._recorded.items()}
+        self._recorded, self._pending = {}, []
+        path = self.path
+        self.bag.set_custom_data('biped.recorder', json.dumps({
+            'topics': {n: c.summary() for n, c in counts.items()}, 'stopped': str(exc),
+            **totals(counts)}))
+        try:
+            self.bag.close()
+            kept = f'the bag {path} is closed with {sum(self.bag.counts.values())} messages'
+        except (DiskFullError, OSError):
+            kept = (f'the bag {path} could not be closed (no room even for its index): '
+                    f'recover it with `biped bag reindex {path}`')
+        self._report_stop(exc, kept)
+
+    def _report_stop(self, exc: DiskFullError, kept: str) -> None:
+        """One ERROR (log, /diagnostics, and the line ``biped walk`` reads)."""
+        path = self.path
+        self.failed = (f'{exc}; {kept}; {free_bytes(path.parent)} bytes free under '
+                       f'{path.parent} (the control nodes keep running)')
+        self.get_logger().error(f'recording stopped: {self.failed}')
+        status = DiagnosticStatus(level=DiagnosticStatus.ERROR, name='recorder',
+                                  message=f'recording stopped: {exc}',
+                                  values=[KeyValue(key='bag', value=str(path))])
+        self._diagnostics.publish(DiagnosticArray(status=[status]))
+        try:
+            print(FAILURE_PREFIX + self.failed, flush=True)
+        except OSError:
+            pass                                 # its log is on the same full disk
 
     def finish(self) -> Path:
         """Drain what is left, put the counts into the bag's custom data, close it."""
-        if self.context.ok():
-            for rec in self._recorded.values():
-                self.drain(rec)
+        if self.failed:
+            return self.path
+        try:
+            if self.context.ok():
+                for rec in self._recorded.values():
+                    self.drain(rec)
+        except DiskFullError as exc:
+            self._stop_recording(exc)
+            return self.path
         counts = {name: rec.count for name, rec in self._recorded.items()}
         self.bag.set_custom_data('biped.recorder', json.dumps({
             'topics': {n: c.summary() for n, c in counts.items()},
             'not_found': list(self._pending), **totals(counts)}))
-        path = self.bag.close()
+        try:
+            path = self.bag.close()
+        except DiskFullError as exc:
+            self._stop_recording(exc)
+            return self.path
         verdict = totals(counts)
         usage = resource.getrusage(resource.RUSAGE_SELF)
         print(f'recorder: CPU {usage.ru_utime + usage.ru_stime:.2f} s', flush=True)
@@ -205,16 +271,19 @@ class RecorderNode(Node):
         return path
 
 
-def spin_recorder(nodes: list[RecorderNode]) -> None:
-    node, = nodes
-    try:
-        node.spin()
-    finally:
-        node.finish()
-
-
 def main(args: list[str] | None = None) -> int:
-    return run_node('recorder', RecorderNode, spin_recorder, args)
+    failures: list[str] = []
+
+    def spin_recorder(nodes: list[RecorderNode]) -> None:
+        node, = nodes
+        try:
+            node.spin()
+        finally:
+            node.finish()
+            if node.failed:
+                failures.append(node.failed)
+    code = run_node('recorder', RecorderNode, spin_recorder, args)
+    return RECORDING_FAILED if code == 0 and failures else code
 
 
 if __name__ == '__main__':

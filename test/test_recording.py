@@ -1,0 +1,106 @@
+"""The recorder of a DDS walk: split files, a full disk (an event, not a crash: the robot
+walks on), and the check before a run that its outputs fit."""
+from __future__ import annotations
+
+import itertools
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip('rclpy', reason='ROS 2 Python (rclpy) is not installed')
+
+from biped_bag.metadata import read_metadata  # noqa: E402
+from biped_bag.reader import Bag  # noqa: E402
+from biped_bag.reindex import reindex  # noqa: E402
+from biped_cli.space import BAG_BYTES_PER_S  # noqa: E402
+
+_domains = itertools.count(60 + os.getpid() % 15)   # 0-101: see docs/ros.md, Discovery
+
+
+def walk(out: Path, duration: float, *extra: str, timeout: float = 300
+         ) -> subprocess.CompletedProcess:
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(next(_domains)),
+           'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+    return subprocess.run([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
+                           '--duration', str(duration), '--out', str(out), '--no-figures',
+                           '--no-progress', *extra], env=env, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def test_a_split_recording_is_one_bag_with_every_message(tmp_path):
+    """``max_file_duration_s`` 4 s on a 12 s walk: several files, one metadata.yaml; rosbags
+    and mcap_ros2 read them as one bag with every message the recorder counted, and the
+    bag's size is within a factor of two of what ``biped walk`` estimates before a run."""
+    out = tmp_path / 'w'
+    proc = walk(out, 12.0, '--set', 'max_file_duration_s=4.0')
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    bag = out / 'bag'
+    files = sorted(bag.glob('*.mcap'))
+    assert len(files) >= 3, files
+    meta = read_metadata(bag / 'metadata.yaml')
+    assert sorted(meta.relative_file_paths) == sorted(f.name for f in files)
+    assert sum(f.message_count for f in meta.files) == meta.message_count > 12 * 5000
+    from rosbags.rosbag2 import Reader
+    with Reader(bag) as reader:
+        assert sum(1 for _ in reader.messages()) == meta.message_count
+    from mcap_ros2.reader import read_ros2_messages
+    assert sum(1 for f in files for _ in read_ros2_messages(str(f))) == meta.message_count
+    report = json.loads((out / 'report.json').read_text())
+    assert not report['fell'] and report['sim_time_s'] == pytest.approx(12.0)
+    size = sum(f.stat().st_size for f in files)
+    estimate = BAG_BYTES_PER_S * 12.0
+    assert 0.5 * estimate <= size <= 2.0 * estimate, (size, estimate)
+
+
+def test_a_run_whose_outputs_cannot_fit_is_refused_before_it_starts(tmp_path):
+    """The estimate and the recorder's reserve (here larger than any disk) against the free
+    space: refused with both named, before anything starts."""
+    proc = walk(tmp_path / 'w', 10.0, '--set', f'min_free_bytes={1 << 49}', timeout=60)
+    assert proc.returncode == 2
+    assert 'MB are free under' in proc.stderr and 'need about' in proc.stderr, proc.stderr
+    assert '--no-space-check' in proc.stderr and 'Traceback' not in proc.stderr
+    assert not (tmp_path / 'w' / 'bag').exists()
+
+
+@pytest.fixture()
+def small_disk(tmp_path):
+    """A 10 MB tmpfs (root only: CI is root here)."""
+    if os.geteuid() != 0 or shutil.which('mount') is None:
+        pytest.skip('mounting a tmpfs needs root; the full disk is also met by '
+                    'test_bag_split.py (the reserve, and ENOSPC cut back to a record)')
+    mnt = tmp_path / 'small'
+    mnt.mkdir()
+    subprocess.run(['mount', '-t', 'tmpfs', '-o', 'size=10m', 'tmpfs', str(mnt)], check=True)
+    try:
+        yield mnt
+    finally:
+        subprocess.run(['umount', '-l', str(mnt)], check=False)
+
+
+def test_a_full_disk_stops_the_recording_not_the_robot(small_disk):
+    """A 20 s walk (a 13 MB bag) onto a 10 MB file system: the recorder stops at its
+    reserve (what the run's trace and report need, 6 MB) and closes the bag, the walk goes
+    on to its end, ``biped walk`` says so in one line and exits with 3, and what was
+    recorded opens in rosbags."""
+    out = small_disk / 'w'
+    proc = walk(out, 20.0, '--no-space-check', '--set', 'min_free_bytes=0')
+    assert proc.returncode == 3, proc.stdout + proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if 'recording failed' in line]
+    assert len(lines) == 1 and str(out / 'bag') in lines[0] and 'bytes free' in lines[0]
+    assert 'Traceback' not in proc.stderr
+    report = json.loads((out / 'report.json').read_text())
+    assert report['sim_time_s'] == pytest.approx(20.0) and not report['fell']
+    assert report['recording']['failed']
+    bag = out / 'bag'
+    if not (bag / 'metadata.yaml').is_file():           # not even its index fitted
+        reindex(bag)
+    recorded = Bag(bag)
+    assert 0 < sum(recorded.counts.values())
+    from rosbags.rosbag2 import Reader
+    with Reader(bag) as reader:
+        assert sum(1 for _ in reader.messages()) == sum(recorded.counts.values())
