@@ -33,27 +33,29 @@ def walk(out: Path, duration: float, *extra: str, timeout: float = 300
 
 
 def test_a_split_recording_is_one_bag_with_every_message(tmp_path):
-    """``max_file_duration_s`` 4 s on a 12 s walk: several files, one metadata.yaml; rosbags
-    and mcap_ros2 read them as one bag with every message the recorder counted, and the
-    bag's size is within a factor of two of what ``biped walk`` estimates before a run."""
+    """``max_file_duration_s`` 20 s on a 60 s walk: several files, one metadata.yaml; rosbags
+    and mcap_ros2 read them as one bag with every message the recorder counted, the report
+    is made from it, and the bag's size is within a factor of two of what ``biped walk``
+    estimates before a run."""
     out = tmp_path / 'w'
-    proc = walk(out, 12.0, '--set', 'max_file_duration_s=4.0')
+    proc = walk(out, 60.0, '--set', 'max_file_duration_s=20.0')
     assert proc.returncode == 0, proc.stdout + proc.stderr
     bag = out / 'bag'
     files = sorted(bag.glob('*.mcap'))
     assert len(files) >= 3, files
     meta = read_metadata(bag / 'metadata.yaml')
     assert sorted(meta.relative_file_paths) == sorted(f.name for f in files)
-    assert sum(f.message_count for f in meta.files) == meta.message_count > 12 * 5000
+    assert sum(f.message_count for f in meta.files) == meta.message_count > 60 * 5000
     from rosbags.rosbag2 import Reader
     with Reader(bag) as reader:
         assert sum(1 for _ in reader.messages()) == meta.message_count
     from mcap_ros2.reader import read_ros2_messages
     assert sum(1 for f in files for _ in read_ros2_messages(str(f))) == meta.message_count
     report = json.loads((out / 'report.json').read_text())
-    assert not report['fell'] and report['sim_time_s'] == pytest.approx(12.0)
+    assert not report['fell'] and report['sim_time_s'] == pytest.approx(60.0)
+    assert report['bag'] == str(bag)
     size = sum(f.stat().st_size for f in files)
-    estimate = BAG_BYTES_PER_S * 12.0
+    estimate = BAG_BYTES_PER_S * 60.0
     assert 0.5 * estimate <= size <= 2.0 * estimate, (size, estimate)
 
 
