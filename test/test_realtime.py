@@ -17,7 +17,7 @@ from biped_core.params import build
 pytest.importorskip('rclpy', reason='biped_ros needs ROS 2 Python (rclpy)')
 
 from biped_ros.node_config import RealtimeConfig  # noqa: E402
-from biped_ros.realtime import parse_cpus  # noqa: E402
+from biped_ros.realtime import parse_cpus, thread_priority  # noqa: E402
 
 PROBE = '''
 import gc, json, os, sys
@@ -59,6 +59,26 @@ def test_without_the_privilege_it_warns_once_and_runs_normally():
                                     '--inh-caps', '-sys_nice'))
     assert out['policy'] == os.SCHED_OTHER
     assert any('real-time scheduling not permitted' in w for w in out['applied']['warnings'])
+
+
+def test_the_middlewares_threads_run_one_priority_above_the_executor():
+    """A thread named as Fast DDS names its own (``dds.ev.0``, ``dds.shm.7411``) gets the
+    node's priority + 1 (never past 99), every other thread the node's: at one SCHED_FIFO
+    priority a busy executor thread kept a received message from being delivered."""
+    import ctypes
+    import threading
+    libc = ctypes.CDLL(None, use_errno=True)
+    me = threading.get_native_id()
+    name = ctypes.create_string_buffer(16)
+    libc.prctl(16, name, 0, 0, 0)                                  # PR_GET_NAME
+    try:
+        for dds in (b'dds.ev.0', b'dds.shm.7411'):
+            libc.prctl(15, ctypes.c_char_p(dds), 0, 0, 0)          # PR_SET_NAME
+            assert thread_priority(me, 80) == 81 and thread_priority(me, 99) == 99
+        libc.prctl(15, ctypes.c_char_p(b'python'), 0, 0, 0)
+        assert thread_priority(me, 80) == 80
+    finally:
+        libc.prctl(15, name, 0, 0, 0)
 
 
 def test_cpu_lists_are_checked_naming_what_exists():

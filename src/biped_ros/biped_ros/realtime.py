@@ -56,6 +56,20 @@ def parse_cpus(text: str) -> set[int]:
     return cpus
 
 
+def thread_priority(tid: int, priority: int) -> int:
+    """The middleware's threads (Fast DDS names them ``dds.*``: the receive threads of each
+    transport, events, the SHM watchdog) one level above the executor's: at one SCHED_FIFO
+    priority a thread never preempts another, so a busy executor thread held a message that
+    had arrived (the controller saw the planner's reference 51 ms late while the planner had
+    sent it on time: docs/realtime.md)."""
+    try:
+        with open(f'/proc/self/task/{tid}/comm') as f:
+            name = f.read().strip()
+    except OSError:
+        return priority
+    return min(priority + 1, 99) if name.startswith('dds.') else priority
+
+
 def apply(config: RealtimeConfig, node_name: str) -> Applied:
     """Apply ``config`` to every thread of this process; returns what took effect."""
     out = Applied()
@@ -85,7 +99,8 @@ def apply(config: RealtimeConfig, node_name: str) -> Applied:
     priority = config.priority or DEFAULT_PRIORITY.get(node_name, 50)
     try:
         for tid in threads:
-            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+            os.sched_setscheduler(tid, os.SCHED_FIFO,
+                                  os.sched_param(thread_priority(tid, priority)))
         out.policy, out.priority = 'SCHED_FIFO', priority
     except PermissionError:
         out.warnings.append(f'real-time scheduling not permitted (SCHED_FIFO {priority} needs '
