@@ -186,7 +186,8 @@ def test_a_run_without_the_realtime_privilege_still_walks(tmp_path):
     import shutil
     if shutil.which('setpriv') is None:
         pytest.skip('setpriv (util-linux) is not installed: the privilege cannot be dropped '
-                    'here (test_realtime.py covers the warning path of realtime.apply)')
+                    'here (test_realtime.py::test_a_refused_scheduler_warns_and_leaves_normal_'
+                    'scheduling covers the warning path of realtime.apply)')
     out = tmp_path / 'noprivilege'
     proc = subprocess.run(['setpriv', '--bounding-set', '-sys_nice', '--inh-caps', '-sys_nice',
                            sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',

@@ -53,12 +53,32 @@ def test_enabled_gives_fifo_at_the_nodes_priority_cpus_and_no_collector():
 
 
 @pytest.mark.skipif(shutil.which('setpriv') is None, reason='setpriv (util-linux) drops the '
-                    'capability; without it the unprivileged path cannot be produced here')
+                    'capability; without it the unprivileged path cannot be produced here '
+                    '(test_a_refused_scheduler_warns_and_leaves_normal_scheduling covers it)')
 def test_without_the_privilege_it_warns_once_and_runs_normally():
     out = probe({'enabled': True}, ('setpriv', '--bounding-set', '-sys_nice',
                                     '--inh-caps', '-sys_nice'))
     assert out['policy'] == os.SCHED_OTHER
     assert any('real-time scheduling not permitted' in w for w in out['applied']['warnings'])
+
+
+def test_a_refused_scheduler_warns_and_leaves_normal_scheduling(monkeypatch):
+    """The kernel refuses SCHED_FIFO (no root, CAP_SYS_NICE or RLIMIT_RTPRIO): one warning
+    naming what is needed, normal scheduling, the node runs (also where setpriv is absent)."""
+    from biped_ros import realtime
+
+    def refuse(*_):
+        raise PermissionError(1, 'Operation not permitted')
+    monkeypatch.setattr(realtime.os, 'sched_setscheduler', refuse)
+    config = build(RealtimeConfig, {'enabled': True, 'lock_memory': False,
+                                    'cpu_latency_us': -1})
+    try:
+        applied = realtime.apply(config, 'wbos_controller')
+    finally:
+        gc.enable()
+        gc.unfreeze()
+    assert applied.policy == 'SCHED_OTHER' and os.sched_getscheduler(0) == os.SCHED_OTHER
+    assert [w for w in applied.warnings if 'real-time scheduling not permitted' in w]
 
 
 def test_the_middlewares_threads_run_one_priority_above_the_executor():

@@ -213,12 +213,9 @@ class RecorderNode(Node):
         once (log and /diagnostics), and idle until stopped."""
         for rec in self._recorded.values():
             self.destroy_subscription(rec.subscription)
-        counts = {name: rec.count for name, rec in self._recorded.items()}
+        self._store_account(stopped=str(exc))
         self._recorded, self._pending = {}, []
         path = self.path
-        self.bag.set_custom_data('biped.recorder', json.dumps({
-            'topics': {n: c.summary() for n, c in counts.items()}, 'stopped': str(exc),
-            **totals(counts)}))
         try:
             self.bag.close()
             kept = f'the bag {path} is closed with {sum(self.bag.counts.values())} messages'
@@ -242,6 +239,14 @@ class RecorderNode(Node):
         except OSError:
             pass                                 # its log is on the same full disk
 
+    def _store_account(self, **extra: str) -> dict[str, TopicCount]:
+        """What was received, per topic, into the bag's custom data (docs/bags.md)."""
+        counts = {name: rec.count for name, rec in self._recorded.items()}
+        self.bag.set_custom_data('biped.recorder', json.dumps({
+            'topics': {n: c.summary() for n, c in counts.items()},
+            'not_found': list(self._pending), **totals(counts), **extra}))
+        return counts
+
     def finish(self) -> Path:
         """Drain what is left, put the counts into the bag's custom data, close it."""
         if self.failed:
@@ -253,10 +258,7 @@ class RecorderNode(Node):
         except DiskFullError as exc:
             self._stop_recording(exc)
             return self.path
-        counts = {name: rec.count for name, rec in self._recorded.items()}
-        self.bag.set_custom_data('biped.recorder', json.dumps({
-            'topics': {n: c.summary() for n, c in counts.items()},
-            'not_found': list(self._pending), **totals(counts)}))
+        counts = self._store_account()
         try:
             path = self.bag.close()
         except DiskFullError as exc:
