@@ -102,6 +102,14 @@ foot_placement_planner:
       lateral_offset_m: 0.07
       max_leg_length_m: 0.97         # l of eq. (10)
       min_step_width_m: 0.1
+      heading_gain: 0.2              # hold the starting heading by foot placement [m/rad]
+    velocity:                        # /cmd_vel (docs/planner.md)
+      max_forward_mps: 0.6
+      max_backward_mps: 0.4
+      max_sideways_mps: 0.4
+      max_accel_mps2: 0.25
+      timeout_s: 0.5
+      step_time_s: 0.2
     gait:
       touchdown_force_n: 20.0
       min_swing_time_s: 0.05
@@ -114,7 +122,7 @@ recorder:
     bag_path: ''                     # empty = bags/rosbag2_<date>-<time>
     topics: ['/clock', '/joint_states', '/imu', '/odom', '/foot_contact/left',
              '/sim/odom', '/foot_contact/right', '/joint_commands', '/planner/swing_reference',
-             '/planner/foot_target', '/planner/touchdown', '/wbos/task_reference',
+             '/planner/foot_target', '/planner/touchdown', '/cmd_vel', '/wbos/task_reference',
              '/wbos/task_state', '/wbos/com', '/wbos/grf', '/wbos/status', '/sim/com',
              '/sim/push', '/sim/scenario', '/diagnostics', '/rosout']
     compression: zstd

@@ -272,3 +272,26 @@ def test_a_walk_refuses_a_domain_that_already_has_a_stack(tmp_path):
     assert f'ROS_DOMAIN_ID={domain} already has a biped stack running' in proc.stderr
     assert 'wbos_controller' in proc.stderr
     assert not (tmp_path / 'w' / 'bag').exists()
+
+
+def test_the_planner_follows_cmd_vel_over_dds_and_reports_a_clipped_command(tmp_path):
+    """The scenario's operator (the bridge) publishes /cmd_vel; the planner node follows it
+    (limited, ramped), says when it clips it, and the bag and the report carry it."""
+    out = tmp_path / 'dds'
+    report = dds_walk(out, 8.0, '--set', 'command.profile_time_s=[1.0, 5.0]',
+                      '--set', 'command.profile_vx_mps=[0.3, 0.9]',
+                      '--set', 'command.profile_vy_mps=[0.0, 0.0]',
+                      '--set', 'command.settle_s=2.5')
+    assert not report['fell'] and report['fault'] is None
+    dds = np.load(out / 'bridge_result.npz')
+    assert dds['com_world'][-1, 0] - dds['com_world'][0, 0] > 1.0         # it went forward
+    first = report['velocity_tracking']['steps'][0]
+    assert first['command_mps'] == [0.3, 0.0] and first['settled_ticks'] == 1500
+    assert abs(first['mean_velocity_mps'][0] - 0.3) < 0.1, first
+    log = (out / 'container.log').read_text()
+    assert 'cmd_vel clipped: linear.x +0.900 -> +0.600 m/s' in log
+    from biped_bag.reader import Bag
+    bag = Bag(Path(report['bag']))
+    assert 350 <= bag.counts['/cmd_vel'] <= 450                          # 50 Hz for 8 s
+    clipped = [m for m in bag.messages(['/diagnostics']) if b'cmd_vel clipped' in m.data]
+    assert clipped, 'no WARN diagnostic of the clipped command'

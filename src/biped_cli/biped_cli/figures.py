@@ -57,8 +57,10 @@ def write_figures(result: RunResult, out: Path) -> list[Path]:
     if result.pushes:
         paths.append(push_phase(result, out / 'push_phase.png'))
     from .estimator_figure import estimator_figure
-    estimate = estimator_figure(result, out / 'estimator.png')
-    return paths + ([estimate] if estimate is not None else [])
+    from .velocity_figure import velocity_figure
+    extra = [estimator_figure(result, out / 'estimator.png'),
+             velocity_figure(result, out / 'velocity.png')]
+    return paths + [p for p in extra if p is not None]
 
 
 PUSH_WINDOW_S = (-1.0, 5.0)     # shown around each push [s]

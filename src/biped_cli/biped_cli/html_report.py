@@ -21,6 +21,8 @@ CAPTIONS = {
     'com_z.png': 'CoM height, velocity, acceleration (paper Fig. 5)',
     'push_phase.png': 'CoM y phase portrait after the push (paper Fig. 7)',
     'snapshots.png': 'Snapshots (paper Fig. 6/8)',
+    'estimator.png': 'State estimate against the truth',
+    'velocity.png': 'Commanded vs actual velocity (/cmd_vel)',
 }
 
 _STYLE = """

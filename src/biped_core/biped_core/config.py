@@ -90,6 +90,32 @@ class PlacementConfig:
     min_step_width_m: float = param(
         0.1, 'least lateral distance swing target to stance foot (legs must not cross)',
         0.0, 0.4)
+    heading_gain: float = param(
+        0.2, 'the foot target moves along the heading by this times the yaw error from the '
+        'starting heading, opposite for the two feet, to hold the heading (no hip yaw); 0 = '
+        'the yaw drifts [m/rad]', 0.0, 5.0)
+
+
+@dataclass(frozen=True)
+class VelocityConfig:
+    """Velocity commands (/cmd_vel, heading frame; docs/planner.md): limits, ramp and the
+    step time of the H-LIP step offset."""
+
+    max_forward_mps: float = param(0.6, 'largest forward command (linear.x > 0) [m/s]',
+                                   0.0, 2.0)
+    max_backward_mps: float = param(0.4, 'largest backward command (linear.x < 0) [m/s]',
+                                    0.0, 2.0)
+    max_sideways_mps: float = param(0.4, 'largest sideways command (|linear.y|) [m/s]',
+                                    0.0, 2.0)
+    max_accel_mps2: float = param(
+        0.25, 'the command the planner follows ramps toward the requested one at this rate, '
+        'per axis [m/s^2]', 0.01, 10.0)
+    timeout_s: float = param(
+        0.5, 'a command older than this (state stamps) is stale: the planner ramps to a '
+        'stop [s]', 0.01, 60.0)
+    step_time_s: float = param(
+        0.2, 'the step time T of the H-LIP offset T/2 v (the measured swing time here) [s]',
+        0.05, 1.0)
 
 
 @dataclass(frozen=True)
@@ -106,6 +132,7 @@ class PlannerConfig:
     swing: SwingConfig = field(default_factory=SwingConfig)
     placement: PlacementConfig = field(default_factory=PlacementConfig)
     gait: GaitConfig = field(default_factory=GaitConfig)
+    velocity: VelocityConfig = field(default_factory=VelocityConfig)
 
 
 # --- state estimation ----------------------------------------------------------------------

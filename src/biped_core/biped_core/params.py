@@ -94,9 +94,13 @@ def check_value(info: ParamInfo, value: Any) -> Any:
             raise ConfigError(f'parameter {name!r}: expected a list of strings, got {value!r}')
         return tuple(value)
     if info.type is tuple:
-        if not isinstance(value, (list, tuple)) or len(value) != len(info.default):
-            raise ConfigError(f'parameter {name!r}: expected a list of {len(info.default)} '
-                              f'numbers, got {value!r}')
+        # an empty default declares a list of any length (e.g. a schedule); else the
+        # default's length is the only one allowed
+        sized = len(info.default) > 0
+        if not isinstance(value, (list, tuple)) or (sized and len(value) != len(info.default)):
+            expected = f'{len(info.default)} numbers' if sized else 'numbers'
+            raise ConfigError(f'parameter {name!r}: expected a list of {expected}, '
+                              f'got {value!r}')
         return tuple(_check_number(name, spec, v) for v in value)
     if info.type is bool:
         if not isinstance(value, bool):

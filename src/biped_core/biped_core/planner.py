@@ -31,6 +31,7 @@ from .model import GRAVITY_MPS2, RobotModel
 from .quaternion import yaw_of_xyzw
 from .side import Side
 from .state import RobotState
+from .velocity import CommandStatus, VelocityCommand
 
 
 @dataclass(slots=True)
@@ -61,6 +62,7 @@ class PlannerOutput:
     stance_foot_world: np.ndarray          # (3,) stance ankle point (the landing point at
     #                                        a touchdown)
     target_clipped: bool                   # eq. (10) or the step-width limit was active
+    command: CommandStatus                 # the velocity command followed (heading frame)
 
     @property
     def swing_side(self) -> Side:
@@ -83,6 +85,14 @@ class FootPlacementPlanner:
         self._liftoff_world = np.zeros(3)
         self._ground_z_m = 0.0
         self._home_world = np.zeros(2)
+        self.velocity = VelocityCommand(config.velocity)
+        self._last_ns: int | None = None
+        self._heading_rad = 0.0
+
+    def command(self, vx_mps: float, vy_mps: float, stamp_ns: int) -> None:
+        """A velocity command (heading frame [m/s]) received with the state stamped
+        ``stamp_ns`` (biped_core.velocity: limited, ramped, timed out)."""
+        self.velocity.request(vx_mps, vy_mps, stamp_ns)
 
     def update(self, state: RobotState, body: BodyKinematics | None = None) -> PlannerOutput:
         """Plan for the state at ``state.time_s`` (the only clock the planner uses).
@@ -98,7 +108,10 @@ class FootPlacementPlanner:
         if self._gait is None:
             self._gait = GaitStateMachine(cfg.gait, t)
             self._home_world = com[:2].copy()
+            self._heading_rad = yaw_of_xyzw(state.base_quat_xyzw)
             self._start_swing(feet[self._gait.phase.stance_side.other], feet)
+            self.velocity.limit_to_reach(self._reach_speed_mps(state.base_position_world))
+        command = self.velocity.update(state.stamp_ns)
         swing_side = self._gait.phase.stance_side.other
         phase = self._gait.update(t, float(state.foot_force_sole[swing_side][2]))
         if phase.touchdown:
@@ -106,8 +119,9 @@ class FootPlacementPlanner:
         swing_side = phase.stance_side.other
         stance_foot = feet[phase.stance_side]
         yaw = yaw_of_xyzw(state.base_quat_xyzw)
+        velocity_world = self._follow(command, yaw, state.stamp_ns)
         target, clipped = self._target(com, com_vel, stance_foot, state.base_position_world,
-                                       swing_side, yaw)
+                                       swing_side, yaw, velocity_world)
         swing_t = t - phase.swing_start_s
         pos, vel = self._swing_reference(swing_t, target)
         return PlannerOutput(
@@ -116,7 +130,27 @@ class FootPlacementPlanner:
             touchdown=phase.touchdown, last_swing_duration_s=phase.last_swing_duration_s,
             swing_time_s=swing_t, foot_target_world=target, swing_position_world=pos,
             swing_velocity_world=vel, com_position_world=com, com_velocity_world=com_vel,
-            stance_foot_world=stance_foot, target_clipped=clipped)
+            stance_foot_world=stance_foot, target_clipped=clipped, command=command)
+
+    def _reach_speed_mps(self, torso_world: np.ndarray) -> float:
+        """The speed whose steady step offset T v / 2 is half of the horizontal reach of
+        eq. (10) at the starting height (the other half is left to the feedback terms)."""
+        length = self._config.placement.max_leg_length_m
+        dz = float(torso_world[2]) - self._ground_z_m
+        reach = math.sqrt(max(length ** 2 - dz ** 2, 0.0))
+        return reach / self._config.velocity.step_time_s
+
+    def _follow(self, command: CommandStatus, yaw: float, stamp_ns: int) -> tuple[float, float]:
+        """The command in the world frame; the station point moves with it."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        vx = c * command.vx_mps - s * command.vy_mps
+        vy = s * command.vx_mps + c * command.vy_mps
+        if self._last_ns is not None:
+            dt = (stamp_ns - self._last_ns) / 1e9
+            self._home_world[0] += vx * dt
+            self._home_world[1] += vy * dt
+        self._last_ns = stamp_ns
+        return vx, vy
 
     def _start_swing(self, swing_foot_world: np.ndarray,
                      feet: dict[Side, np.ndarray]) -> None:
@@ -125,22 +159,38 @@ class FootPlacementPlanner:
         self._ground_z_m = float(min(f[2] for f in feet.values()))
 
     def _target(self, com: np.ndarray, com_vel: np.ndarray, stance_foot: np.ndarray,
-                torso_world: np.ndarray, swing_side: Side,
-                yaw: float) -> tuple[np.ndarray, bool]:
-        """rho of eq. (9) with offset, step-width limit and eq. (10). Scalar math: this runs
-        every tick and 2-vectors are cheaper as floats than as numpy arrays."""
+                torso_world: np.ndarray, swing_side: Side, yaw: float,
+                command_world: tuple[float, float]) -> tuple[np.ndarray, bool]:
+        """rho of eq. (9) with the velocity command, offset, step-width limit and eq. (10).
+        Scalar math: this runs every tick and 2-vectors are cheaper as floats than as numpy
+        arrays.
+
+        With a command v (world frame), eq. (9) acts on the velocity error around the
+        touchdown velocity v_0 of the steady LIP step of time T that averages v, and the foot
+        lands T v / 2 ahead (the H-LIP step of Xiong and Ames, 2021):
+            rho = xi + lambda (xi_dot - v_0) + T v / 2,  v_0 = v (w T / 2) coth(w T / 2)
+        which is eq. (9) itself for v = 0."""
         cfg = self._config.placement
         cx, cy, cz = com.tolist()
         vx, vy, _ = com_vel.tolist()
         omega = math.sqrt(GRAVITY_MPS2 / max(cz - self._ground_z_m, 0.1))
         lam = cfg.lambda_scale / omega
         hx, hy = self._home_world.tolist()
-        rx = cx + lam * vx + cfg.station_gain * (cx - hx)                     # eq. (9) + k_s
-        ry = cy + lam * vy + cfg.station_gain * (cy - hy)
+        ux, uy = command_world
+        half = 0.5 * self._config.velocity.step_time_s
+        touchdown = omega * half / math.tanh(omega * half)                 # v_0 / v
+        rx = cx + lam * (vx - touchdown * ux) + half * ux + cfg.station_gain * (cx - hx)
+        ry = cy + lam * (vy - touchdown * uy) + half * uy + cfg.station_gain * (cy - hy)
         lx, ly = -math.sin(yaw), math.cos(yaw)                               # heading y axis
         sign = swing_side.sign
         rx += sign * cfg.lateral_offset_m * lx
         ry += sign * cfg.lateral_offset_m * ly
+        # heading: no hip yaw, but a foot landing ahead of or behind its hip changes the yaw
+        # the next stance carries (the hip roll-pitch product); the step moves along the
+        # heading x axis (ly, -lx) against the yaw error, in opposite senses for the two feet
+        turn = cfg.heading_gain * sign * math.remainder(yaw - self._heading_rad, math.tau)
+        rx -= turn * ly
+        ry += turn * lx
         sx, sy, _ = stance_foot.tolist()
         width = (lx * (rx - sx) + ly * (ry - sy)) * sign
         clipped = width < cfg.min_step_width_m

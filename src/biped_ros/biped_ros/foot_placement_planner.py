@@ -1,14 +1,15 @@
 """foot_placement_planner node: state in, swing reference out (eqs. 9-10, section IV.C).
 
-Subscribes /joint_states, /odom, /foot_contact/{left,right}; publishes
-/planner/swing_reference (stamped with the state it answers), /planner/foot_target (rho of
-eq. 9) and /planner/touchdown (pose of the sole that just landed, at each contact event).
+Subscribes /joint_states, /odom, /foot_contact/{left,right} and /cmd_vel (linear x and y in
+the heading frame; angular z is ignored: no hip yaw); publishes /planner/swing_reference
+(stamped with the state it answers), /planner/foot_target (rho of eq. 9) and
+/planner/touchdown (pose of the sole that just landed, at each contact event).
 """
 from __future__ import annotations
 
 import time
 
-from geometry_msgs.msg import PointStamped, TransformStamped, WrenchStamped
+from geometry_msgs.msg import PointStamped, TransformStamped, Twist, WrenchStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -59,6 +60,22 @@ class FootPlacementPlannerNode(ManagedStackNode):
              *(Input(WrenchStamped, topics.FOOT_CONTACT[side], side.value, read_wrench_stamped,
                      sub_qos) for side in Side)], self._tick, on_wait=self.loop_stats.warn)
         self._reference = SwingReferenceEncoder()
+        self._state_ns = 0                  # stamp of the last state: a command's clock
+        self._warned_turn = False
+        self._clip_note = ''
+        self.create_subscription(Twist, topics.CMD_VEL, self._on_cmd_vel, topics.CMD_VEL_QOS)
+
+    def _on_cmd_vel(self, msg: Twist) -> None:
+        if msg.angular.z != 0.0 and not self._warned_turn:
+            self._warned_turn = True
+            self.get_logger().warn(f'cmd_vel angular.z = {msg.angular.z:g} rad/s ignored: '
+                                   'this robot has no hip yaw; it holds its heading '
+                                   '(placement.heading_gain) and linear x, y stay in it')
+        try:
+            self._planner.command(msg.linear.x, msg.linear.y, self._state_ns)
+        except BipedError as exc:
+            self.get_logger().error(f'rejected cmd_vel: {exc}', throttle_duration_sec=1.0)
+            self.loop_stats.fault(f'rejected cmd_vel: {exc}')
 
     def create_publishers(self) -> None:
         qos = topics.stream_qos(self.node_cfg.timing_mode)
@@ -80,6 +97,7 @@ class FootPlacementPlannerNode(ManagedStackNode):
         try:
             state = self._decoder.state(msgs['joints'], msgs['odom'],
                                         {side: msgs[side.value] for side in Side})
+            self._state_ns = frame.stamp_ns
             plan = self._planner.update(state)
         except BipedError as exc:
             self.get_logger().error(f'no plan for stamp {frame.stamp_ns}: {exc}',
@@ -92,8 +110,20 @@ class FootPlacementPlannerNode(ManagedStackNode):
         self._reference_pub.publish(self._reference.encode(plan.reference(),
                                                            plan.swing_time_s))
         self._publish_extras(plan)
+        command = plan.command
+        if command.clipped != self._clip_note:       # each new clipping: a WARN
+            self._clip_note = command.clipped
+            if command.clipped:
+                self.get_logger().warn(f'cmd_vel clipped: {command.clipped}')
+                self.loop_stats.warn(f'cmd_vel clipped: {command.clipped}')
+        if command.stale:
+            self.get_logger().warn('cmd_vel stale (none for velocity.timeout_s): stopping',
+                                   throttle_duration_sec=5.0)
         self.loop_stats.tick(elapsed, {'stance': plan.stance_side.value,
-                                       'steps': str(plan.step_index)})
+                                       'steps': str(plan.step_index),
+                                       'cmd_vel': f'{command.vx_mps:+.3f} {command.vy_mps:+.3f}'
+                                       + (' (clipped)' if command.clipped else '')
+                                       + (' (stale)' if command.stale else '')})
 
     def _publish_extras(self, plan: PlannerOutput) -> None:
         self._ticks += 1

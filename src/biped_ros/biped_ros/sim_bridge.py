@@ -39,6 +39,7 @@ from .driver_io import StatePublisher, read_command
 from .node_config import PROGRESS_PREFIX, BridgeConfig, NodeConfig
 from .node_tools import StackNode, make_executor, run_node, urdf_path
 from .params import declare_config
+from .operator import OperatorPublisher
 from .sim_truth import SimTruthPublisher
 
 
@@ -74,6 +75,7 @@ class SimBridgeNode(StackNode):
         self.loop_stats = LoopStats(self, 'sim_bridge', deadline_s=self._period_s)
         self.state_out = self.make_state_publisher(plant.joint_names, mode)
         self.truth_out = SimTruthPublisher(self, scenario, mode)
+        self.operator = OperatorPublisher(self, scenario.command, self._period_s)
         self.subscribe_commands()
         self.create_subscription(TransformStamped, topics.TOUCHDOWN, self._on_touchdown,
                                  topics.event_qos())
@@ -111,6 +113,8 @@ class SimBridgeNode(StackNode):
         self.loop_stats.fault(text)
 
     def _publish_state(self) -> None:
+        plant = self.sim.plant
+        self.operator.publish(plant.tick, plant.time_s)  # first: it applies to this state
         frame = self.sim.sense()
         self.book.published(frame.stamp_ns)
         clock = self.sim.plant.tick % self._cfg.clock_every == 0

@@ -15,6 +15,7 @@ JOINT_COMMANDS = '/joint_commands'
 SWING_REFERENCE = '/planner/swing_reference'
 FOOT_TARGET = '/planner/foot_target'
 TOUCHDOWN = '/planner/touchdown'
+CMD_VEL = '/cmd_vel'
 TASK_REFERENCE = '/wbos/task_reference'
 TASK_STATE = '/wbos/task_state'
 COM = '/wbos/com'
@@ -71,6 +72,12 @@ def command_qos(timing_mode: str) -> QoSProfile:
     tick); in lock-step also transient local, as the streams (the recorder gets the first
     ones); in real time volatile (a restarted driver must not get old commands)."""
     return RELIABLE_LATCHED if timing_mode == 'lockstep' else RELIABLE
+
+
+# /cmd_vel as teleop and navigation publish it: reliable, volatile, keep last 10
+CMD_VEL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
 
 
 def command_subscription_qos() -> QoSProfile:

@@ -10,6 +10,7 @@ import numpy as np
 
 from biped_core.quaternion import rotate_xyzw
 
+from .command import CommandSchedule, velocity_tracking
 from .trace import RunResult
 
 
@@ -72,6 +73,8 @@ def summarize(result: RunResult) -> dict[str, Any]:
                     'direction_deg': p.direction_deg,
                     'recovered': push_recovered(result, p.time_s)} for p in result.pushes],
         'estimator': estimator_errors(arrays, scen.settle_time_s),
+        'velocity_tracking': velocity_tracking(arrays,
+                                               CommandSchedule.from_config(scen.command)),
     }
 
 

@@ -5,6 +5,7 @@ process, no ROS.
         frame = sim.sense()               (biped_sim.scenario_sim: what the sensors read)
         state = estimator.update(frame)   (biped_core.estimator; or the true base, for
                                            comparison: ``sensing.ground_truth``)
+        planner.command(scenario command)  (an operator's /cmd_vel; biped_sim.command)
         cycle = stack.cycle(state)        (biped_core.stack: the one control cycle)
         sim.act(cycle.command.torque_nm)
 An invalid estimate, or a fault of the controller or planner (an error, or the guard
@@ -25,6 +26,7 @@ from biped_core.side import Side
 from biped_core.stack import Cycle, WalkingStack
 from biped_core.state import RobotState
 
+from .command import CommandSchedule
 from .config import SimConfig
 from .scenario import ScenarioConfig
 from .scenario_sim import ScenarioSim
@@ -46,6 +48,7 @@ class CoreLoop:
         self.stack = WalkingStack(model, walking)
         self.estimator = None if estimator is None else StateEstimator(model, estimator)
         self._record = record_trace
+        self.command = CommandSchedule.from_config(scenario.command)
 
     def run(self, on_progress: Callable[[float], None] | None = None,
             on_cycle: Callable[[RobotState, Cycle], None] | None = None) -> RunResult:
@@ -53,6 +56,7 @@ class CoreLoop:
         every simulated second; ``on_cycle(state, cycle)`` after every cycle (what a test or
         a benchmark records)."""
         sim, stack = self.sim, self.stack
+        operator = self.command if self.command.active else None
         touchdowns: list[Touchdown] = []
         fault = None
         while not sim.done and not sim.fell:
@@ -67,6 +71,8 @@ class CoreLoop:
                 state = estimate.state
                 if self._record:
                     sim.trace.record_estimate(state)
+            if operator is not None:
+                stack.planner.command(*operator.at(state.time_s), state.stamp_ns)
             try:
                 cycle = stack.cycle(state)
             except BipedError as exc:

@@ -70,6 +70,26 @@ class DelayConfig:
 
 
 @dataclass(frozen=True)
+class CommandConfig:
+    """The velocity the operator commands (/cmd_vel, heading frame): a constant one from
+    ``start_time_s``, or a profile of steps (biped_sim.command)."""
+
+    vx_mps: float = param(0.0, 'constant forward command from start_time_s [m/s]', -2.0, 2.0)
+    vy_mps: float = param(0.0, 'constant sideways command (left > 0) from start_time_s [m/s]',
+                          -2.0, 2.0)
+    start_time_s: float = param(2.0, 'when the constant command starts [s]', 0.0, 1e5)
+    profile_time_s: tuple[float, ...] = param(
+        [], 'profile: the command steps to the i-th (vx, vy) at the i-th time [s] '
+        '(increasing; empty: the constant command)', 0.0, 1e5)
+    profile_vx_mps: tuple[float, ...] = param([], 'profile: forward commands [m/s]', -2.0, 2.0)
+    profile_vy_mps: tuple[float, ...] = param([], 'profile: sideways commands [m/s]',
+                                              -2.0, 2.0)
+    settle_s: float = param(
+        4.0, 'velocity tracking counts from this long after each change of the command [s]',
+        0.0, 1e5)
+
+
+@dataclass(frozen=True)
 class ScenarioConfig:
     name: str = param('flat', 'scenario name')
     duration_s: float = param(300.0, 'simulated time [s]', 0.001, 1e5)
@@ -85,6 +105,7 @@ class ScenarioConfig:
         1.0, 'the world\'s foot-ground friction (sliding and torsional) times this', 0.1, 3.0)
     model_error: ModelErrorConfig = field(default_factory=ModelErrorConfig)
     delay: DelayConfig = field(default_factory=DelayConfig)
+    command: CommandConfig = field(default_factory=CommandConfig)
 
 
 SCENARIO_KEYS = tuple(sorted(i.name for i in schema(ScenarioConfig)))

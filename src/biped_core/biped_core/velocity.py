@@ -1,0 +1,83 @@
+"""Velocity commands for the foot placement planner (/cmd_vel; docs/planner.md).
+
+A command (vx, vy) [m/s] is in the heading frame: x forward along the torso's yaw, y to its
+left. This robot has no hip yaw, so it cannot turn: angular z is ignored, and the heading is
+wherever the gait's slow yaw drift takes it (the command turns with it).
+
+What the planner follows, each tick, from the last request:
+    limit    to [-max_backward, max_forward] x [-max_sideways, max_sideways], and to the speed
+             whose steps stay in the reachable space of eq. (10) (reported when it clips)
+    timeout  a request older than ``timeout_s`` (state stamps) counts as a stop
+    ramp     toward it at ``max_accel_mps2`` per axis
+Time comes from the stamps passed in only.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .config import VelocityConfig
+from .errors import StateError
+
+
+@dataclass(frozen=True, slots=True)
+class CommandStatus:
+    vx_mps: float          # the command followed this tick (heading frame)
+    vy_mps: float
+    clipped: str           # '' or what the limits changed in the last request
+    stale: bool            # the last request is older than the timeout (a stop)
+
+
+class VelocityCommand:
+    def __init__(self, config: VelocityConfig) -> None:
+        self._cfg = config
+        self._reach_mps = math.inf
+        self._requested = (0.0, 0.0)
+        self._raw = (0.0, 0.0)
+        self._received_ns: int | None = None
+        self._vx = self._vy = 0.0
+        self._last_ns: int | None = None
+
+    def limit_to_reach(self, speed_mps: float) -> None:
+        """The largest speed whose steps the reachable space of eq. (10) allows [m/s]."""
+        self._reach_mps = speed_mps
+        self._requested = self._limited(*self._raw)[:2]
+
+    def request(self, vx_mps: float, vy_mps: float, stamp_ns: int) -> None:
+        """A command received at ``stamp_ns`` (the stamp of the state it arrived with)."""
+        for name, value in (('linear.x', vx_mps), ('linear.y', vy_mps)):
+            if not math.isfinite(value):
+                raise StateError(f'cmd_vel.{name} = {value} is not finite; the last command '
+                                 'stays in force')
+        self._raw = (float(vx_mps), float(vy_mps))
+        self._requested = self._limited(*self._raw)[:2]
+        self._received_ns = stamp_ns
+
+    def _limited(self, vx: float, vy: float) -> tuple[float, float, str]:
+        cfg, reach = self._cfg, self._reach_mps
+        forward, backward = min(cfg.max_forward_mps, reach), min(cfg.max_backward_mps, reach)
+        sideways = min(cfg.max_sideways_mps, reach)
+        lx = min(max(vx, -backward), forward)
+        ly = min(max(vy, -sideways), sideways)
+        notes = []
+        if lx != vx:
+            notes.append(f'linear.x {vx:+.3f} -> {lx:+.3f} m/s (allowed [{-backward:+.3f}, '
+                         f'{forward:+.3f}])')
+        if ly != vy:
+            notes.append(f'linear.y {vy:+.3f} -> {ly:+.3f} m/s (allowed [{-sideways:+.3f}, '
+                         f'{sideways:+.3f}])')
+        return lx, ly, '; '.join(notes)
+
+    def update(self, stamp_ns: int) -> CommandStatus:
+        """The command to follow at ``stamp_ns``."""
+        cfg = self._cfg
+        received = self._received_ns
+        stale = received is not None and (stamp_ns - received) > cfg.timeout_s * 1e9
+        target = (0.0, 0.0) if stale or received is None else self._requested
+        dt = 0.0 if self._last_ns is None else max(stamp_ns - self._last_ns, 0) / 1e9
+        self._last_ns = stamp_ns
+        step = cfg.max_accel_mps2 * dt
+        self._vx += min(max(target[0] - self._vx, -step), step)
+        self._vy += min(max(target[1] - self._vy, -step), step)
+        clipped = '' if received is None else self._limited(*self._raw)[2]
+        return CommandStatus(self._vx, self._vy, clipped, stale)
