@@ -29,6 +29,7 @@ HERE = Path(__file__).resolve().parent
 RESULTS = HERE / 'results'
 STEPS = [
     ('paper', ['paper.py']),
+    ('velocity', ['velocity.py']),
     ('qp_vs_wbos', ['qp_vs_wbos.py']),
     ('estimator', ['estimator.py']),
     ('core_rtf', ['core_rtf.py', '--duration', '20', '--repeats', '3']),
@@ -41,6 +42,7 @@ STEPS = [
 ]
 SMOKE = {                       # the same steps, seconds long (CI: it runs, nothing asserted)
     'paper': None,              # five scenarios of 40-300 s: no seconds-long form
+    'velocity': ['--seeds', '0', '--duration', '3'],
     'qp_vs_wbos': ['--duration', '1.0', '--passes', '1'],
     'estimator': ['--duration', '6', '--passes', '1'],
     'core_rtf': ['--duration', '1', '--repeats', '1'],
@@ -136,7 +138,28 @@ def table(r: dict[str, dict]) -> list[Row]:
         ('recorder: messages lost', str(rec['messages_lost']), '0', '',
          all(n == 0 for n in rec['messages_lost']), None, ''),
     ]
-    return rows + estimator_rows(r)
+    return rows + estimator_rows(r) + velocity_rows(r)
+
+
+def velocity_rows(r: dict[str, dict]) -> list[Row]:
+    """Velocity commands on the estimate with sensor noise (bench/velocity.py): the worst
+    steady error of any command step of any seed."""
+    vel = r.get('velocity')
+    if not vel:
+        return []
+    runs = vel['runs']
+    walked = [x for x in runs if not x['fell'] and not x['fault']]
+    errors = [(s['error_mps'], s['command_mps']) for x in runs
+              for s in x['velocity_tracking']['steps'] if s['error_mps'] is not None]
+    worst, at = max(errors) if errors else (None, None)
+    value = (f'{worst:.3f} m/s (at {at[0]:+.1f}, {at[1]:+.1f} m/s); walked {len(walked)} / '
+             f'{len(runs)}' if worst is not None else 'never settled')
+    return [(f"velocity tracking, steady state, {vel['scenario']} (forward to 0.5, sideways "
+             f"to 0.3 m/s; noise, estimate; {len(runs)} seeds): worst step error", value,
+             '<= 0.05 m/s', '<= 0.02 m/s',
+             worst is not None and worst <= 0.05 and len(walked) == len(runs),
+             worst is not None and worst <= 0.02 and len(walked) == len(runs),
+             'the sideways steps oscillate with the station point (docs/planner.md)')]
 
 
 def estimator_rows(r: dict[str, dict]) -> list[Row]:

@@ -23,6 +23,8 @@ README = ROOT / 'README.md'
 BEGIN, END = '<!-- paper-table: bench/report.py -->', '<!-- /paper-table -->'
 MARGINS_BEGIN, MARGINS_END = ('<!-- margins-table: bench/report.py -->',
                               '<!-- /margins-table -->')
+VELOCITY_BEGIN, VELOCITY_END = ('<!-- velocity-table: bench/report.py -->',
+                                '<!-- /velocity-table -->')
 Json = dict[str, Any]
 
 # the commands of result files written before benchmarks recorded their own command line
@@ -186,6 +188,33 @@ def section_estimator(paper: Json | None, est: Json | None) -> str:
                   f"p99), numpy reference {u['numpy']['median_us']:.1f} us "
                   f"({u['numpy']['p99_us']:.1f})."]
     return '\n\n'.join(parts) if len(parts) > 1 else ''
+
+
+def velocity_table(vel: Json) -> str:
+    """Each command step of walk_velocity: its steady error for each seed."""
+    runs = vel['runs']
+    steps = runs[0]['velocity_tracking']['steps']
+    rows = []
+    for i, step in enumerate(steps):
+        vx, vy = step['command_mps']
+        errors = [r['velocity_tracking']['steps'][i]['error_mps'] for r in runs]
+        rows.append([f"{step['from_s']:.0f} s", f'{vx:+.1f}, {vy:+.1f}',
+                     *('-' if e is None else f'{e:.3f}' for e in errors)])
+    rows.append(['walked', '', *(f"{r['sim_time_s']:.0f} s"
+                                 + ('' if not r['fault'] else ' (fault)') for r in runs)])
+    rows.append(['heading at the end', '', *(f"{r['final_yaw_deg']:+.1f} deg" for r in runs)])
+    return table(['from', 'command vx, vy [m/s]',
+                  *(f"seed {r['seed']}: error [m/s]" for r in runs)], rows)
+
+
+def section_velocity(vel: Json | None) -> str:
+    if not vel:
+        return ''
+    return '\n\n'.join(['## Velocity commands (docs/planner.md)', source('velocity.json', vel),
+                        'The scenario\'s command steps on the estimate with the paper\'s sensor '
+                        'noise; the steady error is the norm of the mean velocity error once '
+                        'settled (heading frame), report.json\'s `velocity_tracking`.',
+                        velocity_table(vel)])
 
 
 def margins_rows(margins: Json) -> list[list[str]]:
@@ -367,7 +396,8 @@ def page() -> str:
     if recorders:
         parts.append('## What recording costs (docs/bags.md)')
         parts += [section_recorder(n, load(n)) for n in recorders]
-    parts += [section_sweeps(), section_margins(load('sweeps/sweep_margins.json')),
+    parts += [section_velocity(load('velocity.json')), section_sweeps(),
+              section_margins(load('sweeps/sweep_margins.json')),
               section_safety(load('kill_controller.json'), load('soak.json'))]
     return '\n\n'.join(p for p in parts if p) + '\n'
 
@@ -385,6 +415,11 @@ def readme_with_table(readme: str) -> str:
     paper, margins = load('paper.json'), load('sweeps/sweep_margins.json')
     if paper is not None:
         readme = _between(readme, BEGIN, END, paper_table(paper))
+    velocity = load('velocity.json')
+    if velocity is not None:
+        readme = _between(readme, VELOCITY_BEGIN, VELOCITY_END, velocity_table(velocity)
+                          + f"\n\n`{velocity['command']}` ({velocity['machine']['cpu']}, "
+                          f"{velocity['machine']['cores']} cores)")
     if margins is not None:
         readme = _between(readme, MARGINS_BEGIN, MARGINS_END,
                           margins_table(margins) + f"\n\n`{margins['command']}` "
