@@ -98,7 +98,9 @@ foot_placement_planner:
       horizontal_time_s: 0.1
     placement:
       lambda_scale: 1.0              # lambda = 1 / omega (paper IV.C)
-      station_gain: 0.3
+      station_gain: 0.2
+      station_damping_s: 0.05        # damps the return to station (docs/planner.md)
+      damping_filter_s: 0.2
       lateral_offset_m: 0.07
       max_leg_length_m: 0.97         # l of eq. (10)
       min_step_width_m: 0.1

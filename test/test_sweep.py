@@ -16,8 +16,9 @@ from biped_sim.trace import RunResult, Touchdown, Trace
 from biped_sim.scenario import ScenarioConfig
 from biped_core.side import Side
 from biped_sim.sweeps.bisection import BisectionConfig, ImpulseBisection, bisect
-from biped_sim.sweeps.push import (PUSH_TARGET_NS, PushCase, PushCaseResult, PushSweepConfig,
-                                   envelope, push_reference, push_scenario, push_time_s)
+from biped_sim.sweeps.push import (PUSH_TARGET_NS, PushCase, PushCaseResult, PushReference,
+                                   PushSweepConfig, envelope, push_reference, push_scenario,
+                                   push_time_s)
 from biped_sim.sweeps.terrain import (TerrainCase, TerrainSweepConfig, draw_obstacle,
                                       run_terrain_trial, steps_on_box)
 from biped_sim.sweeps.trials import Plant, simulate
@@ -84,10 +85,11 @@ def test_the_robust_threshold_is_the_minimum_over_phases_and_seeds():
     assert forward.target_met == (9.0 >= PUSH_TARGET_NS) and not left.target_met
 
 
-def test_the_push_lands_at_the_requested_phase_of_the_right_swing(plant):
+@pytest.mark.parametrize('swing', ['right', 'left'])
+def test_the_push_lands_at_the_requested_phase_of_either_swing(plant, swing):
     config = PushSweepConfig(anchor_after_s=2.0)
-    reference = push_reference(plant, config, seed=0)
-    case = PushCase(direction_deg=90.0, phase=0.5, seed=0)
+    reference = push_reference(plant, config, seed=0, swing=swing)
+    case = PushCase(direction_deg=90.0, phase=0.5, seed=0, swing=swing)
     t_push = push_time_s(reference, case.phase)
     scenario = push_scenario(config, case, reference, impulse_Ns=5.0)
     _, result = simulate(plant, dataclasses.replace(scenario, duration_s=t_push + 0.05))
@@ -100,7 +102,7 @@ def test_the_push_lands_at_the_requested_phase_of_the_right_swing(plant):
     assert (t_push - reference.anchor_touchdown_s) / reference.swing_duration_s == \
         pytest.approx(0.5, abs=reference.control_period_s / reference.swing_duration_s)
     last = [td for td in result.touchdowns if td.time_s <= t_push][-1]
-    assert last.side is Side.LEFT and last.time_s == reference.anchor_touchdown_s
+    assert last.side is Side(swing).other and last.time_s == reference.anchor_touchdown_s
 
 
 def test_a_terrain_trial_is_deterministic_for_a_seed(plant):
@@ -133,7 +135,7 @@ def test_a_tiny_push_sweep_runs_end_to_end_through_the_cli(tmp_path: Path):
     proc = subprocess.run(
         [sys.executable, '-m', 'biped_cli.main', 'sweep', 'push', '--directions', '1',
          '--phases', '1', '--seeds', '1', '--max-impulse', '20', '--tolerance', '10',
-         '--checks', '0', '--jobs', '1', '--out', str(out)],
+         '--checks', '0', '--swings', 'right', '--jobs', '1', '--out', str(out)],
         capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     report = json.loads((out / 'sweep_push.json').read_text())
@@ -149,12 +151,26 @@ def test_a_tiny_push_sweep_runs_end_to_end_through_the_cli(tmp_path: Path):
     assert 'robust threshold' in proc.stdout and 'trial' in proc.stderr
 
 
+def test_the_sweep_pushes_both_swings_at_six_phases_and_can_walk_while_pushed():
+    config = PushSweepConfig(directions=2, seeds=1, command_vx_mps=0.3)
+    cases = config.cases()
+    assert len(cases) == 2 * 2 * 6
+    assert {c.swing for c in cases} == {'right', 'left'}
+    assert sorted({c.phase for c in cases}) == pytest.approx([k / 6 for k in range(6)])
+    reference = PushReference(0, 6.0, 0.2, 0.001, 'left')
+    scenario = push_scenario(config, cases[0], reference, impulse_Ns=8.4)
+    assert (scenario.command.vx_mps, scenario.command.start_time_s) == (0.3, 0.5)
+    still = push_scenario(PushSweepConfig(), cases[0], reference, impulse_Ns=8.4)
+    assert still.command.vx_mps == 0.0
+
+
 @pytest.mark.parametrize('argv, named', [
     (['push', '--tolerance', '0'], '--tolerance'),
     (['push', '--tolerance', '50'], '--tolerance'),
     (['push', '--directions', '0'], '--directions'),
     (['push', '--max-impulse', '500'], '--max-impulse'),
     (['push', '--jobs', '0'], '--jobs'),
+    (['push', '--vx', '0.9'], '--vx'),
     (['terrain', '--heights', '0.01', '0.5'], '--heights'),
     (['terrain', '--seeds', '0'], '--seeds'),
     (['terrain', '--duration', '-1'], '--duration'),

@@ -18,13 +18,14 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any, Callable, Iterable, TypeVar
 
+from biped_core.config import PlannerConfig
 from biped_core.errors import ConfigError
 from biped_core.resources import default_config, default_urdf
 from biped_sim.sweeps.bisection import BisectionConfig
 from biped_sim.sweeps.push import (PAPER_PUSH_NS, PUSH_TARGET_NS, DirectionEnvelope,
                                    PushCase, PushCaseResult, PushCaseRun, PushReference,
-                                   PushSweepConfig, PushTrial, envelope, push_reference,
-                                   run_push_trial)
+                                   SWINGS, PushSweepConfig, PushTrial, envelope,
+                                   push_reference, run_push_trial)
 from biped_sim.sweeps.terrain import (TERRAIN_TARGET_RATE, TerrainCase, TerrainRate,
                                       TerrainSweepConfig, TerrainTrial, run_terrain_trial,
                                       terrain_rates)
@@ -42,7 +43,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     push = sub.add_parser('push', help='push-recovery envelope: robust impulse threshold per '
                           'direction (bisection over phases and seeds)')
     push.add_argument('--directions', type=int, default=8, help='evenly spaced, 0 = +x')
-    push.add_argument('--phases', type=int, default=4, help='push phases of the swing')
+    push.add_argument('--phases', type=int, default=6, help='push phases of each swing')
+    push.add_argument('--swings', choices=('both', 'right', 'left'), default='both',
+                      help='which swings are pushed')
+    push.add_argument('--vx', type=float, default=0.0,
+                      help='walk forward at this velocity command while pushed [m/s]')
     push.add_argument('--seeds', type=int, default=2, help='sensor-noise realisations')
     push.add_argument('--max-impulse', type=float, default=40.0,
                       help='bisection upper bound [N s]')
@@ -111,8 +116,13 @@ def push_config(args: argparse.Namespace) -> PushSweepConfig:
     _require(args.checks >= 0, f'--checks must be >= 0, got {args.checks}')
     _require(0.0 <= args.noise_scale <= 10.0,
              f'--noise-scale must be in [0, 10], got {args.noise_scale}')
+    limit = PlannerConfig().velocity.max_forward_mps
+    _require(0.0 <= args.vx <= limit, f'--vx must be in [0, {limit}] m/s (velocity.'
+             f'max_forward_mps), got {args.vx}')
+    swings = SWINGS if args.swings == 'both' else (args.swings,)
     return PushSweepConfig(args.directions, args.phases, args.seeds, args.noise_scale,
-                           BisectionConfig(args.max_impulse, args.tolerance, args.checks))
+                           BisectionConfig(args.max_impulse, args.tolerance, args.checks),
+                           swings=swings, command_vx_mps=args.vx)
 
 
 def terrain_config(args: argparse.Namespace) -> TerrainSweepConfig:
@@ -129,7 +139,7 @@ def _pool(jobs: int):
     return multiprocessing.get_context('spawn').Pool(jobs)
 
 
-def _reference_task(job: tuple[Plant, PushSweepConfig, int]) -> PushReference:
+def _reference_task(job: tuple[Plant, PushSweepConfig, int, str]) -> PushReference:
     return push_reference(*job)
 
 
@@ -151,10 +161,12 @@ def sweep_push(plant: Plant, config: PushSweepConfig, jobs: int, progress: bool
                ) -> tuple[list[PushReference], list[PushCaseResult]]:
     """One reference run per seed, then every case's bisection, in rounds."""
     with _pool(min(jobs, len(config.cases()))) as pool:
-        references = sorted(pool.map(_reference_task, [(plant, config, s)
-                                                       for s in range(config.seeds)]),
-                            key=lambda r: r.seed)
-        runs = [PushCaseRun(c, references[c.seed], config) for c in config.cases()]
+        references = sorted(pool.map(_reference_task, [(plant, config, s, w)
+                                                       for s in range(config.seeds)
+                                                       for w in config.swings]),
+                            key=lambda r: (r.seed, r.swing))
+        by_key = {(r.seed, r.swing): r for r in references}
+        runs = [PushCaseRun(c, by_key[c.seed, c.swing], config) for c in config.cases()]
         with _progress(progress, sum(r.trials_left() for r in runs)) as bar:
             while batch := [(i, plant, config, r.case, r.reference, impulse)
                             for i, r in enumerate(runs)
@@ -229,13 +241,13 @@ def run_push(args: argparse.Namespace, config: PushSweepConfig, plant: Plant) ->
 
 
 def push_table(directions: list[DirectionEnvelope]) -> str:
-    rows = ['direction [deg] | robust threshold [N s] | worst phase | worst seed | '
+    rows = ['direction [deg] | robust threshold [N s] | worst swing, phase | worst seed | '
             f'>= {PUSH_TARGET_NS:.1f} N s']
     for d in directions:
         bound = ' (upper bound)' if d.censored else ''
         flag = '' if d.monotone else ' (non-monotone)'
         rows.append(f'{d.direction_deg:15.1f} | {d.robust_threshold_Ns:22.2f} | '
-                    f'{d.worst_phase:11.2f} | {d.worst_seed:10d} | '
+                    f'{d.worst_swing:>11s}, {d.worst_phase:4.2f} | {d.worst_seed:10d} | '
                     f'{"yes" if d.target_met else "no"}{bound}{flag}')
     return '\n'.join(rows)
 

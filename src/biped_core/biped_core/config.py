@@ -81,7 +81,7 @@ class SwingConfig:
 class PlacementConfig:
     lambda_scale: float = param(1.0, 'lambda = lambda_scale / omega in eq. (9)', 0.0, 3.0)
     station_gain: float = param(
-        0.3, 'k_s of the station-keeping term k_s (xi - xi_home); 0 = the paper\'s eq. (9)',
+        0.2, 'k_s of the station-keeping term k_s (xi - xi_home); 0 = the paper\'s eq. (9)',
         0.0, 2.0)
     lateral_offset_m: float = param(
         0.07, 'step offset to the swing side, heading frame, added to eq. (9)', 0.0, 0.3)
@@ -90,6 +90,11 @@ class PlacementConfig:
     min_step_width_m: float = param(
         0.1, 'least lateral distance swing target to stance foot (legs must not cross)',
         0.0, 0.4)
+    station_damping_s: float = param(
+        0.05, 'k_v of a term k_v (v_low-passed - v_command): the CoM velocity low-passed over '
+        'damping_filter_s damps the return to station (0: none) [s]', 0.0, 2.0)
+    damping_filter_s: float = param(
+        0.2, 'time constant of that low-pass (a step) [s]', 0.01, 5.0)
     heading_gain: float = param(
         0.2, 'the foot target moves along the heading by this times the yaw error from the '
         'starting heading, opposite for the two feet, to hold the heading (no hip yaw); 0 = '

@@ -88,6 +88,7 @@ class FootPlacementPlanner:
         self.velocity = VelocityCommand(config.velocity)
         self._last_ns: int | None = None
         self._heading_rad = 0.0
+        self._slow_velocity = np.zeros(2)     # CoM velocity, low-passed (damping_filter_s)
 
     def command(self, vx_mps: float, vy_mps: float, stamp_ns: int) -> None:
         """A velocity command (heading frame [m/s]) received with the state stamped
@@ -119,7 +120,7 @@ class FootPlacementPlanner:
         swing_side = phase.stance_side.other
         stance_foot = feet[phase.stance_side]
         yaw = yaw_of_xyzw(state.base_quat_xyzw)
-        velocity_world = self._follow(command, yaw, state.stamp_ns)
+        velocity_world = self._follow(command, yaw, state.stamp_ns, com_vel)
         target, clipped = self._target(com, com_vel, stance_foot, state.base_position_world,
                                        swing_side, yaw, velocity_world)
         swing_t = t - phase.swing_start_s
@@ -140,8 +141,10 @@ class FootPlacementPlanner:
         reach = math.sqrt(max(length ** 2 - dz ** 2, 0.0))
         return reach / self._config.velocity.step_time_s
 
-    def _follow(self, command: CommandStatus, yaw: float, stamp_ns: int) -> tuple[float, float]:
-        """The command in the world frame; the station point moves with it."""
+    def _follow(self, command: CommandStatus, yaw: float, stamp_ns: int,
+                com_vel: np.ndarray) -> tuple[float, float]:
+        """The command in the world frame; the station point moves with it; the CoM
+        velocity low-passed over ``placement.damping_filter_s``."""
         c, s = math.cos(yaw), math.sin(yaw)
         vx = c * command.vx_mps - s * command.vy_mps
         vy = s * command.vx_mps + c * command.vy_mps
@@ -149,6 +152,10 @@ class FootPlacementPlanner:
             dt = (stamp_ns - self._last_ns) / 1e9
             self._home_world[0] += vx * dt
             self._home_world[1] += vy * dt
+            a = min(dt / self._config.placement.damping_filter_s, 1.0)
+            lp = self._slow_velocity
+            lp[0] += a * (float(com_vel[0]) - lp[0])
+            lp[1] += a * (float(com_vel[1]) - lp[1])
         self._last_ns = stamp_ns
         return vx, vy
 
@@ -181,6 +188,10 @@ class FootPlacementPlanner:
         touchdown = omega * half / math.tanh(omega * half)                 # v_0 / v
         rx = cx + lam * (vx - touchdown * ux) + half * ux + cfg.station_gain * (cx - hx)
         ry = cy + lam * (vy - touchdown * uy) + half * uy + cfg.station_gain * (cy - hy)
+        if cfg.station_damping_s:          # the return to station, damped (docs/planner.md)
+            fx, fy = self._slow_velocity.tolist()
+            rx += cfg.station_damping_s * (fx - ux)
+            ry += cfg.station_damping_s * (fy - uy)
         lx, ly = -math.sin(yaw), math.cos(yaw)                               # heading y axis
         sign = swing_side.sign
         rx += sign * cfg.lateral_offset_m * lx

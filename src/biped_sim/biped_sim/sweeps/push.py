@@ -1,17 +1,17 @@
 """Sweeps past the paper: the push-recovery envelope and unknown-terrain success.
 
-Push sweep. A case is (direction, swing phase, seed). The seed draws the sensor noise at the
-paper's level (NoiseConfig, ``noise_scale`` times), so the envelope holds for noisy sensing.
-One unperturbed reference run per seed gives the anchor: the left foot's first touchdown at
-or after ``anchor_after_s`` (past the 5 s settling), and the right swing that follows it.
-A trial replays that run (same seed: identical up to the push) with a push at
+Push sweep. A case is (direction, swing, swing phase, seed). The seed draws the sensor noise
+at the paper's level (NoiseConfig, ``noise_scale`` times), so the envelope holds for noisy
+sensing. One unperturbed reference run per seed and swing gives the anchor: the first
+touchdown of the stance foot of that swing at or after ``anchor_after_s`` (past the 5 s
+settling), and the swing that follows it. A trial replays that run (same seed: identical up
+to the push) with a push at
 
     t_push = t_anchor + phase * T_swing,    phase in [0, 1), rounded to the control tick,
 
-and lasts until t_push + 5 s (report.RECOVERY_WINDOW_S) + ``margin_s``, or a fall. Only
-the right swing is pushed: the gait is left-right symmetric, so a push at direction d during
-the left swing is the mirror of one at -d during the right swing, and the directions cover
-the whole circle.
+and lasts until t_push + 5 s (report.RECOVERY_WINDOW_S) + ``margin_s``, or a fall. Both
+swings are pushed (``swings``); with ``command_vx_mps`` the robot walks forward at that
+command (from ``command_start_s``) while it is pushed.
 
 Pure: no ROS, no processes, no clock. The CLI (biped_cli.sweep_cmd) runs trials in
 parallel by driving :class:`PushCaseRun` objects.
@@ -32,31 +32,35 @@ from .trials import Plant, simulate
 
 PAPER_PUSH_NS = PushConfig().impulse_Ns     # paper V.B: 2100 N x 0.002 s
 PUSH_TARGET_NS = 2.0 * PAPER_PUSH_NS        # twice the paper's push, every direction
-ANCHOR_SIDE = Side.LEFT                     # the anchor touchdown lands this foot
+SWINGS = ('right', 'left')
 
 
 @dataclass(frozen=True)
 class PushSweepConfig:
     directions: int = 8             # evenly spaced from 0 deg (+x forward), 90 = +y left
-    phases: int = 4                 # evenly spaced in [0, 1) of the right swing
+    phases: int = 6                 # evenly spaced in [0, 1) of each swing
     seeds: int = 2                  # sensor-noise realisations 0 .. seeds - 1
     noise_scale: float = 1.0        # NoiseConfig.scale; 0 = no noise (seeds then coincide)
     bisection: BisectionConfig = field(default_factory=BisectionConfig)
     anchor_after_s: float = 6.0     # anchor touchdown at or after this time [s]
     margin_s: float = 0.2           # a trial runs this long past the recovery window [s]
     push_duration_s: float = PushConfig().duration_s     # paper V.B: 0.002 s
+    swings: tuple[str, ...] = SWINGS    # which swings are pushed ('right', 'left')
+    command_vx_mps: float = 0.0     # walking forward at this command while pushed [m/s]
+    command_start_s: float = 0.5    # when the command starts [s]
 
     def cases(self) -> list[PushCase]:
-        return [PushCase(360.0 * d / self.directions, p / self.phases, s)
-                for d in range(self.directions) for p in range(self.phases)
-                for s in range(self.seeds)]
+        return [PushCase(360.0 * d / self.directions, p / self.phases, s, swing)
+                for d in range(self.directions) for swing in self.swings
+                for p in range(self.phases) for s in range(self.seeds)]
 
 
 @dataclass(frozen=True)
 class PushCase:
     direction_deg: float
-    phase: float                    # fraction of the right swing at the push, [0, 1)
+    phase: float                    # fraction of the swing at the push, [0, 1)
     seed: int
+    swing: str = 'right'            # the swinging leg at the push
 
 
 @dataclass(frozen=True)
@@ -64,9 +68,10 @@ class PushReference:
     """The unperturbed run of one seed: where the pushed swing is."""
 
     seed: int
-    anchor_touchdown_s: float       # the left foot lands: the right swing starts [s]
-    swing_duration_s: float         # that right swing's duration [s]
+    anchor_touchdown_s: float       # the stance foot lands: the swing starts [s]
+    swing_duration_s: float         # that swing's duration [s]
     control_period_s: float
+    swing: str = 'right'
 
 
 @dataclass(frozen=True)
@@ -82,22 +87,28 @@ class PushTrial:
 
 def _push_scenario(config: PushSweepConfig, seed: int, duration_s: float,
                    push: dict[str, float | bool]) -> ScenarioConfig:
+    walking = ({'command.vx_mps': config.command_vx_mps,
+                'command.start_time_s': config.command_start_s}
+               if config.command_vx_mps else {})
     return build(ScenarioConfig, {
         'name': 'sweep_push', 'seed': seed, 'duration_s': duration_s,
         'noise.enabled': config.noise_scale > 0.0, 'noise.scale': config.noise_scale,
-        **{f'push.{k}': v for k, v in push.items()}})
+        **walking, **{f'push.{k}': v for k, v in push.items()}})
 
 
-def push_reference(plant: Plant, config: PushSweepConfig, seed: int) -> PushReference:
-    """Anchor touchdown and swing duration of ``seed``'s unperturbed run."""
+def push_reference(plant: Plant, config: PushSweepConfig, seed: int,
+                   swing: str = 'right') -> PushReference:
+    """Anchor touchdown and swing duration of ``seed``'s unperturbed run: the stance foot
+    of ``swing`` lands, and that swing follows."""
+    anchor = Side(swing).other
     duration = config.anchor_after_s + 1.0
     _, result = simulate(plant, _push_scenario(config, seed, duration, {'enabled': False}))
     tds = result.touchdowns
     for td, following in zip(tds, tds[1:]):
-        if td.time_s >= config.anchor_after_s and td.side is ANCHOR_SIDE:
+        if td.time_s >= config.anchor_after_s and td.side is anchor:
             return PushReference(seed, td.time_s, following.time_s - td.time_s,
-                                 plant.sim.control_period_s)
-    raise BipedError(f'the reference run of seed {seed} has no {ANCHOR_SIDE.value} touchdown '
+                                 plant.sim.control_period_s, swing)
+    raise BipedError(f'the reference run of seed {seed} has no {anchor.value} touchdown '
                      f'followed by another in [{config.anchor_after_s}, {duration}] s (fell: '
                      f'{result.fell}, fault: {result.fault}); lower noise_scale')
 
@@ -178,12 +189,13 @@ def run_push_case(plant: Plant, config: PushSweepConfig, case: PushCase,
 @dataclass(frozen=True)
 class DirectionEnvelope:
     direction_deg: float
-    robust_threshold_Ns: float      # min over phases and seeds of the case thresholds
+    robust_threshold_Ns: float      # min over swings, phases and seeds of the case thresholds
     worst_phase: float
     worst_seed: int
     target_met: bool                # robust threshold >= PUSH_TARGET_NS
     censored: bool                  # every case recovered at the upper bound
     monotone: bool                  # every case of the direction
+    worst_swing: str = 'right'
 
 
 def envelope(results: list[PushCaseResult]) -> list[DirectionEnvelope]:
@@ -191,9 +203,10 @@ def envelope(results: list[PushCaseResult]) -> list[DirectionEnvelope]:
     out = []
     for direction in sorted({r.case.direction_deg for r in results}):
         cases = [r for r in results if r.case.direction_deg == direction]
-        worst = min(cases, key=lambda r: (r.threshold_Ns, r.case.phase, r.case.seed))
+        worst = min(cases, key=lambda r: (r.threshold_Ns, r.case.swing, r.case.phase,
+                                          r.case.seed))
         out.append(DirectionEnvelope(
             direction, worst.threshold_Ns, worst.case.phase, worst.case.seed,
             worst.threshold_Ns >= PUSH_TARGET_NS, all(r.at_upper_bound for r in cases),
-            all(r.monotone for r in cases)))
+            all(r.monotone for r in cases), worst.case.swing))
     return out
