@@ -47,7 +47,8 @@ def test_at_rest_the_target_is_the_com_plus_the_lateral_offset(robot, standing):
 
 def test_target_leads_the_com_by_lambda_times_its_velocity(robot, standing):
     """Eq. (9): rho = xi + lambda xi_dot, lambda = 1 / omega, omega = sqrt(g / z)."""
-    p = planner(robot, **{'placement.lateral_offset_m': 0.0, 'placement.min_step_width_m': 0.0})
+    p = planner(robot, **{'placement.lateral_offset_m': 0.0, 'placement.min_step_width_m': 0.0,
+                          'placement.station_damping_s': 0.0})
     p.update(at(standing, 0.0))
     out = p.update(at(standing, 0.001, base_velocity=[0.3, 0.0, 0.0]))
     ankle_z = out.foot_target_world[2]          # ground height estimate: the stance ankle

@@ -133,7 +133,8 @@ def standing(urdf_path, stack_config):
 
 def test_a_command_moves_the_target_by_the_h_lip_step_and_zero_is_eq_9(robot, standing):
     """rho = xi + lambda (xi_dot - v_0) + T v / 2, v_0 = v (w T / 2) coth(w T / 2); the same
-    state with and without a command differs by exactly that (no yaw error at the start)."""
+    state with and without a command differs by exactly that, the station point's move and
+    the damping's -k_v v (no yaw error at the start)."""
     overrides = {'velocity.max_accel_mps2': 10.0, 'velocity.step_time_s': 0.2}
     moving, still = (FootPlacementPlanner(robot, build(PlannerConfig, overrides))
                      for _ in range(2))
@@ -148,9 +149,10 @@ def test_a_command_moves_the_target_by_the_h_lip_step_and_zero_is_eq_9(robot, st
     omega = math.sqrt(GRAVITY_MPS2 / (a.com_position_world[2] - a.foot_target_world[2]))
     half = 0.1
     v0 = 0.3 * omega * half / math.tanh(omega * half)
-    station = build(PlannerConfig, {}).placement.station_gain
+    placement = build(PlannerConfig, {}).placement
     home_shift = 0.3 * 0.1                     # the station point moved with the command
-    expected = -v0 / omega + half * 0.3 + station * -home_shift
+    expected = (-v0 / omega + half * 0.3 - placement.station_gain * home_shift
+                - placement.station_damping_s * 0.3)      # the damping acts on v - v_cmd
     assert a.foot_target_world[0] - b.foot_target_world[0] == pytest.approx(expected, abs=1e-9)
     assert a.foot_target_world[1] == pytest.approx(b.foot_target_world[1], abs=1e-12)
 
