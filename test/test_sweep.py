@@ -19,8 +19,9 @@ from biped_sim.sweeps.bisection import BisectionConfig, ImpulseBisection, bisect
 from biped_sim.sweeps.push import (PUSH_TARGET_NS, PushCase, PushCaseResult, PushReference,
                                    PushSweepConfig, envelope, push_reference, push_scenario,
                                    push_time_s)
-from biped_sim.sweeps.terrain import (TerrainCase, TerrainSweepConfig, draw_obstacle,
-                                      run_terrain_trial, steps_on_box)
+from biped_sim.sweeps.terrain import (Obstacle, TerrainCase, TerrainSweepConfig, TerrainTrial,
+                                      draw_obstacle, failure_cause, run_terrain_trial,
+                                      steps_on_box, terrain_rates)
 from biped_sim.sweeps.trials import Plant, simulate
 
 BISECTION = BisectionConfig(max_impulse_Ns=40.0, tolerance_Ns=0.1, checks=2)
@@ -221,3 +222,33 @@ def test_margin_cases_cover_the_bars_and_goals():
     delay = cases['delay 2 + 5 ms']
     assert delay.overrides == {'delay.actuation_ms': 2.0, 'delay.sensing_ms': 5.0}
     assert not delay.push_required and cases['mass x1.1'].push_required
+
+
+@pytest.mark.parametrize('fault, fell, cause', [
+    ('t = 12.748 s: no torque within the effort limits keeps the stance foot pushing: normal '
+     'force -93.3 N < 30.0 N', False,
+     'no torque within the effort limits keeps the stance foot pushing'),
+    ('t = 9.9 s: state estimate invalid: estimate diverging: the right foot slipped 2 times',
+     False, 'estimate invalid (estimate diverging)'),
+    ('t = 9.9 s: state estimate invalid: foot_contact/left.force reads 5546, beyond the sensor '
+     'range 5000', False, 'estimate invalid (foot_contact/left.force reads 5546, beyond the '
+     'sensor range 5000)'),
+    (None, True, 'fell'),
+])
+def test_a_failed_terrain_trial_names_its_cause(fault, fell, cause):
+    result = RunResult(ScenarioConfig(), 8.0, fell, 8.0 if fell else None, [], [], Trace(0),
+                       fault)
+    assert failure_cause(result, raised_at_s=6.0) == cause
+    assert failure_cause(result, raised_at_s=None) == 'the box never rose'
+
+
+def test_terrain_rates_count_causes_and_set_no_target_above_3_cm():
+    def trial(bound: float, seed: int, cause: str) -> TerrainTrial:
+        return TerrainTrial(TerrainCase(bound, seed), Obstacle(bound, 0.06, -0.09, 6.0), 6.1,
+                            bool(cause), None, None, 20.0, 10, 5, not cause, cause)
+    rates = terrain_rates([trial(0.03, 0, ''), trial(0.03, 1, 'fell'),
+                           trial(0.05, 0, 'fell'), trial(0.05, 1, 'fell'),
+                           trial(0.05, 2, 'estimate invalid (x)')])
+    three, five = rates
+    assert three.target_met is False and three.causes == {'fell': 1}
+    assert five.target_met is None and five.causes == {'fell': 2, 'estimate invalid (x)': 1}

@@ -57,7 +57,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     push.add_argument('--noise-scale', type=float, default=1.0,
                       help='sensor noise, times the paper level (0 = none)')
     terrain = sub.add_parser('terrain', help='success rate on random unknown obstacles')
-    terrain.add_argument('--heights', type=float, nargs='+', default=[0.01, 0.02, 0.03],
+    terrain.add_argument('--heights', type=float, nargs='+',
+                         default=[0.01, 0.02, 0.03, 0.04, 0.05],
                          help='obstacle height bounds [m]; heights are drawn in (0, bound]')
     terrain.add_argument('--seeds', type=int, default=20, help='obstacles per height bound')
     terrain.add_argument('--duration', type=float, default=20.0,
@@ -294,7 +295,7 @@ def run_terrain(args: argparse.Namespace, config: TerrainSweepConfig, plant: Pla
     report = {
         'command': command(args),
         'config': asdict(config), 'target_rate': TERRAIN_TARGET_RATE,
-        'all_targets_met': all(r.target_met for r in rates),
+        'all_targets_met': all(r.target_met for r in rates if r.target_met is not None),
         'rates': [asdict(r) for r in rates], 'trials': [asdict(t) for t in trials],
         'wall_time_s': wall, 'machine': info}
     (args.out / 'sweep_terrain.json').write_text(json.dumps(report, indent=2) + '\n')
@@ -307,9 +308,11 @@ def run_terrain(args: argparse.Namespace, config: TerrainSweepConfig, plant: Pla
 
 def terrain_table(rates: list[TerrainRate]) -> str:
     rows = [f'height bound [m] | successes | rate | >= {TERRAIN_TARGET_RATE:.0%} | '
-            'right steps on the box']
+            'right steps on the box | failures by cause']
     rows += [f'{r.height_bound_m:16.3f} | {r.successes:4d} / {r.trials:<3d} | {r.rate:4.0%} | '
-             f'{"yes" if r.target_met else "no":5s} | {r.box_step_fraction:.0%}' for r in rates]
+             f'{ {True: "yes", False: "no", None: "-"}[r.target_met]:5s} | '
+             f'{r.box_step_fraction:22.0%} | '
+             + ('; '.join(f'{n} x {c}' for c, n in r.causes.items()) or '-') for r in rates]
     return '\n'.join(rows)
 
 

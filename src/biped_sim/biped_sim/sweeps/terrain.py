@@ -5,7 +5,8 @@ touchdowns that stood on the box, so a box the foot never meets shows in the res
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections import Counter
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -16,7 +17,8 @@ from ..scenario import ScenarioConfig, TerrainConfig
 from ..trace import RunResult
 from .trials import Plant, simulate
 
-TERRAIN_TARGET_RATE = 0.9                   # success target up to 3 cm
+TERRAIN_TARGET_RATE = 0.9                   # success target up to TERRAIN_TARGET_MAX_M
+TERRAIN_TARGET_MAX_M = 0.03                 # higher bounds are measured, with no target
 MIN_OBSTACLE_HEIGHT_M = 0.001               # TerrainConfig.obstacle_height_m's lower bound
 RAISE_SLACK_S = 1.0                         # the box rises within this of its time_s (a
 #                                             right swing starts every 0.4 s)
@@ -24,7 +26,7 @@ RAISE_SLACK_S = 1.0                         # the box rises within this of its t
 
 @dataclass(frozen=True)
 class TerrainSweepConfig:
-    height_bounds_m: tuple[float, ...] = (0.01, 0.02, 0.03)
+    height_bounds_m: tuple[float, ...] = (0.01, 0.02, 0.03, 0.04, 0.05)
     seeds: int = 20
     duration_s: float = 20.0        # walking required after the box rises [s]
     raise_after_s: float = 6.0      # the box rises after this plus the drawn jitter [s]
@@ -75,6 +77,7 @@ class TerrainTrial:
     right_steps: int                # right touchdowns after the box rose
     steps_on_box: int               # of which with the foot up on the box
     success: bool
+    cause: str = ''                 # why it failed (failure_cause), '' for a success
 
 
 def run_terrain_trial(plant: Plant, config: TerrainSweepConfig,
@@ -95,7 +98,24 @@ def run_terrain_trial(plant: Plant, config: TerrainSweepConfig,
         walked >= config.duration_s - 0.5 * plant.sim.control_period_s
     return TerrainTrial(case, obstacle, raised, result.fell, result.fall_time_s,
                         result.fault, walked, *steps_on_box(result, raised, obstacle.height_m),
-                        success)
+                        success, '' if success else failure_cause(result, raised))
+
+
+def failure_cause(result: RunResult, raised_at_s: float | None) -> str:
+    """A short label of why a trial ended early: the fault's kind (its text up to the first
+    colon after the time: e.g. the controller's guard, an invalid estimate and its reason) or
+    a fall, with how long after the rise."""
+    if raised_at_s is None:
+        return 'the box never rose'
+    if result.fault is not None:
+        text = result.fault.split(' s: ', 1)[-1]
+        kind, _, detail = text.partition(': ')
+        if kind.startswith('state estimate invalid') and detail:
+            kind = f'estimate invalid ({detail.split(":")[0].split(" (")[0]})'
+        else:
+            kind = kind.split(' (')[0]
+        return kind[:90]
+    return 'fell' if result.fell else 'ended early'
 
 
 def steps_on_box(result: RunResult, raised_at_s: float | None,
@@ -119,8 +139,9 @@ class TerrainRate:
     trials: int
     successes: int
     rate: float
-    target_met: bool                # rate >= TERRAIN_TARGET_RATE
+    target_met: bool | None         # rate >= TERRAIN_TARGET_RATE (None: no target)
     box_step_fraction: float        # right touchdowns after the rise that were on the box
+    causes: dict[str, int] = field(default_factory=dict)   # failure_cause -> trials
 
 
 def terrain_rates(trials: list[TerrainTrial]) -> list[TerrainRate]:
@@ -131,6 +152,9 @@ def terrain_rates(trials: list[TerrainTrial]) -> list[TerrainRate]:
         successes = sum(t.success for t in picked)
         rate = successes / len(picked)
         right_steps = sum(t.right_steps for t in picked)
-        out.append(TerrainRate(bound, len(picked), successes, rate, rate >= TERRAIN_TARGET_RATE,
-                               sum(t.steps_on_box for t in picked) / max(right_steps, 1)))
+        causes = Counter(t.cause for t in picked if not t.success)
+        target = rate >= TERRAIN_TARGET_RATE if bound <= TERRAIN_TARGET_MAX_M + 1e-12 else None
+        out.append(TerrainRate(bound, len(picked), successes, rate, target,
+                               sum(t.steps_on_box for t in picked) / max(right_steps, 1),
+                               dict(causes.most_common())))
     return out
