@@ -134,27 +134,41 @@ def section_paper(paper: Json) -> str:
                         paper_table(paper), extra])
 
 
+def push_sweep_table(push: Json, label: str) -> list[str]:
+    dirs = push['directions']
+    return [source(push['_file'], push),
+            f"{label}: robust threshold = the largest impulse recovered at every swing, phase "
+            f"and seed (target {push['target_Ns']:.1f} N s, twice the paper's "
+            f"{push['paper_push_Ns']:.1f} N s; an upper bound of the search is marked >=); "
+            f"{push['trials']} trials in {push['wall_time_s'] / 60:.1f} min.",
+            table(['direction [deg]', *[f"{d['direction_deg']:.0f}" for d in dirs]],
+                  [['robust threshold [N s]',
+                    *[('>= ' if d['censored'] else '') + f"{d['robust_threshold_Ns']:.2f}"
+                      for d in dirs]],
+                   ['worst swing, phase', *[f"{d.get('worst_swing', 'right')} "
+                                            f"{d['worst_phase']:.2f}" for d in dirs]],
+                   ['target met', *['yes' if d['target_met'] else 'no' for d in dirs]]])]
+
+
 def section_sweeps() -> str:
     parts = ['## Sweeps past the paper (docs/sweeps.md)']
-    push = load('sweeps/sweep_push.json')
-    if push:
-        dirs = push['directions']
-        parts += [source('sweeps/sweep_push.json', push),
-                  f"Robust threshold = the largest impulse recovered at every phase and seed "
-                  f"(target {push['target_Ns']:.1f} N s, twice the paper's "
-                  f"{push['paper_push_Ns']:.1f} N s); {push['trials']} trials in "
-                  f"{push['wall_time_s'] / 60:.1f} min.",
-                  table(['direction [deg]', *[f"{d['direction_deg']:.0f}" for d in dirs]],
-                        [['robust threshold [N s]',
-                          *[f"{d['robust_threshold_Ns']:.2f}" for d in dirs]],
-                         ['target met', *['yes' if d['target_met'] else 'no' for d in dirs]]])]
+    for name, label in (('sweeps/sweep_push.json', 'Standing (stepping in place)'),
+                        ('sweeps/walking/sweep_push.json', 'Walking')):
+        push = load(name)
+        if push:
+            push['_file'] = name
+            vx = push['config'].get('command_vx_mps', 0.0)
+            parts += push_sweep_table(push, f'{label} at {vx:.1f} m/s' if vx else label)
     terrain = load('sweeps/sweep_terrain.json')
     if terrain:
         parts += [source('sweeps/sweep_terrain.json', terrain),
-                  table(['obstacle height bound', 'successes', 'rate', 'right steps on box'],
+                  table(['obstacle height bound', 'successes', 'rate', 'right steps on box',
+                         'failures by cause'],
                         [[f"{r['height_bound_m'] * 100:.0f} cm",
                           f"{r['successes']} / {r['trials']}", f"{r['rate']:.0%}",
-                          f"{r['box_step_fraction']:.0%}"] for r in terrain['rates']])]
+                          f"{r['box_step_fraction']:.0%}",
+                          '; '.join(f'{n} x {c}' for c, n in r.get('causes', {}).items())
+                          or '-'] for r in terrain['rates']])]
     return '\n\n'.join(parts) if len(parts) > 1 else ''
 
 

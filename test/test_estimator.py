@@ -288,6 +288,24 @@ def test_imu_model_noise_is_the_datasheets():
     assert samples.std(axis=0) == pytest.approx(np.full(3, expected), rel=0.1)
 
 
+def test_the_imu_attitude_error_is_applied_in_the_body_frame():
+    """sensing.times_exp(q, e) = q exp(e) (Pinocchio's matrices as the reference), unit
+    norm, and q itself for e = 0."""
+    import pinocchio as pin
+    from biped_core.quaternion import rotation_matrix_xyzw
+    from biped_sim.sensing import times_exp
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        e = rng.normal(size=3) * rng.choice([1e-12, 1e-3, 0.5])
+        got = times_exp(q, e)
+        want = pin.Quaternion(rotation_matrix_xyzw(q) @ pin.exp3(e)).normalized().coeffs()
+        assert min(np.abs(got - want).max(), np.abs(got + want).max()) < 1e-12
+        assert np.linalg.norm(got) == pytest.approx(1.0, abs=1e-15)
+    np.testing.assert_allclose(times_exp(q, np.zeros(3)), q, atol=1e-16)
+
+
 def test_compiled_and_numpy_estimators_agree_on_a_walk(urdf_path, robot, stack_config):
     """The C++ predict/correct (biped_native) against the numpy reference, on the sensor
     frames of a 2 s walk: the same estimate to 1e-9."""

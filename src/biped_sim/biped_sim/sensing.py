@@ -16,10 +16,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pinocchio as pin
 
 from biped_core.errors import ConfigError
-from biped_core.quaternion import rotation_matrix_xyzw
 from biped_core.sensors import SensorFrame
 from biped_core.state import RobotState
 
@@ -70,14 +68,30 @@ class ImuModel:
         self.gyro_bias += self._gyro_walk * draw[3:6]
         self.accel_bias += self._accel_walk * draw[6:9]
         noise = rng.standard_normal(6)
-        orientation = pin.Quaternion(rotation_matrix_xyzw(quat_xyzw)
-                                     @ pin.exp3(self.attitude_error)).normalized().coeffs()
-        gyro = np.clip(angular_velocity_body + self.gyro_bias + self._gyro_std * noise[0:3],
-                       -cfg.gyro_range_radps, cfg.gyro_range_radps)
-        accel = np.clip(acceleration_body + self.accel_bias + self._accel_std * noise[3:6],
-                        -cfg.accel_range_mps2, cfg.accel_range_mps2)
-        self._held = (np.array(orientation), gyro, accel)
+        orientation = times_exp(quat_xyzw, self.attitude_error)
+        g, r = cfg.gyro_range_radps, cfg.accel_range_mps2     # saturation (min/max: np.clip's
+        gyro = np.minimum(np.maximum(                         # wrapper costs more than both)
+            angular_velocity_body + self.gyro_bias + self._gyro_std * noise[0:3], -g), g)
+        accel = np.minimum(np.maximum(
+            acceleration_body + self.accel_bias + self._accel_std * noise[3:6], -r), r)
+        self._held = (orientation, gyro, accel)
         return self._held
+
+
+def times_exp(quat_xyzw: np.ndarray, rotation_vector_body: np.ndarray) -> np.ndarray:
+    """q exp(e), normalized: the attitude q (x, y, z, w) rotated by the body-frame rotation
+    vector e (Hamilton product in floats: this runs at the IMU rate)."""
+    ex, ey, ez = rotation_vector_body.tolist()
+    theta = math.sqrt(ex * ex + ey * ey + ez * ez)
+    k = 0.5 if theta < 1e-9 else math.sin(0.5 * theta) / theta
+    bx, by, bz, bw = k * ex, k * ey, k * ez, math.cos(0.5 * theta)
+    x, y, z, w = quat_xyzw.tolist()
+    rx = w * bx + x * bw + y * bz - z * by
+    ry = w * by - x * bz + y * bw + z * bx
+    rz = w * bz + x * by - y * bx + z * bw
+    rw = w * bw - x * bx - y * by - z * bz
+    n = math.sqrt(rx * rx + ry * ry + rz * rz + rw * rw)
+    return np.array([rx / n, ry / n, rz / n, rw / n])
 
 
 class Sensors:
