@@ -273,7 +273,7 @@ def push_figure(directions: list[DirectionEnvelope], results: list[PushCaseResul
             label=f'paper {PAPER_PUSH_NS:.1f} N s')
     ax.scatter(np.radians([r.case.direction_deg for r in results]),
                [r.threshold_Ns for r in results], s=10, color='C0', alpha=0.4,
-               label='cases (phase x seed)')
+               label='cases (swing x phase x seed)')
     ax.plot(theta, robust, 'o-', color='C3', lw=2, label='robust threshold')
     ax.set_ylim(0.0, 1.1 * max([PUSH_TARGET_NS] + [r.threshold_Ns for r in results]))
     ax.set_title('Push-recovery envelope [N s]\n(0 deg = +x forward, 90 deg = +y left)')
