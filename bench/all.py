@@ -13,6 +13,7 @@ Asserts nothing.
 
     .venv/bin/python bench/all.py        (or: make bench)
     .venv/bin/python bench/all.py --smoke --results DIR   (seconds-long runs: proves it runs)
+    .venv/bin/python bench/all.py --from realtime         (resume after a step that failed)
 """
 from __future__ import annotations
 
@@ -56,10 +57,22 @@ SMOKE = {                       # the same steps, seconds long (CI: it runs, not
 }
 
 
-def run_steps(results: Path, smoke: bool) -> dict[str, dict]:
+def run_steps(results: Path, smoke: bool, start: str | None = None) -> dict[str, dict]:
+    """Every step in order; with ``start``, the steps before it are the JSON files a run
+    that stopped there left in ``results`` (a failed step resumed, not redone)."""
     out = {}
+    names = [name for name, _ in STEPS]
+    if start is not None and start not in names:
+        raise SystemExit(f'--from {start!r}: not a step; steps: {", ".join(names)}')
     for name, cmd in STEPS:
         if smoke and SMOKE[name] is None:
+            continue
+        if start is not None and names.index(name) < names.index(start):
+            path = results / f'{name}.json'
+            if not path.is_file():
+                raise SystemExit(f'--from {start}: {path} is missing; run the whole benchmark')
+            out[name] = json.loads(path.read_text())
+            print(f'== {name}: from {path}', flush=True)
             continue
         start = time.perf_counter()
         args = [cmd[0], *(SMOKE[name] if smoke else cmd[1:]), '--out',
@@ -87,6 +100,7 @@ def table(r: dict[str, dict]) -> list[Row]:
     falls = sum(x['fell'] for x in runs)
     missed = max(x['missed_deadline_rate'] for x in runs)
     p99 = max(x['latency_p99_ms'] for x in runs)
+    retried = sum(len(x.get('start_failures', [])) for x in runs)
     lock = rt['lockstep'].get('auto', next(iter(rt['lockstep'].values())))
     cpu = r['cpu_per_node']
     rec = r['recorder']
@@ -95,7 +109,8 @@ def table(r: dict[str, dict]) -> list[Row]:
     rows: list[Row] = [
         (f"realtime {runs[0]['sim_time_s']:.0f} s walks ({len(runs)} runs, composed "
          f"{runs[0]['composed']}, recorded): falls, missed deadlines (worst), latency p99 "
-         "(worst)", f"{falls} falls, {missed * 100:.2f} %, {p99:.2f} ms",
+         "(worst)", f"{falls} falls, {missed * 100:.2f} %, {p99:.2f} ms"
+         + (f', {retried} failed to start (retried)' if retried else ''),
          'no fall, <= 1 %, <= 1 ms', '<= 0.1 %, <= 0.5 ms',
          falls == 0 and missed <= 0.01 and p99 <= 1.0, missed <= 0.001 and p99 <= 0.5,
          'late ticks follow spikes of the composed tick (its CPU per tick: cpu_per_node) and '
@@ -202,10 +217,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--smoke', action='store_true', help='seconds-long runs of every step')
     parser.add_argument('--results', type=Path, default=RESULTS, help='where the JSON go')
+    parser.add_argument('--from', dest='start', metavar='STEP',
+                        help='resume at this step, the earlier ones read from --results')
     args = parser.parse_args()
     args.results.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    results = run_steps(args.results, args.smoke)
+    results = run_steps(args.results, args.smoke, args.start)
     rows = table(results)
     m = machine()
     summary = {'machine': m, 'wall_time_s': time.perf_counter() - start,

@@ -9,15 +9,27 @@ import sys
 from pathlib import Path
 
 
-def walk(duration: float, timing: str, out: Path, domain: int, *extra: str) -> dict:
-    """One ``biped walk --mode dds`` run (no bag unless ``extra`` asks for ``--bag``)."""
+def walk(duration: float, timing: str, out: Path, domain: int, *extra: str,
+         retries: int = 1) -> dict:
+    """One ``biped walk --mode dds`` run (no bag unless ``extra`` asks for ``--bag``). A run
+    that ends without a report (it did not start: e.g. a node not discovered in time) is
+    tried again up to ``retries`` times; the report's ``start_failures`` keeps the output of
+    each failed attempt, so the benchmark reports them instead of hiding them."""
     env = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
     flags = ('--no-bag',) if '--bag' not in extra else ()
-    proc = subprocess.run([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
-                           '--timing', timing, '--duration', str(duration), '--out', str(out),
-                           '--no-figures', '--no-progress', *flags,
-                           *(e for e in extra if e != '--bag')], env=env,
-                          capture_output=True, text=True)
-    if not (out / 'report.json').is_file():
-        raise SystemExit(f'walk failed:\n{proc.stdout}\n{proc.stderr}')
-    return json.loads((out / 'report.json').read_text())
+    failures: list[str] = []
+    for _ in range(retries + 1):
+        (out / 'report.json').unlink(missing_ok=True)
+        proc = subprocess.run([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
+                               '--timing', timing, '--duration', str(duration), '--out',
+                               str(out), '--no-figures', '--no-progress', *flags,
+                               *(e for e in extra if e != '--bag')], env=env,
+                              capture_output=True, text=True)
+        if (out / 'report.json').is_file():
+            report = json.loads((out / 'report.json').read_text())
+            report['start_failures'] = failures
+            return report
+        failures.append((proc.stdout + proc.stderr)[-2000:])
+        print(f'walk failed, attempt {len(failures)} of {retries + 1}:\n{failures[-1][-800:]}',
+              flush=True)
+    raise SystemExit('walk failed:\n' + '\n'.join(failures))

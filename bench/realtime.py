@@ -36,7 +36,8 @@ def figures(report: dict[str, Any]) -> dict[str, Any]:
             'latency_p99_ms': latency.get('p99', float('nan')) * 1e3,
             'latency_max_ms': latency.get('max', float('nan')) * 1e3,
             'received': rec.get('received'), 'lost': rec.get('lost'),
-            'complete': rec.get('complete')}
+            'complete': rec.get('complete'),
+            'start_failures': report.get('start_failures', [])}
 
 
 def main() -> None:

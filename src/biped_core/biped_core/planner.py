@@ -4,9 +4,12 @@ Every control tick, until touchdown:
     rho = xi + lambda xi_dot,  lambda = lambda_scale / omega,  omega = sqrt(g / z_CoM)   (9)
 plus (beyond the paper, docs/planner.md) a weak station-keeping term k_s (xi - xi_home)
 that bounds the drift the bare eq. (9) leaves (our robot otherwise settles into a steady walk
-at about 0.08 m/s), a lateral offset toward the swing side in the heading frame (so the feet
-do not land on the same spot when stepping in place), a least step width (legs must not
-cross), and the reachable space of eq. (10): ||r_foot - r_torso|| <= l.
+at about 0.08 m/s), damped by k_v times the CoM velocity low-passed over a step, a lateral
+offset toward the swing side in the heading frame (so the feet do not land on the same spot
+when stepping in place), a heading term (no hip yaw: the feet hold the starting yaw), a
+least step width (legs must not cross), and the reachable space of eq. (10):
+||r_foot - r_torso|| <= l. A velocity command (/cmd_vel, biped_core.velocity) moves
+xi_home and shifts eq. (9) to the H-LIP step of that velocity (``_target``).
 
 Swing reference (docs/planner.md):
     z(t) = max(z_0 + alpha sin(omega_f t), z_0 - d) for omega_f t <= 3 pi / 2, then z_0 - d,
