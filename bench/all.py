@@ -57,20 +57,21 @@ SMOKE = {                       # the same steps, seconds long (CI: it runs, not
 }
 
 
-def run_steps(results: Path, smoke: bool, start: str | None = None) -> dict[str, dict]:
-    """Every step in order; with ``start``, the steps before it are the JSON files a run
-    that stopped there left in ``results`` (a failed step resumed, not redone)."""
+def run_steps(results: Path, smoke: bool, resume_at: str | None = None) -> dict[str, dict]:
+    """Every step in order; with ``resume_at``, the steps before it are the JSON files a
+    run that stopped there left in ``results`` (a failed step resumed, not redone)."""
     out = {}
     names = [name for name, _ in STEPS]
-    if start is not None and start not in names:
-        raise SystemExit(f'--from {start!r}: not a step; steps: {", ".join(names)}')
+    if resume_at is not None and resume_at not in names:
+        raise SystemExit(f'--from {resume_at!r}: not a step; steps: {", ".join(names)}')
     for name, cmd in STEPS:
         if smoke and SMOKE[name] is None:
             continue
-        if start is not None and names.index(name) < names.index(start):
+        if resume_at is not None and names.index(name) < names.index(resume_at):
             path = results / f'{name}.json'
             if not path.is_file():
-                raise SystemExit(f'--from {start}: {path} is missing; run the whole benchmark')
+                raise SystemExit(f'--from {resume_at}: {path} is missing; run the whole '
+                                 'benchmark')
             out[name] = json.loads(path.read_text())
             print(f'== {name}: from {path}', flush=True)
             continue
@@ -226,6 +227,7 @@ def main() -> None:
     rows = table(results)
     m = machine()
     summary = {'machine': m, 'wall_time_s': time.perf_counter() - start,
+               'resumed_at': args.start,
                'rows': [{'figure': a, 'value': b, 'target': c, 'goal': g, 'met': d,
                          'goal_met': e, 'why': w} for a, b, c, g, d, e, w in rows],
                'results': results}

@@ -380,7 +380,11 @@ def section_targets(summary: Json) -> str:
              r.get('why', '') if r['met'] is False or r.get('goal_met') is False else '']
             for r in summary['rows']]
     return '\n\n'.join(['## Side by side: `make bench`', source('all.json', summary),
-                        f"One run of every step ({summary['wall_time_s']:.0f} s in all). "
+                        (f"One run of every step ({summary['wall_time_s']:.0f} s in all). "
+                         if not summary.get('resumed_at') else
+                         f"One run of every step, resumed at `{summary['resumed_at']}` (the "
+                         f"steps before it from their JSON files of the same day; "
+                         f"{summary['wall_time_s']:.0f} s from there). ") +
                         'Where a bar or a goal is not met, the last column says why, from '
                         'the same run\'s figures.',
                         table(['figure', 'value', 'bar', 'met', 'goal', 'met', 'why not'],
