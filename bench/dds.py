@@ -29,7 +29,9 @@ def walk(duration: float, timing: str, out: Path, domain: int, *extra: str,
             report = json.loads((out / 'report.json').read_text())
             report['start_failures'] = failures
             return report
-        failures.append((proc.stdout + proc.stderr)[-2000:])
+        logs = ''.join(f'--- {log.name}:\n{log.read_text(errors="replace")[-1500:]}\n'
+                       for log in sorted(out.glob('*.log')))     # each node's own account
+        failures.append((proc.stdout + proc.stderr)[-2000:] + '\n' + logs)
         print(f'walk failed, attempt {len(failures)} of {retries + 1}:\n{failures[-1][-800:]}',
               flush=True)
     raise SystemExit('walk failed:\n' + '\n'.join(failures))
