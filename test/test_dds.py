@@ -8,6 +8,7 @@ from __future__ import annotations
 import itertools
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -295,3 +296,29 @@ def test_the_planner_follows_cmd_vel_over_dds_and_reports_a_clipped_command(tmp_
     assert 350 <= bag.counts['/cmd_vel'] <= 450                          # 50 Hz for 8 s
     clipped = [m for m in bag.messages(['/diagnostics']) if b'cmd_vel clipped' in m.data]
     assert clipped, 'no WARN diagnostic of the clipped command'
+
+
+def test_a_node_prints_its_stacks_on_sigusr1_and_keeps_running(tmp_path):
+    """What `biped walk` asks of a node that does not answer (dds.stack_dumps): every
+    thread's Python stack in the node's log, and the node goes on."""
+    log = open(tmp_path / 'planner.log', 'w')
+    node = subprocess.Popen([sys.executable, '-m', 'biped_ros.foot_placement_planner',
+                             '--ros-args', '--params-file', str(default_config())],
+                            env=env(next(_domains)), stdout=log, stderr=subprocess.STDOUT)
+    try:
+        deadline = time.monotonic() + 60
+        while 'memory locked' not in (tmp_path / 'planner.log').read_text():   # started
+            assert node.poll() is None and time.monotonic() < deadline, 'the node did not start'
+            time.sleep(0.2)
+        node.send_signal(signal.SIGUSR1)
+        time.sleep(1.5)
+        text = (tmp_path / 'planner.log').read_text()
+        assert re.search(r'[Tt]hread 0x[0-9a-f]+ \(most recent call first\)', text), text[-2000:]
+        assert 'File "' in text and node.poll() is None, text[-2000:]
+    finally:
+        node.send_signal(signal.SIGINT)
+        try:
+            node.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            node.kill()
+        log.close()

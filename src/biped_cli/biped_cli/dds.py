@@ -181,6 +181,7 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
                 (f'{n} exited with code {p.returncode}; see {out / (n + ".log")}'
                  for n, p in procs.items() if p.poll() is not None), ''))
         except BipedError as exc:
+            stack_dumps(procs)
             if bridge.poll() is not None and bridge.stdout is not None:
                 tail = bridge.stdout.read()          # the driver's output is piped: keep it
                 logs[driver].write(tail)
@@ -250,6 +251,16 @@ def node_stats(out: Path) -> dict[str, Any]:
         if path.is_file():
             stats[name] = json.loads(path.read_text())
     return stats
+
+
+def stack_dumps(procs: dict[str, subprocess.Popen], wait_s: float = 1.0) -> None:
+    """Ask every node process still running for its Python stacks (SIGUSR1: faulthandler,
+    biped_ros.node_tools), so the logs of a start that failed show where each one was."""
+    alive = [p for p in procs.values() if p.poll() is None]
+    for p in alive:
+        p.send_signal(signal.SIGUSR1)
+    if alive:
+        time.sleep(wait_s)
 
 
 def stop_all(procs: dict[str, subprocess.Popen], grace_s: float = 5.0) -> None:

@@ -1,7 +1,9 @@
 """What every node's main() shares: init, params errors at the boundary, clean shutdown."""
 from __future__ import annotations
 
+import faulthandler
 import json
+import signal
 import sys
 from pathlib import Path
 from typing import Callable
@@ -49,6 +51,9 @@ def run_nodes(name: str, make: Callable[[], list[Node]],
               spin: Callable[[list[Node]], None], args: list[str] | None = None) -> int:
     """Create the nodes (one, or several composed in one process), spin them, and turn
     configuration errors into exit code 2. Every node's statistics are written at exit."""
+    # SIGUSR1 prints every thread's Python stack to the node's log: what `biped walk` asks
+    # of a node that does not answer (biped_cli.dds, stack_dumps)
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args)
     nodes: list[Node] = []
     try:
