@@ -25,6 +25,7 @@ SCENARIO = 'walk_velocity'
 
 def run(job: tuple[int, float | None]) -> dict:
     from biped_cli.stack import load_stack_config
+    from biped_core.quaternion import yaw_of_xyzw
     from biped_core.resources import default_config, default_urdf
     from biped_sim.report import summarize
     from biped_sim.runner import CoreLoop
@@ -37,8 +38,7 @@ def run(job: tuple[int, float | None]) -> dict:
     result = CoreLoop(default_urdf(), stack.sim, stack.walking, scen.scenario,
                       estimator=stack.estimator_in_loop).run()
     report = summarize(result)
-    q = result.trace.arrays()['base_quat_xyzw'][-1]
-    yaw = math.degrees(math.atan2(2 * (q[3] * q[2] + q[0] * q[1]), 1 - 2 * (q[1] ** 2 + q[2] ** 2)))
+    yaw = math.degrees(yaw_of_xyzw(result.trace.arrays()['base_quat_xyzw'][-1]))
     return {'seed': seed, 'command': f'biped walk --mode core --scenario {SCENARIO} --set '
             f'seed={seed}', 'wall_time_s': time.perf_counter() - start,
             'sim_time_s': report['sim_time_s'], 'fell': report['fell'], 'fault': report['fault'],

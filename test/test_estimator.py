@@ -289,11 +289,10 @@ def test_imu_model_noise_is_the_datasheets():
 
 
 def test_the_imu_attitude_error_is_applied_in_the_body_frame():
-    """sensing.times_exp(q, e) = q exp(e) (Pinocchio's matrices as the reference), unit
+    """quaternion.times_exp(q, e) = q exp(e) (Pinocchio's matrices as the reference), unit
     norm, and q itself for e = 0."""
     import pinocchio as pin
-    from biped_core.quaternion import rotation_matrix_xyzw
-    from biped_sim.sensing import times_exp
+    from biped_core.quaternion import rotation_matrix_xyzw, times_exp
     rng = np.random.default_rng(7)
     for _ in range(200):
         q = rng.normal(size=4)

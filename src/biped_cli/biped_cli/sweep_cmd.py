@@ -78,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
     stack = load_stack_config(default_config())
     plant = Plant(default_urdf(), stack.sim, stack.walking, stack.estimator_in_loop)
     if args.sweep == 'push':
-        return run_push(args, push_config(args), plant)
+        return run_push(args, push_config(args, stack.planner), plant)
     if args.sweep == 'margins':
         from .sweep_margins import run_margins
         _require(args.duration > 0.0, f'--duration must be > 0 s, got {args.duration}')
@@ -106,7 +106,7 @@ def _require(condition: bool, message: str) -> None:
         raise ConfigError(message)
 
 
-def push_config(args: argparse.Namespace) -> PushSweepConfig:
+def push_config(args: argparse.Namespace, planner: PlannerConfig) -> PushSweepConfig:
     for name in ('directions', 'phases', 'seeds'):
         value = getattr(args, name)
         _require(value >= 1, f'--{name} must be >= 1, got {value}')
@@ -117,7 +117,7 @@ def push_config(args: argparse.Namespace) -> PushSweepConfig:
     _require(args.checks >= 0, f'--checks must be >= 0, got {args.checks}')
     _require(0.0 <= args.noise_scale <= 10.0,
              f'--noise-scale must be in [0, 10], got {args.noise_scale}')
-    limit = PlannerConfig().velocity.max_forward_mps
+    limit = planner.velocity.max_forward_mps              # the stack's, as it will run
     _require(0.0 <= args.vx <= limit, f'--vx must be in [0, {limit}] m/s (velocity.'
              f'max_forward_mps), got {args.vx}')
     swings = SWINGS if args.swings == 'both' else (args.swings,)

@@ -12,6 +12,7 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from biped_core.quaternion import yaws_of_xyzw  # noqa: E402
 from biped_sim.command import (STRIDE_S, CommandSchedule, heading_velocity,  # noqa: E402
                                velocity_tracking)
 from biped_sim.trace import RunResult  # noqa: E402
@@ -33,9 +34,7 @@ def velocity_figure(result: RunResult, path: Path) -> Path | None:
     n = int(round(STRIDE_S / max(t[1] - t[0], 1e-9)))
     command, actual = schedule.sample(t), heading_velocity(a)
     settled = schedule.settled(t)
-    q = a['base_quat_xyzw']
-    yaw = np.degrees(np.arctan2(2.0 * (q[:, 3] * q[:, 2] + q[:, 0] * q[:, 1]),
-                                1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2)))
+    yaw = np.degrees(yaws_of_xyzw(a['base_quat_xyzw']))
     fig, axes = plt.subplots(3, 1, figsize=(11, 7.5), sharex=True)
     for i, (ax, name) in enumerate(zip(axes[:2], ('forward v_x', 'sideways v_y'))):
         ax.plot(t, actual[:, i], color='0.8', lw=0.4, label='CoM velocity')

@@ -41,6 +41,29 @@ def yaw_of_xyzw(quat_xyzw: np.ndarray) -> float:
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
+def yaws_of_xyzw(quats_xyzw: np.ndarray) -> np.ndarray:
+    """ZYX yaw [rad] of each unit quaternion (N, 4) (x, y, z, w): yaw_of_xyzw for whole
+    recordings at once."""
+    x, y, z, w = quats_xyzw[:, 0], quats_xyzw[:, 1], quats_xyzw[:, 2], quats_xyzw[:, 3]
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def times_exp(quat_xyzw: np.ndarray, rotation_vector_body: np.ndarray) -> np.ndarray:
+    """q exp(e), normalized: the attitude q (x, y, z, w) rotated by the body-frame rotation
+    vector e (Hamilton product in floats: the simulated IMU applies it at its rate)."""
+    ex, ey, ez = rotation_vector_body.tolist()
+    theta = math.sqrt(ex * ex + ey * ey + ez * ez)
+    k = 0.5 if theta < 1e-9 else math.sin(0.5 * theta) / theta
+    bx, by, bz, bw = k * ex, k * ey, k * ez, math.cos(0.5 * theta)
+    x, y, z, w = quat_xyzw.tolist()
+    rx = w * bx + x * bw + y * bz - z * by
+    ry = w * by - x * bz + y * bw + z * bx
+    rz = w * bz + x * by - y * bx + z * bw
+    rw = w * bw - x * bx - y * by - z * bz
+    n = math.sqrt(rx * rx + ry * ry + rz * rz + rw * rw)
+    return np.array([rx / n, ry / n, rz / n, rw / n])
+
+
 def tilt_of_xyzw(quat_xyzw: np.ndarray) -> float:
     """Angle [rad] between the body z axis and the world z axis."""
     x, y, _, _ = quat_xyzw.tolist()

@@ -32,8 +32,9 @@ class VelocityCommand:
     def __init__(self, config: VelocityConfig) -> None:
         self._cfg = config
         self._reach_mps = math.inf
-        self._requested = (0.0, 0.0)
-        self._raw = (0.0, 0.0)
+        self._raw = (0.0, 0.0)                  # the last request as sent
+        self._requested = (0.0, 0.0)            # ... within the limits
+        self._clipped = ''                      # ... and what the limits changed
         self._received_ns: int | None = None
         self._vx = self._vy = 0.0
         self._last_ns: int | None = None
@@ -41,7 +42,7 @@ class VelocityCommand:
     def limit_to_reach(self, speed_mps: float) -> None:
         """The largest speed whose steps the reachable space of eq. (10) allows [m/s]."""
         self._reach_mps = speed_mps
-        self._requested = self._limited(*self._raw)[:2]
+        self._limit()
 
     def request(self, vx_mps: float, vy_mps: float, stamp_ns: int) -> None:
         """A command received at ``stamp_ns`` (the stamp of the state it arrived with)."""
@@ -49,12 +50,16 @@ class VelocityCommand:
             if not math.isfinite(value):
                 raise StateError(f'cmd_vel.{name} = {value} is not finite; the last command '
                                  'stays in force')
-        self._raw = (float(vx_mps), float(vy_mps))
-        self._requested = self._limited(*self._raw)[:2]
+        raw = (float(vx_mps), float(vy_mps))
+        if raw != self._raw:                    # a repeated command only refreshes its stamp
+            self._raw = raw
+            self._limit()
         self._received_ns = stamp_ns
 
-    def _limited(self, vx: float, vy: float) -> tuple[float, float, str]:
+    def _limit(self) -> None:
+        """The request within the limits, and what they changed ('' if nothing)."""
         cfg, reach = self._cfg, self._reach_mps
+        vx, vy = self._raw
         forward, backward = min(cfg.max_forward_mps, reach), min(cfg.max_backward_mps, reach)
         sideways = min(cfg.max_sideways_mps, reach)
         lx = min(max(vx, -backward), forward)
@@ -66,7 +71,7 @@ class VelocityCommand:
         if ly != vy:
             notes.append(f'linear.y {vy:+.3f} -> {ly:+.3f} m/s (allowed [{-sideways:+.3f}, '
                          f'{sideways:+.3f}])')
-        return lx, ly, '; '.join(notes)
+        self._requested, self._clipped = (lx, ly), '; '.join(notes)
 
     def update(self, stamp_ns: int) -> CommandStatus:
         """The command to follow at ``stamp_ns``."""
@@ -79,5 +84,4 @@ class VelocityCommand:
         step = cfg.max_accel_mps2 * dt
         self._vx += min(max(target[0] - self._vx, -step), step)
         self._vy += min(max(target[1] - self._vy, -step), step)
-        clipped = '' if received is None else self._limited(*self._raw)[2]
-        return CommandStatus(self._vx, self._vy, clipped, stale)
+        return CommandStatus(self._vx, self._vy, self._clipped, stale)

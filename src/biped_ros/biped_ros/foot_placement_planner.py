@@ -119,11 +119,11 @@ class FootPlacementPlannerNode(ManagedStackNode):
         if command.stale:
             self.get_logger().warn('cmd_vel stale (none for velocity.timeout_s): stopping',
                                    throttle_duration_sec=5.0)
-        self.loop_stats.tick(elapsed, {'stance': plan.stance_side.value,
-                                       'steps': str(plan.step_index),
-                                       'cmd_vel': f'{command.vx_mps:+.3f} {command.vy_mps:+.3f}'
-                                       + (' (clipped)' if command.clipped else '')
-                                       + (' (stale)' if command.stale else '')})
+        self.loop_stats.tick(elapsed, None if not self.loop_stats.due else {
+            'stance': plan.stance_side.value, 'steps': str(plan.step_index),
+            'cmd_vel': f'{command.vx_mps:+.3f} {command.vy_mps:+.3f}'
+                       + (' (clipped)' if command.clipped else '')
+                       + (' (stale)' if command.stale else '')})
 
     def _publish_extras(self, plan: PlannerOutput) -> None:
         self._ticks += 1

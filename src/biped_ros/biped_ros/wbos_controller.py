@@ -153,8 +153,9 @@ class WbosControllerNode(ManagedStackNode):
         out = guarded.control
         if out is not None and self._ticks % self._introspection_every == 0:
             self._publish_internals(out, elapsed, guarded.safe)
-        self.loop_stats.tick(elapsed, {'stance': out.stance_side.value if out else '',
-                                       'safe_mode': str(guarded.safe), 'cause': guarded.cause})
+        self.loop_stats.tick(elapsed, None if not self.loop_stats.due else {
+            'stance': out.stance_side.value if out else '', 'safe_mode': str(guarded.safe),
+            'cause': guarded.cause})
 
     def _report_safety(self, guarded: GuardedOutput) -> None:
         if guarded.entered:

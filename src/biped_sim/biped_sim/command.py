@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from biped_core.errors import ConfigError
+from biped_core.quaternion import yaws_of_xyzw
 
 from .scenario import CommandConfig
 
@@ -67,9 +68,8 @@ STRIDE_S = 0.4          # velocities are averaged over one stride (two steps) fo
 
 def heading_velocity(arrays: dict[str, np.ndarray]) -> np.ndarray:
     """(N, 2) true CoM velocity in the heading frame (x along the torso's yaw) [m/s]."""
-    q, v = arrays['base_quat_xyzw'], arrays['com_velocity_world']
-    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    v = arrays['com_velocity_world']
+    yaw = yaws_of_xyzw(arrays['base_quat_xyzw'])
     c, s = np.cos(yaw), np.sin(yaw)
     return np.stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1]], axis=1)
 

@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from biped_core.errors import ConfigError
+from biped_core.quaternion import times_exp
 from biped_core.sensors import SensorFrame
 from biped_core.state import RobotState
 
@@ -76,22 +77,6 @@ class ImuModel:
             acceleration_body + self.accel_bias + self._accel_std * noise[3:6], -r), r)
         self._held = (orientation, gyro, accel)
         return self._held
-
-
-def times_exp(quat_xyzw: np.ndarray, rotation_vector_body: np.ndarray) -> np.ndarray:
-    """q exp(e), normalized: the attitude q (x, y, z, w) rotated by the body-frame rotation
-    vector e (Hamilton product in floats: this runs at the IMU rate)."""
-    ex, ey, ez = rotation_vector_body.tolist()
-    theta = math.sqrt(ex * ex + ey * ey + ez * ez)
-    k = 0.5 if theta < 1e-9 else math.sin(0.5 * theta) / theta
-    bx, by, bz, bw = k * ex, k * ey, k * ez, math.cos(0.5 * theta)
-    x, y, z, w = quat_xyzw.tolist()
-    rx = w * bx + x * bw + y * bz - z * by
-    ry = w * by - x * bz + y * bw + z * bx
-    rz = w * bz + x * by - y * bx + z * bw
-    rw = w * bw - x * bx - y * by - z * bz
-    n = math.sqrt(rx * rx + ry * ry + rz * rz + rw * rw)
-    return np.array([rx / n, ry / n, rz / n, rw / n])
 
 
 class Sensors:
