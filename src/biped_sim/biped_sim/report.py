@@ -108,15 +108,22 @@ def estimator_errors(arrays: dict[str, np.ndarray], settle_time_s: float
 
 
 RECOVERY_WINDOW_S = 5.0
-VELOCITY_TOLERANCE_MPS = 0.02
+# Per horizontal axis: the mean CoM velocity of the window's last second back within this of
+# its mean over the 2 s before the push (the velocity-tracking bar of docs/sweeps.md) ...
+RECOVERY_MEAN_TOLERANCE_MPS = 0.05
+# ... and its standard deviation (the gait's own swing within each stride) at most this above
+# the one before the push. An unpushed walk, standing or at 0.3 m/s, on the estimate with the
+# paper's noise, stays within 0.039 m/s and 0.008 m/s of these (docs/sweeps.md).
+RECOVERY_SPREAD_TOLERANCE_MPS = 0.02
 
 
 def push_recovered(result: RunResult, push_time_s: float) -> bool | None:
-    """The definition: no fall within 5 s of the push, and the horizontal CoM velocity
-    of the last second of that window back inside its range of the 2 s before the push
-    (+- 0.02 m/s). A controller fault that ended the run inside the window counts as a fall
-    (the controller gave up: in a robot it commands safe mode). None if the run ended
-    before the window did for another reason (its duration)."""
+    """The definition: no fall within 5 s of the push, and the horizontal CoM velocity of
+    the last second of that window back to the gait of the 2 s before the push: per axis, its
+    mean within 0.05 m/s of the mean before and its standard deviation at most 0.02 m/s above
+    the one before. A controller fault that ended the run inside the window counts as a fall
+    (the controller gave up: in a robot it commands safe mode). None if the run ended before
+    the window did for another reason (its duration)."""
     if result.fell and result.fall_time_s is not None \
             and result.fall_time_s <= push_time_s + RECOVERY_WINDOW_S:
         return False
@@ -131,9 +138,9 @@ def push_recovered(result: RunResult, push_time_s: float) -> bool | None:
     after = v[(t >= push_time_s + RECOVERY_WINDOW_S - 1.0) & (t < push_time_s + RECOVERY_WINDOW_S)]
     if before.size == 0 or after.size == 0:
         return None
-    low = before.min(axis=0) - VELOCITY_TOLERANCE_MPS
-    high = before.max(axis=0) + VELOCITY_TOLERANCE_MPS
-    return bool(np.all((after >= low) & (after <= high)))
+    mean_back = np.abs(after.mean(axis=0) - before.mean(axis=0)) <= RECOVERY_MEAN_TOLERANCE_MPS
+    spread_back = after.std(axis=0) <= before.std(axis=0) + RECOVERY_SPREAD_TOLERANCE_MPS
+    return bool(np.all(mean_back & spread_back))
 
 
 def write_run(path: Path, result: RunResult, extra: dict[str, Any]) -> dict[str, Any]:
