@@ -1,39 +1,38 @@
-"""``biped sweep push|terrain|margins``: sweeps past the paper, on all cores (docs/sweeps.md,
-docs/margins.md).
+"""``biped sweep push|terrain|margins``: sweeps past the paper, on all cores or on a Ray
+cluster (docs/sweeps.md, docs/margins.md).
 
-Trials are independent simulations, so they run in a process pool (spawn: each worker builds
-its own CoreLoop per trial). The push sweep advances every case's bisection in rounds: each
-round runs the next trial of every unfinished case, so the cores stay busy.
+Trials are independent simulations, so they run on an executor (biped_cli.executors: worker
+processes, each building its own CoreLoop per trial, or Ray tasks) and are journaled as they
+finish (OUT/trials.jsonl, ``--resume``). The push sweep advances every case's bisection in
+rounds: each round runs the next trial of every unfinished case, so the workers stay busy.
 """
 from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing
 import os
 import platform
 import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any, Callable, Iterable, TypeVar
+from typing import Any
 
 from biped_core.config import PlannerConfig
 from biped_core.errors import ConfigError
 from biped_core.resources import default_config, default_urdf
 from biped_sim.sweeps.bisection import BisectionConfig
 from biped_sim.sweeps.push import (PAPER_PUSH_NS, PUSH_TARGET_NS, DirectionEnvelope,
-                                   PushCase, PushCaseResult, PushCaseRun, PushReference,
-                                   SWINGS, PushSweepConfig, PushTrial, envelope,
-                                   push_reference, run_push_trial)
-from biped_sim.sweeps.terrain import (TERRAIN_TARGET_RATE, TerrainCase, TerrainRate,
-                                      TerrainSweepConfig, TerrainTrial, run_terrain_trial,
-                                      terrain_rates)
+                                   PushCaseResult, SWINGS, PushSweepConfig, envelope)
+from biped_sim.sweeps.terrain import (TERRAIN_TARGET_RATE, TerrainRate, TerrainSweepConfig,
+                                      TerrainTrial, terrain_rates)
 from biped_sim.sweeps.trials import Plant
 
+from .executors import EXECUTORS, make_executor
+from .journal import TrialJournal
 from .stack import load_stack_config
+from .sweep_run import sweep_push, sweep_terrain
 
-T = TypeVar('T')
 MAX_HEIGHT_BOUND_M = 0.2        # TerrainConfig.obstacle_height_m's upper bound
 MAX_IMPULSE_NS = 100.0          # PushConfig.impulse_Ns's upper bound
 
@@ -67,14 +66,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     margins = add_parser(sub)
     for name, sweep in (('push', push), ('terrain', terrain), ('margins', margins)):
         sweep.add_argument('--jobs', type=int, default=os.cpu_count() or 1,
-                           help='worker processes (default: all cores)')
+                           help='trials at once: worker processes, or the CPUs of the local '
+                           'Ray instance (default: all cores)')
+        sweep.add_argument('--executor', choices=EXECUTORS, default='local',
+                           help='local: worker processes on this machine (default); ray: '
+                           'Ray tasks (docs/sweeps.md)')
+        sweep.add_argument('--address', default=None,
+                           help='--executor ray: the cluster to join (e.g. ray://HOST:10001 '
+                           'or auto); default: a local Ray instance for the run')
+        sweep.add_argument('--retries', type=int, default=2,
+                           help='runs of a trial whose worker died, after the first, before '
+                           'it is reported failed')
+        sweep.add_argument('--resume', action='store_true',
+                           help='keep the trials in OUT/trials.jsonl (an interrupted run of '
+                           'the same command) and run only the rest')
         sweep.add_argument('--out', type=Path, default=Path('bags') / f'sweep_{name}',
                            help=f'output directory (default bags/sweep_{name})')
         sweep.add_argument('--no-progress', action='store_true', help='no progress bar')
 
 
 def run(args: argparse.Namespace) -> int:
-    _require(args.jobs >= 1, f'--jobs must be >= 1, got {args.jobs}')
+    executor(args)                       # the executor options checked before any work
     stack = load_stack_config(default_config())
     plant = Plant(default_urdf(), stack.sim, stack.walking, stack.estimator_in_loop)
     if args.sweep == 'push':
@@ -82,15 +94,14 @@ def run(args: argparse.Namespace) -> int:
     if args.sweep == 'margins':
         from .sweep_margins import run_margins
         _require(args.duration > 0.0, f'--duration must be > 0 s, got {args.duration}')
-        return run_margins(args, plant, _pool,
-                           lambda total: _progress(not args.no_progress, total),
-                           machine(args.jobs), command(args))
+        return run_margins(args, plant, executor(args), machine(args), command(args))
     return run_terrain(args, terrain_config(args), plant)
 
 
 def command(args: argparse.Namespace) -> str:
     """The command line that reproduces this sweep (every option spelled out)."""
-    skip = {'command', 'sweep', 'no_progress', 'out', 'jobs'}
+    skip = {'command', 'sweep', 'no_progress', 'out', 'jobs', 'executor', 'address', 'retries',
+            'resume'}
     options = []
     for name, value in vars(args).items():
         if name not in skip:
@@ -136,69 +147,23 @@ def terrain_config(args: argparse.Namespace) -> TerrainSweepConfig:
 
 # --- running -----------------------------------------------------------------------------
 
-def _pool(jobs: int):
-    return multiprocessing.get_context('spawn').Pool(jobs)
+def executor(args: argparse.Namespace):
+    return make_executor(args.executor, args.jobs, args.retries, args.address)
 
 
-def _reference_task(job: tuple[Plant, PushSweepConfig, int, str]) -> PushReference:
-    return push_reference(*job)
+def journal(args: argparse.Namespace, config: dict[str, Any]) -> TrialJournal:
+    """OUT/trials.jsonl: read back with --resume, otherwise started afresh (said)."""
+    kept = TrialJournal(args.out, args.sweep, config, args.resume)
+    if kept.discarded:
+        print(f'biped sweep: starting afresh: {kept.discarded} trials in {kept.path} '
+              'discarded (--resume keeps them)', file=sys.stderr)
+    elif args.resume:
+        print(f'biped sweep: resuming: {len(kept.done)} trials from {kept.path}',
+              file=sys.stderr)
+    return kept
 
 
-def _push_task(job: tuple[int, Plant, PushSweepConfig, PushCase, PushReference,
-                          float]) -> tuple[int, PushTrial]:
-    index, *rest = job
-    return index, run_push_trial(*rest)
-
-
-def _terrain_task(job: tuple[Plant, TerrainSweepConfig, TerrainCase]) -> TerrainTrial:
-    return run_terrain_trial(*job)
-
-
-def _unordered(pool, task: Callable[[Any], T], jobs: list[Any]) -> Iterable[T]:
-    return pool.imap_unordered(task, jobs, chunksize=1)
-
-
-def sweep_push(plant: Plant, config: PushSweepConfig, jobs: int, progress: bool
-               ) -> tuple[list[PushReference], list[PushCaseResult]]:
-    """One reference run per seed, then every case's bisection, in rounds."""
-    with _pool(min(jobs, len(config.cases()))) as pool:
-        references = sorted(pool.map(_reference_task, [(plant, config, s, w)
-                                                       for s in range(config.seeds)
-                                                       for w in config.swings]),
-                            key=lambda r: (r.seed, r.swing))
-        by_key = {(r.seed, r.swing): r for r in references}
-        runs = [PushCaseRun(c, by_key[c.seed, c.swing], config) for c in config.cases()]
-        with _progress(progress, sum(r.trials_left() for r in runs)) as bar:
-            while batch := [(i, plant, config, r.case, r.reference, impulse)
-                            for i, r in enumerate(runs)
-                            if (impulse := r.next_impulse()) is not None]:
-                for index, trial in _unordered(pool, _push_task, batch):
-                    runs[index].record(trial)
-                    bar.update(1)
-                bar.total = bar.n + sum(r.trials_left() for r in runs)
-                bar.refresh()
-    return references, [r.result() for r in runs]
-
-
-def sweep_terrain(plant: Plant, config: TerrainSweepConfig, jobs: int,
-                  progress: bool) -> list[TerrainTrial]:
-    cases = config.cases()
-    trials = []
-    with _pool(min(jobs, len(cases))) as pool, _progress(progress, len(cases)) as bar:
-        for trial in _unordered(pool, _terrain_task, [(plant, config, c) for c in cases]):
-            trials.append(trial)
-            bar.update(1)
-    return sorted(trials, key=lambda t: (t.case.height_bound_m, t.case.seed))
-
-
-def _progress(enabled: bool, total: int | None = None):
-    """A tqdm bar of finished trials on stderr."""
-    from tqdm import tqdm
-    return tqdm(total=total, unit='trial', file=sys.stderr, dynamic_ncols=True,
-                disable=not enabled)
-
-
-def machine(jobs: int) -> dict[str, Any]:
+def machine(args: argparse.Namespace) -> dict[str, Any]:
     """Where the sweep ran (its wall time means little without it)."""
     import mujoco
     import numpy
@@ -210,7 +175,8 @@ def machine(jobs: int) -> dict[str, Any]:
     except OSError:
         pass
     return {'platform': platform.platform(), 'cpu': cpu, 'cpu_count': os.cpu_count(),
-            'jobs': jobs, 'load_average_at_start': list(os.getloadavg()),
+            'jobs': args.jobs, 'executor': args.executor, 'address': args.address,
+            'load_average_at_start': list(os.getloadavg()),
             'python': platform.python_version(), 'numpy': numpy.__version__,
             'mujoco': mujoco.__version__}
 
@@ -219,9 +185,10 @@ def machine(jobs: int) -> dict[str, Any]:
 
 def run_push(args: argparse.Namespace, config: PushSweepConfig, plant: Plant) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
-    info = machine(args.jobs)
+    info = machine(args)
     start = time.perf_counter()
-    references, results = sweep_push(plant, config, args.jobs, not args.no_progress)
+    with executor(args) as workers, journal(args, asdict(config)) as kept:
+        references, results = sweep_push(plant, config, workers, kept, not args.no_progress)
     wall = time.perf_counter() - start
     directions = envelope(results)
     report = {
@@ -232,6 +199,8 @@ def run_push(args: argparse.Namespace, config: PushSweepConfig, plant: Plant) ->
         'references': [asdict(r) for r in references],
         'cases': [asdict(r) for r in results],
         'trials': sum(len(r.trials) for r in results),
+        'failed_trials': sum(1 for r in results for t in r.trials
+                             if t.fault and t.fault.startswith('not run')),
         'wall_time_s': wall, 'machine': info}
     (args.out / 'sweep_push.json').write_text(json.dumps(report, indent=2) + '\n')
     push_figure(directions, results, args.out / 'push_envelope.png')
@@ -287,9 +256,10 @@ def push_figure(directions: list[DirectionEnvelope], results: list[PushCaseResul
 
 def run_terrain(args: argparse.Namespace, config: TerrainSweepConfig, plant: Plant) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
-    info = machine(args.jobs)
+    info = machine(args)
     start = time.perf_counter()
-    trials = sweep_terrain(plant, config, args.jobs, not args.no_progress)
+    with executor(args) as workers, journal(args, asdict(config)) as kept:
+        trials = sweep_terrain(plant, config, workers, kept, not args.no_progress)
     wall = time.perf_counter() - start
     rates = terrain_rates(trials)
     report = {

@@ -9,8 +9,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from biped_sim.sweeps.margins import (MarginCase, MarginsConfig, MarginTrial, default_cases,
-                                      run_margin_trial)
+from biped_sim.sweeps.margins import MarginsConfig, MarginTrial, default_cases
 from biped_sim.sweeps.trials import Plant
 
 
@@ -26,27 +25,21 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return margins
 
 
-def _task(job: tuple[Plant, MarginsConfig, MarginCase]) -> MarginTrial:
-    return run_margin_trial(*job)
-
-
-def run_margins(args: argparse.Namespace, plant: Plant, pool, progress, info: dict[str, Any],
+def run_margins(args: argparse.Namespace, plant: Plant, executor, info: dict[str, Any],
                 command: str) -> int:
     from biped_core.errors import ConfigError
+
+    from .sweep_cmd import journal
+    from .sweep_run import sweep_margins
     if not 0.0 < args.push_time < args.duration:
         raise ConfigError(f'--push-time must be in (0, --duration) s, got {args.push_time}')
     config = MarginsConfig(args.duration, args.push_time)
     cases = [c for c in default_cases() if args.only is None or c.family in args.only]
     args.out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    trials = []
-    with pool(min(args.jobs, len(cases))) as workers, progress(len(cases)) as bar:
-        for trial in workers.imap_unordered(_task, [(plant, config, c) for c in cases],
-                                            chunksize=1):
-            trials.append(trial)
-            bar.update(1)
-    order = {c.label: i for i, c in enumerate(cases)}
-    trials.sort(key=lambda t: order[t.case.label])
+    header = {**asdict(config), 'cases': [c.label for c in cases]}
+    with executor as workers, journal(args, header) as kept:
+        trials = sweep_margins(plant, config, cases, workers, kept, not args.no_progress)
     wall = time.perf_counter() - start
     report = {'command': command, 'config': asdict(config),
               'trials': [asdict(t) for t in trials],
