@@ -40,6 +40,8 @@ STEPS = [
     ('cpu_per_node', ['cpu_per_node.py', '--duration', '15', '--compose', 'auto']),
     ('recorder', ['recorder.py', '--duration', '20', '--repeats', '4']),
     ('kill_controller', ['kill_controller.py', '--trials', '4']),
+    ('two_hosts', ['two_hosts.py', '--duration', '20', '--repeats', '2']),
+    ('sweep_scaling', ['sweep_scaling.py']),
 ]
 SMOKE = {                       # the same steps, seconds long (CI: it runs, nothing asserted)
     'paper': None,              # five scenarios of 40-300 s: no seconds-long form
@@ -54,6 +56,8 @@ SMOKE = {                       # the same steps, seconds long (CI: it runs, not
     'cpu_per_node': ['--duration', '2.5', '--compose', 'auto'],
     'recorder': ['--duration', '1', '--repeats', '1'],
     'kill_controller': ['--trials', '1'],
+    'two_hosts': ['--duration', '1', '--repeats', '1'],
+    'sweep_scaling': ['--directions', '1', '--phases', '1'],
 }
 
 
@@ -154,7 +158,35 @@ def table(r: dict[str, dict]) -> list[Row]:
         ('recorder: messages lost', str(rec['messages_lost']), '0', '',
          all(n == 0 for n in rec['messages_lost']), None, ''),
     ]
-    return rows + estimator_rows(r) + velocity_rows(r)
+    return rows + estimator_rows(r) + velocity_rows(r) + beyond_one_machine_rows(r)
+
+
+def beyond_one_machine_rows(r: dict[str, dict]) -> list[Row]:
+    """Two hosts against one (bench/two_hosts.py) and sweep throughput by executor and
+    workers (bench/sweep_scaling.py): reported figures, no bar."""
+    rows: list[Row] = []
+    hosts = r.get('two_hosts')
+    if hosts and 'median' in hosts:
+        one, two = hosts['median']['one_host'], hosts['median']['two_hosts']
+        rows.append((f"two hosts (network namespaces, veth), lock-step {hosts['duration_s']:.0f}"
+                     ' s walk: wall time, state-to-command latency p50 / p99, against one host',
+                     f"{two['wall_time_s']:.1f} s, {two['latency_p50_ms']:.2f} / "
+                     f"{two['latency_p99_ms']:.2f} ms (one host {one['wall_time_s']:.1f} s, "
+                     f"{one['latency_p50_ms']:.2f} / {one['latency_p99_ms']:.2f} ms)",
+                     'reported', '', None, None, 'walked: ' + ', '.join(
+                         'no' if x['fell'] else 'yes' for x in hosts['runs']['two_hosts'])))
+    elif hosts:
+        rows.append(('two hosts', hosts.get('skipped', 'not measured'), 'reported', '', None,
+                     None, ''))
+    scaling = r.get('sweep_scaling')
+    if scaling:
+        rate = scaling['trials_per_minute']
+        rows.append(('sweep throughput, trials per minute: local 1 / 2 workers, Ray 1 / 2',
+                     f"{rate['local_1']:.0f} / {rate['local_2']:.0f}, {rate['ray_1']:.0f} / "
+                     f"{rate['ray_2']:.0f}", 'reported', '', None, None,
+                     'identical trials on every executor: '
+                     + ('yes' if scaling['identical_trials'] else 'NO')))
+    return rows
 
 
 def velocity_rows(r: dict[str, dict]) -> list[Row]:

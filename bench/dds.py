@@ -10,17 +10,19 @@ from pathlib import Path
 
 
 def walk(duration: float, timing: str, out: Path, domain: int, *extra: str,
-         retries: int = 1) -> dict:
+         retries: int = 1, prefix: list[str] | None = None) -> dict:
     """One ``biped walk --mode dds`` run (no bag unless ``extra`` asks for ``--bag``). A run
     that ends without a report (it did not start: e.g. a node not discovered in time) is
     tried again up to ``retries`` times; the report's ``start_failures`` keeps the output of
-    each failed attempt, so the benchmark reports them instead of hiding them."""
+    each failed attempt, so the benchmark reports them instead of hiding them. ``prefix``:
+    the command ``biped walk`` runs under (another host: biped_cli.hosts)."""
     env = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
     flags = ('--no-bag',) if '--bag' not in extra else ()
     failures: list[str] = []
     for _ in range(retries + 1):
         (out / 'report.json').unlink(missing_ok=True)
-        proc = subprocess.run([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
+        proc = subprocess.run([*(prefix or []), sys.executable, '-m', 'biped_cli.main',
+                               'walk', '--mode', 'dds',
                                '--timing', timing, '--duration', str(duration), '--out',
                                str(out), '--no-figures', '--no-progress', *flags,
                                *(e for e in extra if e != '--bag')], env=env,

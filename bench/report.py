@@ -353,6 +353,48 @@ def section_recorder(name: str, rec: Json) -> str:
             ['messages lost', ', '.join(str(n) for n in rec['messages_lost'])]])])
 
 
+def section_beyond(hosts: Json | None, scaling: Json | None) -> str:
+    """Two hosts against one, and the sweeps' throughput by executor and workers."""
+    parts = ['## Beyond one machine (docs/hosts.md, docs/sweeps.md)']
+    if hosts and 'median' in hosts:
+        med = hosts['median']
+        crossed = [x['veth_bytes_per_tick'] for x in hosts['runs']['two_hosts']]
+        parts += [source('two_hosts.json', hosts),
+                  f"Lock-step `biped walk --mode dds --compose none`, {hosts['duration_s']:.0f} "
+                  f"s, no bag, {hosts['repeats']} runs of each, alternating; medians. Two "
+                  'hosts: the bridge in one network namespace, the estimator, controller and '
+                  'planner in another, joined by a veth pair; one host: all in one.',
+                  table(['', 'wall time [s]', 'real-time factor',
+                         'state-to-command latency p50 [ms]', 'p99 [ms]'],
+                        [[arm.replace('_', ' '), f"{m['wall_time_s']:.1f}",
+                          f"{m['real_time_factor']:.2f}", f"{m['latency_p50_ms']:.3f}",
+                          f"{m['latency_p99_ms']:.3f}"] for arm, m in med.items()]),
+                  'Bytes over the veth per control tick, robot host sent / received: ' +
+                  ', '.join(f"{c['robot_sent']:.0f} / {c['robot_received']:.0f}"
+                            for c in crossed) + '.']
+    elif hosts:
+        parts += [source('two_hosts.json', hosts), hosts.get('skipped', '')]
+    if scaling:
+        rate, eff = scaling['trials_per_minute'], scaling['two_worker_efficiency']
+        expected = scaling['expected_trials_per_minute']
+        parts += [source('sweep_scaling.json', scaling),
+                  f"A push sweep of {scaling['directions']} directions x {scaling['phases']} "
+                  'phases x 1 seed (right swing), trials per minute of its wall time (worker '
+                  'or Ray start-up included); identical trials on every executor: '
+                  f"{'yes' if scaling['identical_trials'] else 'NO'}.",
+                  table(['executor', '1 worker', '2 workers', '2-worker efficiency',
+                         *[f'expected on {n} CPUs' for n in expected['local']]],
+                        [[ex, f"{rate[f'{ex}_1']:.1f}", f"{rate[f'{ex}_2']:.1f}",
+                          f'{eff[ex]:.2f}', *[f'{v:.0f}' for v in expected[ex].values()]]
+                         for ex in ('local', 'ray')]),
+                  'Expected = N x the 1-worker rate x the 2-worker efficiency: trials are '
+                  'independent, and a bisection round keeps one trial per unfinished case in '
+                  f"flight ({scaling['default_sweep_cases']} for the default push sweep), so "
+                  'the estimate holds up to that many CPUs, if the cluster\'s CPUs are as fast '
+                  'as these.']
+    return '\n\n'.join(parts) if len(parts) > 1 else ''
+
+
 def section_safety(kill: Json | None, soak: Json | None) -> str:
     parts = ['## Safety and endurance']
     if kill:
@@ -416,7 +458,8 @@ def page() -> str:
         parts += [section_recorder(n, load(n)) for n in recorders]
     parts += [section_velocity(load('velocity.json')), section_sweeps(),
               section_margins(load('sweeps/sweep_margins.json')),
-              section_safety(load('kill_controller.json'), load('soak.json'))]
+              section_safety(load('kill_controller.json'), load('soak.json')),
+              section_beyond(load('two_hosts.json'), load('sweep_scaling.json'))]
     return '\n\n'.join(p for p in parts if p) + '\n'
 
 

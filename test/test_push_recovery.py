@@ -62,6 +62,7 @@ def test_a_drift_or_a_larger_sway_after_the_push_is_not_a_recovery(plant):
     assert push_recovered(edited(sway), t_push) is False
     assert push_recovered(edited(truth['com_velocity_world']), t_push) is True
 
+
 PUSH_GATE = [PushCase(direction, phase, seed=0, swing='right')
              for direction in (0.0, 90.0, 180.0, 270.0) for phase in (0.0, 0.5)]
 

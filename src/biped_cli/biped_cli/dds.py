@@ -131,9 +131,12 @@ def node_env() -> dict[str, str]:
 
 def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode: str,
             on_progress, pin_cpus: bool = True, record: bool = True, compose: str = 'none',
-            realtime: bool = True, keep_going: bool = False) -> dict[str, Any]:
+            realtime: bool = True, keep_going: bool = False,
+            bridge_prefix: list[str] | None = None) -> dict[str, Any]:
     """Run the scenario over DDS; returns the bridge's result (report fields + timing) and,
-    when recording, ``bag``: the bag directory."""
+    when recording, ``bag``: the bag directory. ``bridge_prefix``: the command the bridge's
+    process is started under (another host: e.g. ``ip netns exec robot``, docs/hosts.md);
+    it must run the same Python with this workspace and see ``out``."""
     result_path = out / 'bridge_result.json'
     result_path.unlink(missing_ok=True)
     for old in out.glob('*_stats.json'):
@@ -170,8 +173,9 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
     try:
         for name, *args in commands:
             logs[name] = open(out / f'{name}.log', 'w', buffering=1)   # line by line
+            prefix = (bridge_prefix or []) if name == 'sim_bridge' else []
             procs[name] = subprocess.Popen(
-                [sys.executable, '-m', f'biped_ros.{name}', *args, '--ros-args',
+                [*prefix, sys.executable, '-m', f'biped_ros.{name}', *args, '--ros-args',
                  '--params-file', str(params)],
                 env=env, stdout=subprocess.PIPE if name == driver else logs[name],
                 stderr=subprocess.STDOUT, text=True, preexec_fn=die_with_parent)

@@ -4,6 +4,8 @@ from __future__ import annotations
 import argparse
 import gc
 import json
+import shlex
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -60,6 +62,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
     parser.add_argument('--no-bag', action='store_true',
                         help='dds mode: do not start the recorder (no bag)')
+    parser.add_argument('--bridge-prefix', default=None, metavar='COMMAND',
+                        help='dds mode, --compose none: start the simulator bridge under this '
+                        'command, e.g. "ip netns exec robot" for a bridge on another host '
+                        '(docs/hosts.md)')
 
 
 def run(args: argparse.Namespace) -> int:
@@ -76,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
     if args.mode == 'dds' and not args.no_space_check:
         check_space(out, scenario.duration_s, stack.sim.control_period_s, not args.no_bag,
                     0 if args.no_bag else stack.recorder.min_free_bytes)
+    prefix = bridge_prefix(args)
     progress = Progress(scenario.duration_s, enabled=not args.no_progress)
     wall_start = time.perf_counter()
     if args.mode == 'dds':
@@ -84,7 +91,8 @@ def run(args: argparse.Namespace) -> int:
             bridge = run_dds(stack, scenario, out, args.timing, progress.update,
                              pin_cpus=not args.no_pinning, record=not args.no_bag,
                              compose=composition(args.compose, args.timing),
-                             realtime=not args.no_realtime, keep_going=args.keep_going)
+                             realtime=not args.no_realtime, keep_going=args.keep_going,
+                             bridge_prefix=prefix)
         finally:
             progress.close()
         return finish_dds(args, bridge, time.perf_counter() - wall_start, overrides, stack,
@@ -101,6 +109,25 @@ def run(args: argparse.Namespace) -> int:
     if result.fault is not None:
         print(f'biped walk: controller fault: {result.fault}', file=sys.stderr)
     return write_report(args, report, result, overrides, stack, out)
+
+
+def bridge_prefix(args: argparse.Namespace) -> list[str] | None:
+    """``--bridge-prefix`` as a command line, checked: the bridge must be a process of its
+    own (``--compose none``) to be started elsewhere."""
+    if args.bridge_prefix is None:
+        return None
+    from biped_core.errors import ConfigError
+    prefix = shlex.split(args.bridge_prefix)
+    if not prefix:
+        raise ConfigError('--bridge-prefix is empty: give the command to start the bridge '
+                          'under (e.g. "ip netns exec robot")')
+    if args.mode != 'dds' or args.compose != 'none':
+        raise ConfigError(f'--bridge-prefix needs --mode dds --compose none (the bridge a '
+                          f'process of its own), got --mode {args.mode} --compose '
+                          f'{args.compose}')
+    if shutil.which(prefix[0]) is None:
+        raise ConfigError(f'--bridge-prefix: {prefix[0]!r} is not a command on PATH')
+    return prefix
 
 
 def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
