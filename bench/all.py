@@ -61,21 +61,26 @@ SMOKE = {                       # the same steps, seconds long (CI: it runs, not
 }
 
 
-def run_steps(results: Path, smoke: bool, resume_at: str | None = None) -> dict[str, dict]:
+def run_steps(results: Path, smoke: bool, resume_at: str | None = None,
+              only: list[str] | None = None) -> dict[str, dict]:
     """Every step in order; with ``resume_at``, the steps before it are the JSON files a
-    run that stopped there left in ``results`` (a failed step resumed, not redone)."""
+    run that stopped there left in ``results`` (a failed step resumed, not redone); with
+    ``only``, just those steps run and the others are read from ``results``."""
     out = {}
     names = [name for name, _ in STEPS]
-    if resume_at is not None and resume_at not in names:
-        raise SystemExit(f'--from {resume_at!r}: not a step; steps: {", ".join(names)}')
+    for asked in [resume_at] + (only or []):
+        if asked is not None and asked not in names:
+            raise SystemExit(f'{asked!r}: not a step; steps: {", ".join(names)}')
     for name, cmd in STEPS:
         if smoke and SMOKE[name] is None:
             continue
-        if resume_at is not None and names.index(name) < names.index(resume_at):
+        kept = (resume_at is not None and names.index(name) < names.index(resume_at)) or \
+            (only is not None and name not in only)
+        if kept:
             path = results / f'{name}.json'
             if not path.is_file():
-                raise SystemExit(f'--from {resume_at}: {path} is missing; run the whole '
-                                 'benchmark')
+                raise SystemExit(f'{path} is missing (kept by --from or --only); run the '
+                                 'whole benchmark')
             out[name] = json.loads(path.read_text())
             print(f'== {name}: from {path}', flush=True)
             continue
@@ -252,14 +257,16 @@ def main() -> None:
     parser.add_argument('--results', type=Path, default=RESULTS, help='where the JSON go')
     parser.add_argument('--from', dest='start', metavar='STEP',
                         help='resume at this step, the earlier ones read from --results')
+    parser.add_argument('--only', nargs='+', metavar='STEP',
+                        help='run only these steps, the others read from --results')
     args = parser.parse_args()
     args.results.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    results = run_steps(args.results, args.smoke, args.start)
+    results = run_steps(args.results, args.smoke, args.start, args.only)
     rows = table(results)
     m = machine()
     summary = {'machine': m, 'wall_time_s': time.perf_counter() - start,
-               'resumed_at': args.start,
+               'resumed_at': args.start, 'only': args.only,
                'rows': [{'figure': a, 'value': b, 'target': c, 'goal': g, 'met': d,
                          'goal_met': e, 'why': w} for a, b, c, g, d, e, w in rows],
                'results': results}

@@ -414,6 +414,19 @@ def section_safety(kill: Json | None, soak: Json | None) -> str:
     return '\n\n'.join(parts) if len(parts) > 1 else ''
 
 
+def _provenance(summary: Json) -> str:
+    """Which steps the summary's run ran, and which it read from their files."""
+    wall = f"{summary['wall_time_s']:.0f} s"
+    if summary.get('only'):
+        return (f"The steps {', '.join(f'`{n}`' for n in summary['only'])} ran in this run "
+                f'({wall}); the others are their JSON files, each with its date and code '
+                'revision in its section below. ')
+    if summary.get('resumed_at'):
+        return (f"One run of every step, resumed at `{summary['resumed_at']}` (the steps "
+                f'before it from their JSON files of the same day; {wall} from there). ')
+    return f'One run of every step ({wall} in all). '
+
+
 def section_targets(summary: Json) -> str:
     def met(value: bool | None) -> str:
         return '' if value is None else ('yes' if value else '**no**')
@@ -422,11 +435,7 @@ def section_targets(summary: Json) -> str:
              r.get('why', '') if r['met'] is False or r.get('goal_met') is False else '']
             for r in summary['rows']]
     return '\n\n'.join(['## Side by side: `make bench`', source('all.json', summary),
-                        (f"One run of every step ({summary['wall_time_s']:.0f} s in all). "
-                         if not summary.get('resumed_at') else
-                         f"One run of every step, resumed at `{summary['resumed_at']}` (the "
-                         f"steps before it from their JSON files of the same day; "
-                         f"{summary['wall_time_s']:.0f} s from there). ") +
+                        _provenance(summary) +
                         'Where a bar or a goal is not met, the last column says why, from '
                         'the same run\'s figures.',
                         table(['figure', 'value', 'bar', 'met', 'goal', 'met', 'why not'],

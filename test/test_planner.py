@@ -139,3 +139,17 @@ def test_planner_is_deterministic_and_reads_no_clock(robot, standing):
     for a, b in zip(*runs):
         np.testing.assert_array_equal(a.swing_position_world, b.swing_position_world)
         np.testing.assert_array_equal(a.foot_target_world, b.foot_target_world)
+
+
+def test_the_least_step_width_keeps_the_shanks_of_the_urdf_apart(urdf_path):
+    """The default bound is the legs' collision limit: two shank radii (the shanks are the
+    legs' thinnest part near the ground, and the hips are further apart than the ankles)."""
+    import xml.etree.ElementTree as ET
+    root = ET.parse(urdf_path).getroot()
+    radii = [float(link.find('visual/geometry/cylinder').get('radius'))
+             for link in root.iter('link') if link.get('name') in ('l_shank', 'r_shank')]
+    hips = [abs(float(joint.find('origin').get('xyz').split()[1]))
+            for joint in root.iter('joint') if joint.get('name').endswith('hip_roll')]
+    width = PlannerConfig().placement.min_step_width_m
+    assert len(radii) == 2 and width == pytest.approx(sum(radii))
+    assert min(hips) * 2 > width

@@ -88,7 +88,8 @@ class PlacementConfig:
     max_leg_length_m: float = param(0.97, 'l of eq. (10): max torso-origin-to-ankle distance',
                                     0.5, 1.0)
     min_step_width_m: float = param(
-        0.1, 'least lateral distance swing target to stance foot (legs must not cross)',
+        0.05, 'least lateral distance swing target to stance foot: the legs\' collision limit '
+        '(two shank radii of the URDF, 2 x 0.025 m; closer, the shanks would touch)',
         0.0, 0.4)
     station_damping_s: float = param(
         0.05, 'k_v of a term k_v (v_low-passed - v_command): the CoM velocity low-passed over '
