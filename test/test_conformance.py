@@ -94,7 +94,7 @@ def test_the_driver_template_meets_the_contract(tmp_path):
 
 @pytest.mark.parametrize('fault,clause', [
     ('wrong_names', 'J1'), ('missing_imu', 'I1'), ('low_rate', 'S3'),
-    ('non_monotonic', 'S2'), ('nan', 'S4'), ('no_safe_command', 'W1')])
+    ('non_monotonic', 'S2'), ('nan', 'S4'), ('no_safe_command', 'W1'), ('half_torque', 'K2')])
 def test_a_broken_driver_fails_the_clause_it_breaks(tmp_path, fault, clause):
     code, out = probe(tmp_path, [sys.executable, str(BROKEN), fault, '--ros-args',
                                  '--params-file', str(CONFIG)], '--duration', '2', *LOADED)

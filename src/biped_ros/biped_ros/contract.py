@@ -184,15 +184,32 @@ def _window(obs: Observations, start: float, end: float) -> list[Sample]:
 
 
 def _k2(obs: Observations) -> Verdict:
+    """Every tick of the probe window reports the commanded torque, or the safe command (the
+    driver's watchdog fired: the probe's commands came late, which W1 judges, not K2); a tick
+    that reports anything else applied a command it was not sent. In real time the probe's
+    own answers may be late on a loaded machine, so half the ticks commanded suffice there;
+    in lock-step the driver waits for them, so 90 % must be."""
     window = obs.probes.get('commanded')
     if window is None:
         return _v('K2', None, 'not probed')
-    efforts = [_applied(obs, s) for s in _window(obs, *window)]
+    samples = _window(obs, *window)
+    efforts = [_applied(obs, s) for s in samples]
     if not efforts or all(e is None for e in efforts):
         return _v('K2', None, '/joint_states has no effort field: check on the bench')
-    matched = sum(e is not None and np.allclose(e, obs.command_nm, atol=1e-9) for e in efforts)
-    share = matched / len(efforts)
-    return _v('K2', share >= 0.9, f'{share:.0%} of the ticks report the commanded torque')
+    matched = safe = 0
+    for before, sample, effort in zip([None, *samples[:-1]], samples, efforts):
+        if effort is None:
+            continue
+        if np.allclose(effort, obs.command_nm, atol=1e-9):
+            matched += 1
+        elif any(_is_damping(obs, effort, x) for x in (before, sample) if x is not None):
+            safe += 1
+    n = len(efforts)
+    other = n - matched - safe
+    least = 0.9 if obs.timing == 'lockstep' else 0.5
+    return _v('K2', matched >= least * n and other <= 0.01 * n,
+              f'{matched / n:.0%} of the ticks report the commanded torque (>= {least:.0%}), '
+              f'{safe / n:.0%} the safe command, {other / n:.0%} another torque (<= 1 %)')
 
 
 def _rejected(obs: Observations, clause: str, probe: str) -> Verdict:
