@@ -70,7 +70,7 @@ def test_the_journal_keeps_trials_drops_a_torn_line_and_refuses_another_sweep(tm
     with TrialJournal(tmp_path, 'push', {'seeds': 1}, resume=False) as journal:
         journal.record({'case': 0, 'trial': {'x': 1}})
         journal.record({'case': 1, 'trial': {'x': 2}})
-    with (tmp_path / 'trials.jsonl').open('a') as f:
+    with (tmp_path / 'push_trials.jsonl').open('a') as f:
         f.write('{"case": 2, "tri')                  # the process died while writing
     with TrialJournal(tmp_path, 'push', {'seeds': 1}, resume=True) as journal:
         assert [e['case'] for e in journal] == [0, 1]
@@ -79,8 +79,8 @@ def test_the_journal_keeps_trials_drops_a_torn_line_and_refuses_another_sweep(tm
         assert [e['case'] for e in journal] == [0, 1, 2]
     with pytest.raises(ConfigError, match=r"another sweep \(push, differing in \['seeds'\]"):
         TrialJournal(tmp_path, 'push', {'seeds': 2}, resume=True)
-    lines = (tmp_path / 'trials.jsonl').read_text().splitlines()
-    (tmp_path / 'trials.jsonl').write_text('\n'.join([lines[0], 'garbage', *lines[1:]]) + '\n')
+    lines = (tmp_path / 'push_trials.jsonl').read_text().splitlines()
+    (tmp_path / 'push_trials.jsonl').write_text('\n'.join([lines[0], 'garbage', *lines[1:]]) + '\n')
     with pytest.raises(ConfigError, match='line 2 is not JSON'):
         TrialJournal(tmp_path, 'push', {'seeds': 1}, resume=True)
     fresh = TrialJournal(tmp_path, 'push', {'seeds': 1}, resume=False)
@@ -150,7 +150,7 @@ def test_an_interrupted_sweep_resumes_from_its_journal(local_sweep, tmp_path):
     """Killed (SIGKILL) after its first trials were journaled, the same command with
     --resume runs only the rest and gives the uninterrupted sweep's trials."""
     proc = _sweep(tmp_path)
-    journal = tmp_path / 'trials.jsonl'
+    journal = tmp_path / 'push_trials.jsonl'
     deadline = time.monotonic() + 240.0
     while time.monotonic() < deadline and proc.poll() is None:
         if journal.is_file() and len(journal.read_text().splitlines()) >= 3:   # 2 trials

@@ -1,6 +1,7 @@
-"""The trials a sweep has finished, one JSON line each in ``OUT/trials.jsonl``, written as
-each trial ends (flushed, then fsync'd), so that an interrupted sweep loses at most the
-trials in flight: ``biped sweep ... --resume`` reads them back and runs only the rest.
+"""The trials a sweep has finished, one JSON line each in ``OUT/<sweep>_trials.jsonl``
+(``push_trials.jsonl``, ...), written as each trial ends (flushed, then fsync'd), so that an
+interrupted sweep loses at most the trials in flight: ``biped sweep ... --resume`` reads
+them back and runs only the rest.
 
 The first line is the sweep's header (its kind and configuration); a journal of another
 sweep is refused, naming what differs. A torn last line (the process died while writing
@@ -15,7 +16,7 @@ from typing import Any, Iterator
 
 from biped_core.errors import ConfigError
 
-JOURNAL = 'trials.jsonl'
+JOURNAL = '{sweep}_trials.jsonl'      # one per sweep: sweeps may share an --out
 VERSION = 1
 
 
@@ -27,7 +28,7 @@ def _normal(value: Any) -> Any:
 
 class TrialJournal:
     def __init__(self, out: Path, sweep: str, config: dict[str, Any], resume: bool) -> None:
-        self.path = out / JOURNAL
+        self.path = out / JOURNAL.format(sweep=sweep)
         self.header = {'journal': VERSION, 'sweep': sweep, 'config': _normal(config)}
         self.done: list[dict[str, Any]] = self._read() if resume else []
         self.discarded = 0

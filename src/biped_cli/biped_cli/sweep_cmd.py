@@ -3,8 +3,9 @@ cluster (docs/sweeps.md, docs/margins.md).
 
 Trials are independent simulations, so they run on an executor (biped_cli.executors: worker
 processes, each building its own CoreLoop per trial, or Ray tasks) and are journaled as they
-finish (OUT/trials.jsonl, ``--resume``). The push sweep advances every case's bisection in
-rounds: each round runs the next trial of every unfinished case, so the workers stay busy.
+finish (OUT/<sweep>_trials.jsonl, ``--resume``). The push sweep advances every case's
+bisection in rounds: each round runs the next trial of every unfinished case, so the workers
+stay busy.
 """
 from __future__ import annotations
 
@@ -78,8 +79,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                            help='runs of a trial whose worker died, after the first, before '
                            'it is reported failed')
         sweep.add_argument('--resume', action='store_true',
-                           help='keep the trials in OUT/trials.jsonl (an interrupted run of '
-                           'the same command) and run only the rest')
+                           help='keep the trials in OUT/<sweep>_trials.jsonl (an interrupted '
+                           'run of the same command) and run only the rest')
         sweep.add_argument('--out', type=Path, default=Path('bags') / f'sweep_{name}',
                            help=f'output directory (default bags/sweep_{name})')
         sweep.add_argument('--no-progress', action='store_true', help='no progress bar')
@@ -152,7 +153,7 @@ def executor(args: argparse.Namespace):
 
 
 def journal(args: argparse.Namespace, config: dict[str, Any]) -> TrialJournal:
-    """OUT/trials.jsonl: read back with --resume, otherwise started afresh (said)."""
+    """OUT/<sweep>_trials.jsonl: read back with --resume, otherwise started afresh (said)."""
     kept = TrialJournal(args.out, args.sweep, config, args.resume)
     if kept.discarded:
         print(f'biped sweep: starting afresh: {kept.discarded} trials in {kept.path} '
