@@ -162,10 +162,12 @@ def section_sweeps() -> str:
     terrain = load('sweeps/sweep_terrain.json')
     if terrain:
         parts += [source('sweeps/sweep_terrain.json', terrain),
-                  table(['obstacle height bound', 'successes', 'rate', 'right steps on box',
-                         'failures by cause'],
+                  table(['obstacle height bound', 'successes', 'rate', 'target met',
+                         'right steps on box', 'failures by cause'],
                         [[f"{r['height_bound_m'] * 100:.0f} cm",
                           f"{r['successes']} / {r['trials']}", f"{r['rate']:.0%}",
+                          '-' if r.get('target_rate') is None else
+                          f"{'yes' if r['target_met'] else 'no'} (>= {r['target_rate']:.0%})",
                           f"{r['box_step_fraction']:.0%}",
                           '; '.join(f'{n} x {c}' for c, n in r.get('causes', {}).items())
                           or '-'] for r in terrain['rates']])]

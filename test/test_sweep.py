@@ -242,13 +242,16 @@ def test_a_failed_terrain_trial_names_its_cause(fault, fell, cause):
     assert failure_cause(result, raised_at_s=None) == 'the box never rose'
 
 
-def test_terrain_rates_count_causes_and_set_no_target_above_3_cm():
+def test_terrain_rates_count_causes_and_set_the_targets_per_bound():
     def trial(bound: float, seed: int, cause: str) -> TerrainTrial:
         return TerrainTrial(TerrainCase(bound, seed), Obstacle(bound, 0.06, -0.09, 6.0), 6.1,
                             bool(cause), None, None, 20.0, 10, 5, not cause, cause)
     rates = terrain_rates([trial(0.03, 0, ''), trial(0.03, 1, 'fell'),
+                           *[trial(0.04, s, '') for s in range(4)], trial(0.04, 4, 'fell'),
                            trial(0.05, 0, 'fell'), trial(0.05, 1, 'fell'),
                            trial(0.05, 2, 'estimate invalid (x)')])
-    three, five = rates
+    three, four, five = rates
     assert three.target_met is False and three.causes == {'fell': 1}
+    assert three.target_rate == 0.95 and four.target_rate == 0.8
+    assert four.rate == 0.8 and four.target_met is True
     assert five.target_met is None and five.causes == {'fell': 2, 'estimate invalid (x)': 1}

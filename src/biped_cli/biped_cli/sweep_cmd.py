@@ -25,7 +25,7 @@ from biped_core.resources import default_config, default_urdf
 from biped_sim.sweeps.bisection import BisectionConfig
 from biped_sim.sweeps.push import (PAPER_PUSH_NS, PUSH_TARGET_NS, DirectionEnvelope,
                                    PushCaseResult, SWINGS, PushSweepConfig, envelope)
-from biped_sim.sweeps.terrain import (TERRAIN_TARGET_RATE, TerrainRate, TerrainSweepConfig,
+from biped_sim.sweeps.terrain import (TERRAIN_TARGETS, TerrainRate, TerrainSweepConfig,
                                       TerrainTrial, terrain_rates)
 from biped_sim.sweeps.trials import Plant
 
@@ -265,7 +265,7 @@ def run_terrain(args: argparse.Namespace, config: TerrainSweepConfig, plant: Pla
     rates = terrain_rates(trials)
     report = {
         'command': command(args),
-        'config': asdict(config), 'target_rate': TERRAIN_TARGET_RATE,
+        'config': asdict(config), 'targets': [list(t) for t in TERRAIN_TARGETS],
         'all_targets_met': all(r.target_met for r in rates if r.target_met is not None),
         'rates': [asdict(r) for r in rates], 'trials': [asdict(t) for t in trials],
         'wall_time_s': wall, 'machine': info}
@@ -278,19 +278,25 @@ def run_terrain(args: argparse.Namespace, config: TerrainSweepConfig, plant: Pla
 
 
 def terrain_table(rates: list[TerrainRate]) -> str:
-    rows = [f'height bound [m] | successes | rate | >= {TERRAIN_TARGET_RATE:.0%} | '
+    rows = ['height bound [m] | successes | rate | target met | '
             'right steps on the box | failures by cause']
     rows += [f'{r.height_bound_m:16.3f} | {r.successes:4d} / {r.trials:<3d} | {r.rate:4.0%} | '
-             f'{ {True: "yes", False: "no", None: "-"}[r.target_met]:5s} | '
+             f'{_target(r):10s} | '
              f'{r.box_step_fraction:22.0%} | '
              + ('; '.join(f'{n} x {c}' for c, n in r.causes.items()) or '-') for r in rates]
     return '\n'.join(rows)
 
 
+def _target(rate: TerrainRate) -> str:
+    if rate.target_rate is None:
+        return '-'
+    return f'{"yes" if rate.target_met else "no"} (>= {rate.target_rate:.0%})'
+
+
 def terrain_figure(rates: list[TerrainRate], trials: list[TerrainTrial],
                    config: TerrainSweepConfig, path: Path) -> None:
-    """Left: success rate per height bound and the 90 % target; right: every trial's drawn
-    height against the time it walked after the box rose."""
+    """Left: success rate per height bound and its target (TERRAIN_TARGETS); right: every
+    trial's drawn height against the time it walked after the box rose."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -299,8 +305,10 @@ def terrain_figure(rates: list[TerrainRate], trials: list[TerrainTrial],
     ax.bar(labels, [100 * r.rate for r in rates], color='C0')
     for i, r in enumerate(rates):
         ax.text(i, 100 * r.rate + 1, f'{r.successes}/{r.trials}', ha='center', fontsize=9)
-    ax.axhline(100 * TERRAIN_TARGET_RATE, color='g', ls='--',
-               label=f'target {TERRAIN_TARGET_RATE:.0%}')
+    for i, r in enumerate(rates):
+        if r.target_rate is not None:
+            ax.plot([i - 0.4, i + 0.4], [100 * r.target_rate] * 2, 'g--',
+                    label='target' if i == 0 else None)
     ax.set_ylim(0, 110)
     ax.set_xlabel('obstacle height bound [cm] (heights uniform in (0, bound])')
     ax.set_ylabel('success [%]')

@@ -17,8 +17,9 @@ from ..scenario import ScenarioConfig, TerrainConfig
 from ..trace import RunResult
 from .trials import Plant, simulate
 
-TERRAIN_TARGET_RATE = 0.9                   # success target up to TERRAIN_TARGET_MAX_M
-TERRAIN_TARGET_MAX_M = 0.03                 # higher bounds are measured, with no target
+# the success rate a height bound must reach: the first (bound, rate) whose bound is at or
+# above it; higher bounds are measured, with no target
+TERRAIN_TARGETS = ((0.03, 0.95), (0.04, 0.80))
 MIN_OBSTACLE_HEIGHT_M = 0.001               # TerrainConfig.obstacle_height_m's lower bound
 RAISE_SLACK_S = 1.0                         # the box rises within this of its time_s (a
 #                                             right swing starts every 0.4 s)
@@ -139,9 +140,15 @@ class TerrainRate:
     trials: int
     successes: int
     rate: float
-    target_met: bool | None         # rate >= TERRAIN_TARGET_RATE (None: no target)
+    target_met: bool | None         # rate >= target_rate (None: no target)
     box_step_fraction: float        # right touchdowns after the rise that were on the box
     causes: dict[str, int] = field(default_factory=dict)   # failure_cause -> trials
+    target_rate: float | None = None    # this bound's target (TERRAIN_TARGETS), None: none
+
+
+def target_rate(bound_m: float) -> float | None:
+    """The success rate TERRAIN_TARGETS asks of obstacles up to ``bound_m``."""
+    return next((rate for top, rate in TERRAIN_TARGETS if bound_m <= top + 1e-12), None)
 
 
 def terrain_rates(trials: list[TerrainTrial]) -> list[TerrainRate]:
@@ -153,8 +160,9 @@ def terrain_rates(trials: list[TerrainTrial]) -> list[TerrainRate]:
         rate = successes / len(picked)
         right_steps = sum(t.right_steps for t in picked)
         causes = Counter(t.cause for t in picked if not t.success)
-        target = rate >= TERRAIN_TARGET_RATE if bound <= TERRAIN_TARGET_MAX_M + 1e-12 else None
-        out.append(TerrainRate(bound, len(picked), successes, rate, target,
+        goal = target_rate(bound)
+        out.append(TerrainRate(bound, len(picked), successes, rate,
+                               None if goal is None else rate >= goal,
                                sum(t.steps_on_box for t in picked) / max(right_steps, 1),
-                               dict(causes.most_common())))
+                               dict(causes.most_common()), goal))
     return out
