@@ -3,7 +3,8 @@ paper reports next to ours.
 
 Runs, each as ``biped walk --mode core`` would (scenario files of config/scenarios, default
 parameters): the 300 s flat walk, the 300 s walk with sensing noise, the swing-height pair
-(alpha = 0.2 and 0.3 m), the 4.2 N s push, and the unknown obstacle at 1.5, 2 and 3 cm.
+(alpha = 0.2 and 0.3 m), the 4.2 N s push, and the unknown obstacle at 1.5, 2 and 3 cm
+(sensor-noise seeds 0, 1 and 2).
 Reports per run what the paper reports (fall, steps, CoM height band, mean swing time,
 push recovered) plus the largest task-space condition number. Runs on ``--jobs`` processes.
 Writes ``bench/results/paper.json``. Asserts nothing.
@@ -30,6 +31,11 @@ RUNS = [                             # (name, scenario, --set overrides)
     ('terrain_2cm', 'terrain', {'terrain.obstacle_height_m': 0.02}),
     ('terrain_3cm', 'terrain', {'terrain.obstacle_height_m': 0.03}),
 ]
+# the obstacle runs are chaotic (a round-off change moves a single run): each height also on
+# two more sensor-noise seeds, so the table reports a rate (docs/sweeps.md has 20 seeds)
+SEEDS = [(f'{name}_seed{seed}', scenario, {**over, 'seed': seed})
+         for name, scenario, over in RUNS if name.startswith('terrain') for seed in (1, 2)]
+RUNS += SEEDS
 
 
 def run(job: tuple[str, str, dict]) -> dict:

@@ -109,12 +109,18 @@ def paper_rows(paper: Json) -> list[list[str]]:
                      f"{push.get('impulse_Ns', 0):.1f} N s at {push.get('time_s', 0):.0f} s: "
                      f"{'recovered' if push.get('recovered') else 'NOT recovered'}; {walk(r)}",
                      f"`{r['command']}`"])
-    terrain = [r for name, r in runs.items() if name.startswith('terrain')]
+    terrain = [r for name, r in runs.items() if name.startswith('terrain')
+               and '_seed' not in name]
     if terrain:
+        def seeds(r: Json) -> str:
+            alike = [r] + [x for n, x in runs.items() if n.startswith(r['name'] + '_seed')]
+            walked = sum(not x['fell'] and not x.get('fault') for x in alike)
+            return f"{walked} of {len(alike)} seeds walked" if len(alike) > 1 else ''
         rows.append(['unknown obstacle', PAPER['terrain'], '; '.join(
-            f"{r['name'].split('_')[1]}: {walk(r)}, mean swing "
-            f"{r['swing_time_s']['mean']:.3f} s" for r in terrain),
-            '`' + terrain[0]['command'] + '` (`--set terrain.obstacle_height_m=0.03`)'])
+            f"{r['name'].split('_')[1]}: {seeds(r)} (seed 0: {walk(r)}, mean swing "
+            f"{r['swing_time_s']['mean']:.3f} s)" for r in terrain),
+            '`' + terrain[0]['command'] + '` (`--set terrain.obstacle_height_m=0.03`, '
+            '`--set seed=1`)'])
     return rows
 
 

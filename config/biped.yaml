@@ -104,6 +104,7 @@ foot_placement_planner:
       lateral_offset_m: 0.07
       max_leg_length_m: 0.97         # l of eq. (10)
       min_step_width_m: 0.05         # the legs' collision limit: two shank radii
+      step_width_margin_m: 0.075     # narrower targets saturate smoothly (docs/planner.md)
       heading_gain: 0.2              # hold the starting heading by foot placement [m/rad]
     velocity:                        # /cmd_vel (docs/planner.md)
       max_forward_mps: 0.6

@@ -74,8 +74,8 @@ def test_the_swing_target_never_crosses_the_stance_foot(robot, standing):
     out = p.update(at(standing, 0.001, base_velocity=[0.0, -2.0, 0.0]))   # toward stance
     stance_y = -0.1
     assert out.target_clipped
-    assert out.foot_target_world[1] - stance_y == pytest.approx(
-        PlannerConfig().placement.min_step_width_m, abs=1e-9)
+    assert out.foot_target_world[1] - stance_y == pytest.approx(     # far across: at the
+        PlannerConfig().placement.min_step_width_m, abs=1e-4)        # collision limit
 
 
 def test_swing_height_follows_the_sine_then_presses_down_by_the_landing_depth(robot, standing):
@@ -153,3 +153,19 @@ def test_the_least_step_width_keeps_the_shanks_of_the_urdf_apart(urdf_path):
     width = PlannerConfig().placement.min_step_width_m
     assert len(radii) == 2 and width == pytest.approx(sum(radii))
     assert min(hips) * 2 > width
+
+
+def test_the_step_width_saturates_smoothly_toward_the_collision_limit():
+    """As asked above least + margin; below, continuous with its slope, monotone, and never
+    under the least width however far across the target is asked."""
+    from biped_core.planner import step_width
+    least, margin = 0.05, 0.05
+    asked = np.linspace(-1.0, 0.3, 2601)
+    landed = np.array([step_width(d, least, margin) for d in asked])
+    above = asked >= least + margin
+    assert np.array_equal(landed[above], asked[above])
+    assert np.all(landed >= least) and np.all(np.diff(landed) >= 0.0)
+    assert landed[0] == pytest.approx(least, abs=1e-9)
+    slope = np.diff(landed) / np.diff(asked)
+    assert np.max(np.abs(np.diff(slope))) < 0.01          # no kink at the knee
+    assert step_width(0.06, least, 0.0) == 0.06 and step_width(0.01, least, 0.0) == least

@@ -91,6 +91,10 @@ class PlacementConfig:
         0.05, 'least lateral distance swing target to stance foot: the legs\' collision limit '
         '(two shank radii of the URDF, 2 x 0.025 m; closer, the shanks would touch)',
         0.0, 0.4)
+    step_width_margin_m: float = param(
+        0.075, 'targets narrower than min_step_width_m plus this land on a smooth saturation '
+        'toward min_step_width_m (planner.step_width); 0 = a hard clip at min_step_width_m',
+        0.0, 0.3)
     station_damping_s: float = param(
         0.05, 'k_v of a term k_v (v_low-passed - v_command): the CoM velocity low-passed over '
         'damping_filter_s damps the return to station (0: none) [s]', 0.0, 2.0)

@@ -80,6 +80,23 @@ class PlannerOutput:
                               self.swing_velocity_world)
 
 
+def step_width(demanded_m: float, least_m: float, margin_m: float) -> float:
+    """The lateral distance the swing foot lands from the stance foot, for the one eq. (9)
+    asks: as asked down to ``least_m + margin_m``; below, a smooth saturation (continuous
+    with its slope) that approaches the legs' collision limit ``least_m`` the further across
+    the target is asked, and never passes it:
+        w = least + margin exp((d - least - margin) / margin)
+    A step needed for a push toward the stance foot lands near the limit; a target a little
+    narrower than the margin (walking, or the other foot near an obstacle) stays close to
+    least + margin."""
+    knee = least_m + margin_m
+    if demanded_m >= knee:
+        return demanded_m
+    if margin_m <= 0.0:
+        return least_m
+    return least_m + margin_m * math.exp((demanded_m - knee) / margin_m)
+
+
 class FootPlacementPlanner:
     def __init__(self, model: RobotModel, config: PlannerConfig) -> None:
         self._model = model
@@ -207,10 +224,11 @@ class FootPlacementPlanner:
         ry += turn * lx
         sx, sy, _ = stance_foot.tolist()
         width = (lx * (rx - sx) + ly * (ry - sy)) * sign
-        clipped = width < cfg.min_step_width_m
+        landed = step_width(width, cfg.min_step_width_m, cfg.step_width_margin_m)
+        clipped = landed != width
         if clipped:
-            rx += (cfg.min_step_width_m - width) * sign * lx
-            ry += (cfg.min_step_width_m - width) * sign * ly
+            rx += (landed - width) * sign * lx
+            ry += (landed - width) * sign * ly
         rx, ry, reach_clipped = self._reachable(rx, ry, torso_world)       # eq. (10)
         return np.array([rx, ry, self._ground_z_m]), clipped or reach_clipped
 
