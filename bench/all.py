@@ -227,15 +227,20 @@ def estimator_rows(r: dict[str, dict]) -> list[Row]:
     paper = r.get('paper')
     if not paper:
         return rows
-    runs = {x['name']: x for x in paper['runs']}
+    runs = {x['name']: x for x in paper['runs'] if '_seed' not in x['name']}
+    seeded = [x for x in paper['runs'] if x['name'].startswith('terrain')]
     walked = [n for n, x in runs.items() if not x['fell'] and not x['fault']]
     pushes = [p for x in runs.values() for p in x['pushes']]
-    rows.append(('paper scenarios on the estimate (core, lock-step): walked, push recovered',
-                 f"{len(walked)} / {len(runs)}, " + ', '.join(
-                     'recovered' if p['recovered'] else 'NOT recovered' for p in pushes),
-                 'all, recovered', '', len(walked) == len(runs) and all(
+    seeded_walked = sum(not x['fell'] and not x['fault'] for x in seeded)
+    obstacle = (f'; the obstacle on seeds 0-2: {seeded_walked} / {len(seeded)} walked'
+                if len(seeded) > 3 else '')
+    rows.append(('paper scenarios on the estimate (core, lock-step, seed 0): walked, push '
+                 'recovered', f"{len(walked)} / {len(runs)}, " + ', '.join(
+                     'recovered' if p['recovered'] else 'NOT recovered' for p in pushes)
+                 + obstacle, 'all, recovered', '', len(walked) == len(runs) and all(
                      p['recovered'] for p in pushes), None,
-                 'failed: ' + ', '.join(n for n in runs if n not in walked) if
+                 'failed: ' + ', '.join(n for n in runs if n not in walked) + ' (single obstacle '
+                 'runs are chaotic: the rate over seeds is the measure, docs/sweeps.md)' if
                  len(walked) < len(runs) else ''))
     est = runs.get('flat', {}).get('estimator')
     if est:
