@@ -278,10 +278,10 @@ def run_terrain(args: argparse.Namespace, config: TerrainSweepConfig, plant: Pla
 
 
 def terrain_table(rates: list[TerrainRate]) -> str:
-    rows = ['height bound [m] | successes | rate | target met | '
+    rows = ['height bound [m] | successes | rate | target met   | '
             'right steps on the box | failures by cause']
     rows += [f'{r.height_bound_m:16.3f} | {r.successes:4d} / {r.trials:<3d} | {r.rate:4.0%} | '
-             f'{_target(r):10s} | '
+             f'{_target(r):12s} | '
              f'{r.box_step_fraction:22.0%} | '
              + ('; '.join(f'{n} x {c}' for c, n in r.causes.items()) or '-') for r in rates]
     return '\n'.join(rows)
