@@ -71,13 +71,15 @@ def test_terrain_is_unknown_to_controller_and_planner_until_the_foot_meets_it():
 
 
 def test_push_of_the_paper_is_recovered_and_a_huge_push_is_not():
-    """Paper V.B: 4.2 N s to the left at the torso is recovered (report's `recovered`)."""
+    """Paper V.B: 4.2 N s to the left at the torso is recovered (report's `recovered`), in
+    the settled gait (past the first 5 s, as the push sweep: the recovery test compares with
+    the gait of the 2 s before the push)."""
     from biped_sim.report import summarize
-    push = {'push.enabled': True, 'push.time_s': 1.5, 'push.direction_deg': 90.0}
-    _, paper = run(6.6, **push)
-    assert summarize(paper)['pushes'] == [{'time_s': 1.5, 'impulse_Ns': pytest.approx(4.2),
+    push = {'push.enabled': True, 'push.time_s': 6.0, 'push.direction_deg': 90.0}
+    _, paper = run(11.1, **push)
+    assert summarize(paper)['pushes'] == [{'time_s': 6.0, 'impulse_Ns': pytest.approx(4.2),
                                            'direction_deg': 90.0, 'recovered': True}]
-    _, huge = run(6.6, **push, **{'push.impulse_Ns': 60.0})
+    _, huge = run(11.1, **push, **{'push.impulse_Ns': 60.0})
     # it falls, or the controller gives up first (no torque keeps the stance foot down)
     assert huge.fell or huge.fault is not None
     assert summarize(huge)['pushes'][0]['recovered'] is False
