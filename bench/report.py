@@ -21,10 +21,6 @@ RESULTS = ROOT / 'bench' / 'results'
 PAGE = ROOT / 'docs' / 'benchmarks.md'
 README = ROOT / 'README.md'
 BEGIN, END = '<!-- paper-table: bench/report.py -->', '<!-- /paper-table -->'
-MARGINS_BEGIN, MARGINS_END = ('<!-- margins-table: bench/report.py -->',
-                              '<!-- /margins-table -->')
-VELOCITY_BEGIN, VELOCITY_END = ('<!-- velocity-table: bench/report.py -->',
-                                '<!-- /velocity-table -->')
 Json = dict[str, Any]
 
 # the commands of result files written before benchmarks recorded their own command line
@@ -489,21 +485,10 @@ def _between(text: str, begin: str, end: str, body: str) -> str:
 
 
 def readme_with_table(readme: str) -> str:
-    """The README's paper table and margins table, from the results."""
-    paper, margins = load('paper.json'), load('sweeps/sweep_margins.json')
-    if paper is not None:
-        readme = _between(readme, BEGIN, END, paper_table(paper))
-    velocity = load('velocity.json')
-    if velocity is not None:
-        readme = _between(readme, VELOCITY_BEGIN, VELOCITY_END, velocity_table(velocity)
-                          + f"\n\n`{velocity['command']}` ({velocity['machine']['cpu']}, "
-                          f"{velocity['machine']['cores']} cores)")
-    if margins is not None:
-        readme = _between(readme, MARGINS_BEGIN, MARGINS_END,
-                          margins_table(margins) + f"\n\n`{margins['command']}` "
-                          f"({margins['machine']['cpu']}, {margins['machine']['cpu_count']} "
-                          'cores)')
-    return readme
+    """The README's paper-vs-ours table, from the results (the other tables are on the
+    benchmark page only)."""
+    paper = load('paper.json')
+    return readme if paper is None else _between(readme, BEGIN, END, paper_table(paper))
 
 
 def main() -> int:
