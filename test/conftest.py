@@ -66,3 +66,16 @@ def mirror_joints(model: RobotModel, values: np.ndarray) -> np.ndarray:
         sign = -1.0 if name.endswith('roll') else 1.0
         out[names.index(other)] = sign * values[i]
     return out
+
+
+def core_walk(duration: float, ground_truth: bool = False, **scenario) -> dict:
+    """The trace arrays of a core-runner walk with the default stack: what the DDS walks
+    (test_dds.py, test_two_hosts.py) must equal in lock-step."""
+    from biped_core.params import build
+    from biped_sim.runner import CoreLoop
+    from biped_sim.scenario import ScenarioConfig
+    scen = build(ScenarioConfig, {'duration_s': duration, **scenario})
+    stack = load_stack_config(default_config())
+    result = CoreLoop(default_urdf(), stack.sim, stack.walking, scen,
+                      estimator=None if ground_truth else stack.estimator).run()
+    return result.trace.arrays()

@@ -20,11 +20,8 @@ import pytest
 
 pytest.importorskip('rclpy', reason='ROS 2 Python (rclpy) is not installed')
 
-from biped_cli.stack import load_stack_config  # noqa: E402
-from biped_core.params import build  # noqa: E402
-from biped_core.resources import default_config, default_urdf  # noqa: E402
-from biped_sim.runner import CoreLoop  # noqa: E402
-from biped_sim.scenario import ScenarioConfig  # noqa: E402
+from biped_core.resources import default_config  # noqa: E402
+from conftest import core_walk  # noqa: E402
 
 _domains = itertools.count(10 + os.getpid() % 20)   # 0-101: see docs/ros.md, Discovery
 CONTRACT = ('/clock', '/joint_states', '/imu', '/odom', '/sim/odom', '/foot_contact/left',
@@ -49,14 +46,6 @@ def dds_walk(out: Path, duration: float, *extra: str) -> dict:
                  '--no-figures', *extra, domain=next(_domains))
     assert proc.returncode == 0, proc.stdout + proc.stderr
     return json.loads((out / 'report.json').read_text())
-
-
-def core_walk(duration: float, ground_truth: bool = False, **scenario) -> dict:
-    scen = build(ScenarioConfig, {'duration_s': duration, **scenario})
-    stack = load_stack_config(default_config())
-    result = CoreLoop(default_urdf(), stack.sim, stack.walking, scen,
-                      estimator=None if ground_truth else stack.estimator).run()
-    return result.trace.arrays()
 
 
 def test_separate_processes_walk_20_s_on_the_estimate_in_lockstep_as_the_core_runner(tmp_path):

@@ -18,20 +18,9 @@ pytest.importorskip('rclpy', reason='ROS 2 Python (rclpy) is not installed')
 
 from biped_cli.hosts import two_hosts, unavailable  # noqa: E402
 from biped_cli.main import main  # noqa: E402
+from conftest import core_walk  # noqa: E402
 
 DURATION_S = 4.0
-
-
-def _core_walk(duration: float) -> dict:
-    from biped_cli.stack import load_stack_config
-    from biped_core.params import build
-    from biped_core.resources import default_config, default_urdf
-    from biped_sim.runner import CoreLoop
-    from biped_sim.scenario import ScenarioConfig
-    stack = load_stack_config(default_config())
-    loop = CoreLoop(default_urdf(), stack.sim, stack.walking,
-                    build(ScenarioConfig, {'duration_s': duration}), estimator=stack.estimator)
-    return loop.run().trace.arrays()
 
 
 @pytest.mark.skipif(bool(unavailable()), reason=f'two hosts need network namespaces: '
@@ -57,7 +46,7 @@ def test_a_lockstep_walk_across_two_hosts_equals_the_core_runner(tmp_path):
     assert sent > ticks * 1000 and received > ticks * 200, (sent, received)
     assert report['timing']['command_latency_s']['count'] >= ticks - 1
     dds = np.load(out / 'bridge_result.npz')
-    core = _core_walk(DURATION_S)
+    core = core_walk(DURATION_S)
     np.testing.assert_allclose(dds['com_world'], core['com_world'][:len(dds['com_world'])],
                                atol=1e-9, rtol=0)
 
