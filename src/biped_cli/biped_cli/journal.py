@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -85,3 +86,16 @@ class TrialJournal:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def open_journal(out: Path, sweep: str, config: dict[str, Any], resume: bool) -> TrialJournal:
+    """The sweep's journal, read back with ``resume``, otherwise started afresh; either
+    said on stderr when it matters."""
+    kept = TrialJournal(out, sweep, config, resume)
+    if kept.discarded:
+        print(f'biped sweep: starting afresh: {kept.discarded} trials in {kept.path} '
+              'discarded (--resume keeps them)', file=sys.stderr)
+    elif resume:
+        print(f'biped sweep: resuming: {len(kept.done)} trials from {kept.path}',
+              file=sys.stderr)
+    return kept

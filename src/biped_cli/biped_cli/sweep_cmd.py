@@ -13,7 +13,6 @@ import argparse
 import json
 import os
 import platform
-import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -30,7 +29,7 @@ from biped_sim.sweeps.terrain import (TERRAIN_TARGETS, TerrainRate, TerrainSweep
 from biped_sim.sweeps.trials import Plant
 
 from .executors import EXECUTORS, make_executor
-from .journal import TrialJournal
+from .journal import TrialJournal, open_journal
 from .stack import load_stack_config
 from .sweep_run import sweep_push, sweep_terrain
 
@@ -153,15 +152,7 @@ def executor(args: argparse.Namespace):
 
 
 def journal(args: argparse.Namespace, config: dict[str, Any]) -> TrialJournal:
-    """OUT/<sweep>_trials.jsonl: read back with --resume, otherwise started afresh (said)."""
-    kept = TrialJournal(args.out, args.sweep, config, args.resume)
-    if kept.discarded:
-        print(f'biped sweep: starting afresh: {kept.discarded} trials in {kept.path} '
-              'discarded (--resume keeps them)', file=sys.stderr)
-    elif args.resume:
-        print(f'biped sweep: resuming: {len(kept.done)} trials from {kept.path}',
-              file=sys.stderr)
-    return kept
+    return open_journal(args.out, args.sweep, config, args.resume)
 
 
 def machine(args: argparse.Namespace) -> dict[str, Any]:

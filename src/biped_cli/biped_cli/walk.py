@@ -77,12 +77,12 @@ def run(args: argparse.Namespace) -> int:
     stack = load_stack_config(args.config or default_config(),
                               {**scen_file.parameter_overrides, **stack_over})
     scenario = scen_file.scenario
+    prefix = bridge_prefix(args)             # checked before anything is written
     out = args.out or Path('bags') / f'{scenario.name}_{args.mode}'
     out.mkdir(parents=True, exist_ok=True)
     if args.mode == 'dds' and not args.no_space_check:
         check_space(out, scenario.duration_s, stack.sim.control_period_s, not args.no_bag,
                     0 if args.no_bag else stack.recorder.min_free_bytes)
-    prefix = bridge_prefix(args)
     progress = Progress(scenario.duration_s, enabled=not args.no_progress)
     wall_start = time.perf_counter()
     if args.mode == 'dds':
