@@ -136,9 +136,9 @@ def section_paper(paper: Json) -> str:
                         paper_table(paper), extra])
 
 
-def push_sweep_table(push: Json, label: str) -> list[str]:
+def push_sweep_table(name: str, push: Json, label: str) -> list[str]:
     dirs = push['directions']
-    return [source(push['_file'], push),
+    return [source(name, push),
             f"{label}: robust threshold = the largest impulse recovered at every swing, phase "
             f"and seed (target {push['target_Ns']:.1f} N s, twice the paper's "
             f"{push['paper_push_Ns']:.1f} N s; an upper bound of the search is marked >=); "
@@ -158,9 +158,8 @@ def section_sweeps() -> str:
                         ('sweeps/walking/sweep_push.json', 'Walking')):
         push = load(name)
         if push:
-            push['_file'] = name
             vx = push['config'].get('command_vx_mps', 0.0)
-            parts += push_sweep_table(push, f'{label} at {vx:.1f} m/s' if vx else label)
+            parts += push_sweep_table(name, push, f'{label} at {vx:.1f} m/s' if vx else label)
     terrain = load('sweeps/sweep_terrain.json')
     if terrain:
         parts += [source('sweeps/sweep_terrain.json', terrain),
