@@ -257,8 +257,10 @@ def test_a_spoofer_with_the_controllers_name_is_never_obeyed(tmp_path):
 
 def test_runtime_parameter_changes_are_validated_and_applied_between_ticks(tmp_path):
     from rclpy.executors import SingleThreadedExecutor
+    from rcl_interfaces.srv import SetParameters
     from rclpy.parameter import Parameter
-    from rclpy.parameter_client import AsyncParameterClient
+
+    from biped_cli.lifecycle import ServiceCaller
     from biped_ros.cdr import read_joint_state
     stack = Stack(tmp_path, 'lockstep', 8.0)
     start_all(stack)
@@ -271,16 +273,15 @@ def test_runtime_parameter_changes_are_validated_and_applied_between_ticks(tmp_p
     node.create_subscription(JointState, '/wbos/task_reference',
                              lambda d: heights.append(float(read_joint_state(d).position[0])),
                              10, raw=True)
-    client = AsyncParameterClient(node, 'wbos_controller')
+    caller = ServiceCaller(node, executor, time.monotonic() + 180)
 
-    def set_params(*params: Parameter):
-        future = client.set_parameters(list(params))
-        executor.spin_until_future_complete(future, timeout_sec=30)
-        return future.result().results
+    def set_params(*params: Parameter):        # resent if its answer is lost (idempotent)
+        return caller.call(SetParameters, '/wbos_controller/set_parameters',
+                           SetParameters.Request(parameters=[
+                               p.to_parameter_msg() for p in params])).results
 
     try:
         stack.wait_for_log('sim_bridge', 'biped-progress 2.000', timeout_s=90)
-        assert client.wait_for_services(timeout_sec=30)
         bad = set_params(Parameter('gains.kp', Parameter.Type.DOUBLE_ARRAY, [1.0, 2.0]))
         assert not bad[0].successful and 'gains.kp' in bad[0].reason, bad[0].reason
         out_of_range = set_params(Parameter('task.com_height_m', Parameter.Type.DOUBLE, 2.0))
@@ -334,28 +335,16 @@ def test_a_plan_that_never_comes_does_not_stall_the_lockstep_controller():
         rclpy.shutdown()
 
 
-def _call(executor, client, request, timeout_s: float = 20.0):
-    deadline = time.monotonic() + timeout_s
-    while not client.service_is_ready():
-        assert time.monotonic() < deadline, f'no service {client.srv_name}'
-        executor.spin_once(timeout_sec=0.05)
-    future = client.call_async(request)
-    while not future.done():
-        assert time.monotonic() < deadline, f'no answer from {client.srv_name}'
-        executor.spin_once(timeout_sec=0.05)
-    return future.result()
-
-
 def test_lifecycle_transitions_and_the_emergency_stop_over_dds(tmp_path):
     """The managed nodes wait unconfigured; configure, activate: the walk starts; the
     emergency stop puts damping on the joints from the next control period on and keeps it;
     deactivate, activate: the controller commands again. In lock-step, so that "the next
     period" is a fact of the stamps, not of this machine's scheduling (how many milliseconds
     that is on the wall clock is bench/realtime.py's latency figure)."""
-    from lifecycle_msgs.msg import Transition
-    from lifecycle_msgs.srv import ChangeState, GetState
     from rclpy.executors import SingleThreadedExecutor
     from std_srvs.srv import Trigger
+
+    from biped_cli.lifecycle import ServiceCaller
     stack = Stack(tmp_path, 'lockstep', 14.0, autostart=False, stop_on_fall=False)
     start_all(stack)
     context = Context()
@@ -363,44 +352,37 @@ def test_lifecycle_transitions_and_the_emergency_stop_over_dds(tmp_path):
     node = rclpy.create_node('lifecycle_test', context=context, enable_rosout=False)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
+    caller = ServiceCaller(node, executor, time.monotonic() + 180)
     managed = ('state_estimator', 'wbos_controller', 'foot_placement_planner')
-    change = {n: node.create_client(ChangeState, f'/{n}/change_state') for n in managed}
-    get = {n: node.create_client(GetState, f'/{n}/get_state') for n in managed}
     stamps: list[int] = []
     node.create_subscription(JointState, '/joint_states', lambda m: stamps.append(
         m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec), qos_profile_sensor_data)
 
     def states() -> set[str]:
-        return {_call(executor, get[n], GetState.Request()).current_state.label
-                for n in managed}
+        return {caller.state(n) for n in managed}
 
-    def transition(which: int, names=managed) -> None:
+    def transition(label: str, names=managed) -> None:
         for n in names:
-            assert _call(executor, change[n], ChangeState.Request(
-                transition=Transition(id=which))).success, n
+            assert caller.change_state(n, label), n
     try:
         assert states() == {'unconfigured'}
-        transition(Transition.TRANSITION_CONFIGURE)
+        transition('configure')
         assert states() == {'inactive'}
-        transition(Transition.TRANSITION_ACTIVATE)
+        transition('activate')
         assert states() == {'active'}
         deadline = time.monotonic() + 90
         while 'biped-progress 4.000' not in stack.log('sim_bridge'):
             assert time.monotonic() < deadline, stack.log('sim_bridge')
             executor.spin_once(timeout_sec=0.05)
-        stop = node.create_client(Trigger, '/wbos_controller/emergency_stop')
-        while not stop.service_is_ready():
-            executor.spin_once(timeout_sec=0.01)
         assert stamps                              # the walk is running
-        reply = _call(executor, stop, Trigger.Request())
+        reply = caller.call(Trigger, '/wbos_controller/emergency_stop', Trigger.Request())
         assert reply.success and 'emergency stop' in reply.message
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.01)
-        transition(Transition.TRANSITION_DEACTIVATE, ('wbos_controller',))
-        assert _call(executor, get['wbos_controller'], GetState.Request()
-                     ).current_state.label == 'inactive'
-        transition(Transition.TRANSITION_ACTIVATE, ('wbos_controller',))
+        transition('deactivate', ('wbos_controller',))
+        assert caller.state('wbos_controller') == 'inactive'
+        transition('activate', ('wbos_controller',))
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.01)
