@@ -31,6 +31,7 @@ RESULTS = HERE / 'results'
 STEPS = [
     ('paper', ['paper.py']),
     ('velocity', ['velocity.py']),
+    ('band_levers', ['band_levers.py']),
     ('qp_vs_wbos', ['qp_vs_wbos.py']),
     ('estimator', ['estimator.py']),
     ('core_rtf', ['core_rtf.py', '--duration', '20', '--repeats', '3']),
@@ -46,6 +47,8 @@ STEPS = [
 SMOKE = {                       # the same steps, seconds long (CI: it runs, nothing asserted)
     'paper': None,              # five scenarios of 40-300 s: no seconds-long form
     'velocity': ['--seeds', '0', '--duration', '3'],
+    'band_levers': ['--duration', '6', '--levers', 'defaults', '--directions', '1',
+                    '--phases', '1'],
     'qp_vs_wbos': ['--duration', '1.0', '--passes', '1'],
     'estimator': ['--duration', '6', '--passes', '1'],
     'core_rtf': ['--duration', '1', '--repeats', '1'],
@@ -163,7 +166,8 @@ def table(r: dict[str, dict]) -> list[Row]:
         ('recorder: messages lost', str(rec['messages_lost']), '0', '',
          all(n == 0 for n in rec['messages_lost']), None, ''),
     ]
-    return rows + estimator_rows(r) + velocity_rows(r) + beyond_one_machine_rows(r)
+    return (rows + estimator_rows(r) + velocity_rows(r) + band_rows(r)
+            + beyond_one_machine_rows(r))
 
 
 def beyond_one_machine_rows(r: dict[str, dict]) -> list[Row]:
@@ -192,6 +196,28 @@ def beyond_one_machine_rows(r: dict[str, dict]) -> list[Row]:
                      'identical trials on every executor: '
                      + ('yes' if scaling['identical_trials'] else 'NO')))
     return rows
+
+
+def band_rows(r: dict[str, dict]) -> list[Row]:
+    """The flat walk's CoM band on the estimate with the defaults (bench/band_levers.py),
+    and, where it is not met, the levers measured and what each costs the walking pushes."""
+    study = r.get('band_levers')
+    if not study:
+        return []
+    levers = {x['lever']: x for x in study['levers']}
+    if 'defaults' not in levers:
+        return []
+    ours = levers['defaults']
+    band = ours['bands']['flat']['band_m']
+    pushes = ours['outcomes'].get('recovered', 0)
+    why = '; '.join(
+        f"{x['lever']}: {x['bands']['flat']['band_m'] * 1e3:.2f} mm, pushes "
+        f"{x['outcomes'].get('recovered', 0)} / {x['pushes']}"
+        for name, x in levers.items() if name != 'defaults')
+    return [(f"CoM band, {study['duration_s']:.0f} s flat walk on the estimate (pushes of "
+             f"{study['impulse_Ns']} N s walking recovered, of {ours['pushes']})",
+             f'{band * 1e3:.2f} mm ({pushes} / {ours["pushes"]})', '<= 1.5 mm', '<= 1.2 mm',
+             band <= 1.5e-3, band <= 1.2e-3, 'levers (docs/wbos.md): ' + why if why else '')]
 
 
 def velocity_rows(r: dict[str, dict]) -> list[Row]:

@@ -263,6 +263,30 @@ def section_margins(margins: Json | None) -> str:
                         '![margins](../bench/results/sweeps/margins.png)'])
 
 
+def section_band_levers(levers: Json | None) -> str:
+    """Each lever on the CoM band: the band flat and with noise, and the walking pushes."""
+    if not levers:
+        return ''
+    rows = []
+    for lever in levers['levers']:
+        bands, outcomes = lever['bands'], lever['outcomes']
+        settings = ', '.join(f'`{k}={v}`' for k, v in lever['overrides'].items()) or '-'
+        failed = '; '.join(f'{n} {kind}' for kind, n in sorted(outcomes.items())
+                           if kind != 'recovered') or '-'
+        rows.append([lever['lever'], settings, mm(bands['flat']['band_m']),
+                     mm(bands['noise']['band_m']),
+                     f"{outcomes.get('recovered', 0)} / {lever['pushes']}", failed])
+    return '\n\n'.join([
+        '## Levers on the CoM band and the walking push (docs/wbos.md)',
+        source('band_levers.json', levers),
+        f"On the estimate, {levers['duration_s']:.0f} s walks; pushes of "
+        f"{levers['impulse_Ns']} N s while walking at {levers['walk_vx_mps']} m/s, "
+        f"{levers['directions']} directions x both swings x {levers['phases']} phases, seed 0. "
+        'Target: band <= 1.5 mm without losing a push.',
+        table(['lever', 'parameters', 'flat band', 'noise band', 'pushes recovered',
+               'not recovered'], rows)])
+
+
 def section_controller(qp: Json) -> str:
     t, r, a = qp['timing_us'], qp['ratios'], qp['agreement']
     rows = [[name, f"{v['median']:.1f}", f"{v['p99']:.1f}", f"{v['p99_over_median']:.2f}"]
@@ -470,6 +494,7 @@ def page() -> str:
         parts += [section_recorder(n, load(n)) for n in recorders]
     parts += [section_velocity(load('velocity.json')), section_sweeps(),
               section_margins(load('sweeps/sweep_margins.json')),
+              section_band_levers(load('band_levers.json')),
               section_safety(load('kill_controller.json'), load('soak.json')),
               section_beyond(load('two_hosts.json'), load('sweep_scaling.json'))]
     return '\n\n'.join(p for p in parts if p) + '\n'

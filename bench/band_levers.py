@@ -1,0 +1,144 @@
+"""Benchmark: levers on the CoM height band and on the walking push, each measured on both.
+
+The flat walk's CoM band (the max minus the min of the true CoM height once settled) grows
+from the simulator's true state to the estimate; its peaks are the dip at every touchdown
+and the overshoot after it. The walking push that is not recovered overshoots its return
+to the station point (the y velocity reverses past its gait). Each lever is a parameter
+set (``biped walk --set`` keys); for each it measures, on the estimate, the band of the
+flat walk and of the walk with the paper's sensor noise (``biped walk --mode core
+--scenario flat|noise --set KEY=VALUE``), and the pushes of 8.4 N s while walking at
+0.3 m/s forward (8 directions x both swings x 6 phases, seed 0: the cases of
+``biped sweep push --vx 0.3 --seeds 1``) recovered as report.push_recovered defines it.
+Writes ``bench/results/band_levers.json``. Asserts nothing.
+
+    .venv/bin/python bench/band_levers.py [--duration S] [--jobs N] [--levers NAME ...]
+        [--directions N] [--phases N]
+"""
+from __future__ import annotations
+
+import argparse
+import functools
+import multiprocessing
+import os
+import sys
+import time
+from pathlib import Path
+
+from benchlib import save
+
+IMPULSE_NS = 8.4
+WALK_VX_MPS = 0.3
+KD = [40.0, 40.0, 40.0, 60.0, 60.0, 60.0]
+LEVERS = {                              # name (a --levers value): parameters
+    'defaults': {},
+    'kd_z_60': {'gains.kd': [60.0, *KD[1:]]},
+    'kd_z_80': {'gains.kd': [80.0, *KD[1:]]},
+    'landing_0.02': {'swing.landing_depth_m': 0.02},
+    'landing_0.01': {'swing.landing_depth_m': 0.01},
+    'station_damping_0.15': {'placement.station_damping_s': 0.15},
+    'station_gain_0.1': {'placement.station_gain': 0.1},
+}
+SWINGS = ('right', 'left')
+
+
+@functools.lru_cache(maxsize=None)
+def _plant(lever: str):
+    from biped_cli.stack import load_stack_config
+    from biped_core.resources import default_config, default_urdf
+    from biped_sim.sweeps.trials import Plant
+    stack = load_stack_config(default_config(), LEVERS[lever])
+    return Plant(default_urdf(), stack.sim, stack.walking, stack.estimator_in_loop)
+
+
+def _push_config():
+    from biped_sim.sweeps.push import PushSweepConfig
+    return PushSweepConfig(seeds=1, command_vx_mps=WALK_VX_MPS)
+
+
+@functools.lru_cache(maxsize=None)
+def _reference(lever: str, swing: str):
+    from biped_sim.sweeps.push import push_reference
+    return push_reference(_plant(lever), _push_config(), 0, swing)
+
+
+def band(job: tuple[str, str, float]) -> dict:
+    import numpy as np
+
+    from biped_sim.runner import CoreLoop
+    from biped_sim.scenario import load_scenario, scenario_path
+    lever, scenario, duration = job
+    plant = _plant(lever)
+    scen = load_scenario(scenario_path(scenario), {'duration_s': duration}).scenario
+    result = CoreLoop(plant.urdf_path, plant.sim, plant.walking, scen,
+                      estimator=plant.estimator).run()
+    arrays = result.trace.arrays()
+    z = arrays['com_world'][arrays['time_s'] >= scen.settle_time_s, 2]
+    return {'kind': 'band', 'lever': lever, 'scenario': scenario, 'duration_s': duration,
+            'fell': result.fell, 'fault': result.fault, 'band_m': float(np.ptp(z)),
+            'std_m': float(z.std())}
+
+
+def push(job: tuple[str, str, float, float]) -> dict:
+    from biped_sim.sweeps.push import PushCase, run_push_trial
+    lever, swing, direction, phase = job
+    trial = run_push_trial(_plant(lever), _push_config(), PushCase(direction, phase, 0, swing),
+                           _reference(lever, swing), IMPULSE_NS)
+    outcome = ('recovered' if trial.recovered else 'fell' if trial.fell
+               else 'fault' if trial.fault else 'not back to its gait')
+    return {'kind': 'push', 'lever': lever, 'swing': swing, 'direction_deg': direction,
+            'phase': phase, 'outcome': outcome}
+
+
+def run(job: tuple) -> dict:
+    return band(job[1:]) if job[0] == 'band' else push(job[1:])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--duration', type=float, default=300.0,
+                        help='simulated seconds of each band walk')
+    parser.add_argument('--jobs', type=int, default=os.cpu_count() or 1)
+    parser.add_argument('--levers', nargs='+', choices=list(LEVERS), default=list(LEVERS),
+                        metavar='NAME', help=f'of: {", ".join(LEVERS)}')
+    parser.add_argument('--directions', type=int, default=8, help='push directions')
+    parser.add_argument('--phases', type=int, default=6, help='push phases per swing')
+    parser.add_argument('--out', type=Path, default=Path('bench/results/band_levers.json'))
+    args = parser.parse_args()
+    jobs = [('band', lever, scenario, args.duration)
+            for lever in args.levers for scenario in ('flat', 'noise')]
+    jobs += [('push', lever, swing, 360.0 * d / args.directions, p / args.phases)
+             for lever in args.levers for swing in SWINGS for d in range(args.directions)
+             for p in range(args.phases)]
+    start = time.perf_counter()
+    results = []
+    with multiprocessing.get_context('spawn').Pool(args.jobs) as pool:
+        for k, r in enumerate(pool.imap_unordered(run, jobs), 1):
+            results.append(r)
+            print(f'\r{k}/{len(jobs)} runs ({time.perf_counter() - start:.0f} s)', end='',
+                  file=sys.stderr, flush=True)
+    print(file=sys.stderr)
+    levers = []
+    for lever in args.levers:
+        overrides = LEVERS[lever]
+        bands = {r['scenario']: r for r in results if r['kind'] == 'band' and r['lever'] == lever}
+        pushes = [r for r in results if r['kind'] == 'push' and r['lever'] == lever]
+        outcomes: dict[str, int] = {}
+        for r in pushes:
+            outcomes[r['outcome']] = outcomes.get(r['outcome'], 0) + 1
+        levers.append({'lever': lever, 'overrides': overrides, 'bands': bands,
+                       'pushes': len(pushes), 'outcomes': outcomes,
+                       'failed': sorted((r['swing'], r['direction_deg'], r['phase'],
+                                         r['outcome']) for r in pushes
+                                        if r['outcome'] != 'recovered')})
+        print(f"{lever}: band flat {bands['flat']['band_m'] * 1e3:.2f} mm, noise "
+              f"{bands['noise']['band_m'] * 1e3:.2f} mm; pushes recovered "
+              f"{outcomes.get('recovered', 0)}/{len(pushes)}", flush=True)
+    save(args.out, {'impulse_Ns': IMPULSE_NS, 'walk_vx_mps': WALK_VX_MPS,
+                    'duration_s': args.duration, 'directions': args.directions,
+                    'phases': args.phases, 'wall_time_s': time.perf_counter() - start,
+                    'levers': levers})
+    print(f'-> {args.out}')
+
+
+if __name__ == '__main__':
+    main()
