@@ -48,7 +48,7 @@ class Server:
 
 class Client:
     def __init__(self, server: Server, name: str) -> None:
-        self.server, self.srv_name, self.removed = server, name, 0
+        self.server, self.srv_name = server, name
 
     def service_is_ready(self) -> bool:
         return True
@@ -57,7 +57,7 @@ class Client:
         return self.server.serve(self.srv_name, request)
 
     def remove_pending_request(self, future) -> None:
-        self.removed += 1
+        pass
 
 
 def caller_for(server: Server, deadline_s: float | None = None) -> ServiceCaller:

@@ -20,6 +20,7 @@ from biped_core.errors import BipedError
 
 MANAGED = ('state_estimator', 'wbos_controller', 'foot_placement_planner')
 RESEND_AFTER_S = 2.0
+RESEND, WAIT, MADE = 'resend', 'wait', 'made'   # what to do about an unanswered request
 TRANSITIONS = {'configure': ('TRANSITION_CONFIGURE', 'unconfigured', 'inactive'),
                'activate': ('TRANSITION_ACTIVATE', 'inactive', 'active'),
                'deactivate': ('TRANSITION_DEACTIVATE', 'active', 'inactive')}
@@ -43,11 +44,11 @@ class ServiceCaller:
             self._clients[key] = self.node.create_client(srv_type, name)
         return self._clients[key]
 
-    def call(self, srv_type, name: str, request, resend: bool = True):
-        """The response to ``request`` on service ``name``; resent every ``resend_after_s``
-        without an answer when ``resend`` (only for requests that may be repeated)."""
-        return self._call(self.client(srv_type, name), request,
-                          lambda: resend, f'no answer from {name}')
+    def call(self, srv_type, name: str, request):
+        """The response to ``request`` on service ``name``, resent every ``resend_after_s``
+        without an answer (for requests that may be repeated: queries, the emergency stop)."""
+        return self._call(self.client(srv_type, name), request, lambda: RESEND,
+                          f'no answer from {name}')
 
     def change_state(self, node_name: str, label: str) -> bool:
         """Ask ``node_name`` to ``label`` (configure, activate, deactivate); whether it
@@ -62,28 +63,26 @@ class ServiceCaller:
         attribute, before, goal = TRANSITIONS[label]
         if (now := self.state(node_name)) != before:
             raise BipedError(f'{node_name} is {now}: it can {label} only when {before}')
-        outcome: dict[str, bool] = {}
 
-        def may_resend() -> bool:
+        def unanswered() -> str:
             now = self.state(node_name)
-            if now == goal:
-                outcome['made'] = True
-            return now == before and 'made' not in outcome
+            return MADE if now == goal else RESEND if now == before else WAIT
 
         reply = self._call(self.client(ChangeState, f'/{node_name}/change_state'),
                            ChangeState.Request(transition=Transition(id=getattr(
                                Transition, attribute))),
-                           may_resend, f'{node_name}: no answer to {label}',
-                           done=lambda: 'made' in outcome)
-        return True if reply is None else bool(reply.success)
+                           unanswered, f'{node_name}: no answer to {label}')
+        return True if reply is MADE else bool(reply.success)
 
     def state(self, node_name: str) -> str:
         from lifecycle_msgs.srv import GetState
         return self.call(GetState, f'/{node_name}/get_state',
                          GetState.Request()).current_state.label
 
-    def _call(self, client, request, may_resend: Callable[[], bool], what: str,
-              done: Callable[[], bool] = lambda: False):
+    def _call(self, client, request, unanswered: Callable[[], str], what: str):
+        """The first answer to ``request``; every ``resend_after_s`` without one,
+        ``unanswered()`` says what to do: RESEND, WAIT, or MADE (the request took effect
+        and its answer was lost: MADE is returned)."""
         while not client.service_is_ready():
             self._wait(f'no service {client.srv_name}')
         futures = [client.call_async(request)]
@@ -93,10 +92,11 @@ class ServiceCaller:
                 answered = [f for f in futures if f.done()]
                 if answered:
                     return answered[0].result()
-                if done():
-                    return None
                 if time.monotonic() - sent_s > self.resend_after_s:
-                    if may_resend():
+                    verdict = unanswered()
+                    if verdict == MADE:
+                        return MADE
+                    if verdict == RESEND:
                         futures.append(client.call_async(request))
                     sent_s = time.monotonic()
                 self._wait(what)
