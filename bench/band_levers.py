@@ -55,10 +55,13 @@ def _push_config():
     return PushSweepConfig(seeds=1, command_vx_mps=WALK_VX_MPS)
 
 
-@functools.lru_cache(maxsize=None)
-def _reference(lever: str, swing: str):
+def reference(job: tuple[str, str]) -> dict:
+    """The unpushed walk of one lever and swing: where its pushes land (run once, sent to
+    every push of that lever and swing)."""
     from biped_sim.sweeps.push import push_reference
-    return push_reference(_plant(lever), _push_config(), 0, swing)
+    lever, swing = job
+    return {'kind': 'reference', 'lever': lever, 'swing': swing,
+            'reference': push_reference(_plant(lever), _push_config(), 0, swing)}
 
 
 def band(job: tuple[str, str, float]) -> dict:
@@ -78,11 +81,11 @@ def band(job: tuple[str, str, float]) -> dict:
             'std_m': float(z.std())}
 
 
-def push(job: tuple[str, str, float, float]) -> dict:
+def push(job: tuple) -> dict:
     from biped_sim.sweeps.push import PushCase, run_push_trial
-    lever, swing, direction, phase = job
+    lever, swing, direction, phase, ref = job
     trial = run_push_trial(_plant(lever), _push_config(), PushCase(direction, phase, 0, swing),
-                           _reference(lever, swing), IMPULSE_NS)
+                           ref, IMPULSE_NS)
     outcome = ('recovered' if trial.recovered else 'fell' if trial.fell
                else 'fault' if trial.fault else 'not back to its gait')
     return {'kind': 'push', 'lever': lever, 'swing': swing, 'direction_deg': direction,
@@ -90,7 +93,7 @@ def push(job: tuple[str, str, float, float]) -> dict:
 
 
 def run(job: tuple) -> dict:
-    return band(job[1:]) if job[0] == 'band' else push(job[1:])
+    return {'band': band, 'reference': reference, 'push': push}[job[0]](job[1:])
 
 
 def main() -> None:
@@ -104,18 +107,30 @@ def main() -> None:
     parser.add_argument('--phases', type=int, default=6, help='push phases per swing')
     parser.add_argument('--out', type=Path, default=Path('bench/results/band_levers.json'))
     args = parser.parse_args()
-    jobs = [('band', lever, scenario, args.duration)
-            for lever in args.levers for scenario in ('flat', 'noise')]
-    jobs += [('push', lever, swing, 360.0 * d / args.directions, p / args.phases)
-             for lever in args.levers for swing in SWINGS for d in range(args.directions)
-             for p in range(args.phases)]
+    first = [('band', lever, scenario, args.duration)
+             for lever in args.levers for scenario in ('flat', 'noise')]
+    first += [('reference', lever, swing) for lever in args.levers for swing in SWINGS]
+    pushes = args.directions * args.phases * len(SWINGS) * len(args.levers)
+    total = len(first) + pushes
     start = time.perf_counter()
     results = []
+
+    def progress(k: int) -> None:
+        print(f'\r{k}/{total} runs ({time.perf_counter() - start:.0f} s)', end='',
+              file=sys.stderr, flush=True)
     with multiprocessing.get_context('spawn').Pool(args.jobs) as pool:
-        for k, r in enumerate(pool.imap_unordered(run, jobs), 1):
+        for r in pool.imap_unordered(run, first):
             results.append(r)
-            print(f'\r{k}/{len(jobs)} runs ({time.perf_counter() - start:.0f} s)', end='',
-                  file=sys.stderr, flush=True)
+            progress(len(results))
+        refs = {(r['lever'], r['swing']): r['reference'] for r in results
+                if r['kind'] == 'reference'}
+        jobs = [('push', lever, swing, 360.0 * d / args.directions, p / args.phases,
+                 refs[lever, swing])
+                for lever in args.levers for swing in SWINGS for d in range(args.directions)
+                for p in range(args.phases)]
+        for r in pool.imap_unordered(run, jobs):
+            results.append(r)
+            progress(len(results))
     print(file=sys.stderr)
     levers = []
     for lever in args.levers:
