@@ -9,7 +9,7 @@ import pytest
 from biped_bag.metadata import TopicInfo, read_metadata
 from biped_bag.reader import Bag
 from biped_bag.reindex import reindex
-from biped_bag.writer import BagWriter, free_bytes
+from biped_bag.writer import BagWriter
 from biped_core.errors import BagError, DiskFullError
 
 pytest.importorskip('rclpy', reason='ROS 2 Python (rclpy) is not installed')
@@ -63,12 +63,19 @@ def test_reindex_recovers_a_split_bag_whose_last_file_is_torn(tmp_path):
     assert kept == list(range(1, 2001 - in_last)) and in_last > 0
 
 
-def test_the_reserve_stops_the_writer_and_the_bag_still_closes(tmp_path):
+def test_the_reserve_stops_the_writer_and_the_bag_still_closes(tmp_path, monkeypatch):
     """Free space down to ``min_free_bytes``: DiskFullError naming the path and the free
-    space, every record before it on disk, and close() finishes the bag into the reserve."""
+    space, every record before it on disk, and close() finishes the bag into the reserve.
+    The disk is one only this bag writes to (1 MB less what the bag holds), so another
+    process writing to the real one meanwhile cannot move the reserve (statvfs and a real
+    full disk: test_recording.py's tmpfs test)."""
+    import biped_bag.writer
     path = tmp_path / 'full'
+    disk_bytes = 1_000_000
+    monkeypatch.setattr(biped_bag.writer, 'free_bytes', lambda _: disk_bytes - sum(
+        f.stat().st_size for f in path.glob('*') if f.is_file()))
     bag = BagWriter(path, chunk_size_bytes=2048, flush_interval_ns=10_000_000,
-                    min_free_bytes=free_bytes(tmp_path) - 40_000)
+                    min_free_bytes=disk_bytes - 40_000)
     with pytest.raises(DiskFullError, match=r'bytes free.*reserve') as caught:
         write(bag, 100_000)
     assert str(path / 'full_0.mcap') in str(caught.value)
