@@ -2,8 +2,9 @@
 
 The flat walk's CoM band (the max minus the min of the true CoM height once settled) grows
 from the simulator's true state to the estimate; its peaks are the dip at every touchdown
-and the overshoot after it. The walking push that is not recovered overshoots its return
-to the station point (the y velocity reverses past its gait). Each lever is a parameter
+and the overshoot after it, which the z_CoM damping shrinks. A walking push that is not
+recovered ends in the contact guard's fault when the tasks ask the stance foot for more
+sideways force than friction holds, which the friction guard prevents. Each lever is a parameter
 set (``biped walk --set`` keys); for each it measures, on the estimate, the band of the
 flat walk and of the walk with the paper's sensor noise (``biped walk --mode core
 --scenario flat|noise --set KEY=VALUE``), and the pushes of 8.4 N s while walking at
@@ -28,15 +29,17 @@ from benchlib import save
 
 IMPULSE_NS = 8.4
 WALK_VX_MPS = 0.3
-KD = [40.0, 40.0, 40.0, 60.0, 60.0, 60.0]
+KD = [80.0, 40.0, 40.0, 60.0, 60.0, 60.0]              # the default k_d
 LEVERS = {                              # name (a --levers value): parameters
     'defaults': {},
+    'kd_z_40': {'gains.kd': [40.0, *KD[1:]]},
     'kd_z_60': {'gains.kd': [60.0, *KD[1:]]},
-    'kd_z_80': {'gains.kd': [80.0, *KD[1:]]},
-    'landing_0.02': {'swing.landing_depth_m': 0.02},
-    'landing_0.01': {'swing.landing_depth_m': 0.01},
-    'station_damping_0.15': {'placement.station_damping_s': 0.15},
-    'station_gain_0.1': {'placement.station_gain': 0.1},
+    'kd_z_100': {'gains.kd': [100.0, *KD[1:]]},
+    'friction_0.6': {'safety.max_friction_ratio': 0.6},
+    'friction_0.8': {'safety.max_friction_ratio': 0.8},
+    'no_friction_guard': {'safety.max_friction_ratio': 10.0},
+    'kd_z_40_no_friction_guard': {'gains.kd': [40.0, *KD[1:]],
+                                  'safety.max_friction_ratio': 10.0},
 }
 SWINGS = ('right', 'left')
 

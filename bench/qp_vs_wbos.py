@@ -11,7 +11,8 @@ core loop, stepped as CoreLoop.run does), then times on every recorded state, in
 Each method has its own RobotModel, so each pays the state -> (q, v) conversion (the floor
 excepted) and no method reads another's Pinocchio data. Reports median and p99 [us], the
 p99/median spread, the ratios WBOS/floor and QP/WBOS, and the agreement of the QP torque
-with the WBOS unsaturated torque on states where no QP inequality is active. Writes
+with the WBOS unsaturated torque on states where no QP inequality is active and no WBOS
+contact guard acted (its friction cone is not the QP's pyramid, docs/qp_baseline.md). Writes
 ``bench/results/qp_vs_wbos.json``. Not a test: it asserts nothing.
 
     .venv/bin/python bench/qp_vs_wbos.py [--duration 12] [--passes 3]
@@ -119,6 +120,7 @@ def run(stack: StackConfig, duration_s: float, passes: int) -> dict[str, object]
     active = np.zeros((n, N_FRICTION + 1 + 6), dtype=bool)
     iterations = np.zeros(n, dtype=int)
     wbos_saturated = np.zeros(n, dtype=bool)
+    wbos_corrected = np.zeros(n, dtype=bool)
     margins = np.zeros((n, 3))        # friction ratio / (mu/sqrt 2), f_z, max |tau| / tau_max
     mu = qp_config.friction_coefficient / np.sqrt(2.0)
     effort = qp_config.torque_limit_scale * bench.qp_model.limits.effort_nm
@@ -130,6 +132,7 @@ def run(stack: StackConfig, duration_s: float, passes: int) -> dict[str, object]
                 continue
             active[k], iterations[k] = qp.active, qp.iterations
             wbos_saturated[k] = wbos.saturated
+            wbos_corrected[k] = wbos.contact_corrected
             tau_wbos[k] = wbos.torque_unsaturated_nm
             rel_diff[k] = relative_difference(qp.torque_nm, tau_wbos[k])
             fx, fy, fz = qp.contact_force_world
@@ -140,7 +143,7 @@ def run(stack: StackConfig, duration_s: float, passes: int) -> dict[str, object]
     rel_diff_plain = np.array([relative_difference(unregularised.compute(s, r).torque_nm, tau)
                                for (s, r), tau in zip(pairs, tau_wbos)])
     return summarise(stack, qp_config, duration_s, passes, times, rel_diff, rel_diff_plain,
-                     active, iterations, wbos_saturated, margins)
+                     active, iterations, wbos_saturated, wbos_corrected, margins)
 
 
 def relative_difference(tau: np.ndarray, tau_ref: np.ndarray) -> float:
@@ -152,12 +155,12 @@ def summarise(stack: StackConfig, qp_config: QpConfig, duration_s: float, passes
               times: np.ndarray, rel_diff: np.ndarray, rel_diff_plain: np.ndarray,
               active: np.ndarray,
               iterations: np.ndarray, wbos_saturated: np.ndarray,
-              margins: np.ndarray) -> dict[str, object]:
+              wbos_corrected: np.ndarray, margins: np.ndarray) -> dict[str, object]:
     flat = times.reshape(-1, len(METHODS))
     med = dict(zip(METHODS, np.median(flat, axis=0).tolist()))
     p99 = dict(zip(METHODS, np.percentile(flat, 99, axis=0).tolist()))
     any_active = active.any(axis=1)
-    free = ~any_active
+    free = ~any_active & ~wbos_corrected
     return {
         'machine': machine(),
         'duration_s': duration_s, 'states': int(times.shape[1]), 'passes': passes,
@@ -180,6 +183,7 @@ def summarise(stack: StackConfig, qp_config: QpConfig, duration_s: float, passes
             'active_min_normal_force': int(active[:, FZ_ROW].sum()),
             'active_torque_bound': int(active[:, FZ_ROW + 1:].any(axis=1).sum()),
             'wbos_saturated': int(wbos_saturated.sum()),
+            'wbos_guard_acted': int(wbos_corrected.sum()),
         },
         'closest_to_bounds': {
             'max_tangential_over_pyramid': float(margins[:, 0].max()),

@@ -77,10 +77,11 @@ wbos_controller:
       roll_rad: 0.0
     gains:                           # r = [z_CoM, pitch, roll, x_foot, y_foot, z_foot]
       kp: [400.0, 400.0, 400.0, 900.0, 900.0, 900.0]
-      kd: [40.0, 40.0, 40.0, 60.0, 60.0, 60.0]
+      kd: [80.0, 40.0, 40.0, 60.0, 60.0, 60.0]   # z_CoM overdamped: the CoM band (docs/wbos.md)
     safety:
       max_condition_number: 1.0e6
       min_normal_force_n: 30.0
+      max_friction_ratio: 0.7        # friction guard, under the floor's 1.0 (docs/wbos.md)
       damping_nm_per_radps: 5.0       # safe mode: tau = -d q_dot (docs/safety.md)
       recovery_time_s: 0.1
       planner_timeout_s: 0.05

@@ -76,10 +76,12 @@ def test_compiled_and_numpy_ticks_agree_on_the_golden_states(robot, stack_config
 @pytest.mark.parametrize('overrides', [
     {'task.com_height_m': 0.5, 'gains.kp': [2.0e4, 400.0, 400.0, 900.0, 900.0, 900.0]},
     {'task.com_height_m': 0.5, 'gains.kp': [1.0e5, 400.0, 400.0, 900.0, 900.0, 900.0]},
+    {'safety.max_friction_ratio': 0.1},                 # the friction guard
 ])
 def test_the_guards_act_alike_in_both_backends(robot, stack_config, golden_cycles, overrides):
-    """A pulling CoM command (corrected), and one so strong that clipping undoes the
-    correction (corrected again after clipping, or an error): the same in both."""
+    """A pulling CoM command (corrected), one so strong that clipping undoes the
+    correction (corrected again after clipping, or an error), and a friction cone the
+    stance force is outside of: the same in both."""
     state, plan = golden_cycles[len(golden_cycles) // 2]
     outcomes = []
     for name in ('compiled', 'numpy'):

@@ -121,3 +121,70 @@ def test_a_correction_that_lands_on_f_min_to_round_off_is_accepted(robot):
     sol = solution(tau, [0.0, 0.0, F_MIN - 1e-9], dgrf)
     out, grf, _ = controller(robot)._keep_clipped_contact_unilateral(sol, tau)
     assert grf[2] >= F_MIN - 1e-6
+
+
+MU = 0.7
+
+
+def test_a_force_inside_the_friction_cone_is_left_alone(robot):
+    ctrl = controller(robot, **{'safety.max_friction_ratio': MU})
+    assert not ctrl._friction_exceeded(np.array([0.69 * 100.0, 0.0, 100.0]))
+    assert not ctrl._friction_exceeded(np.array([-40.0, 45.0, 100.0]))     # |F_t| 60.2 N
+    assert ctrl._friction_exceeded(np.array([50.0, -50.0, 100.0]))         # |F_t| 70.7 N
+
+
+def test_a_sliding_force_is_put_on_the_cone_by_the_least_change_of_posture_and_swing():
+    """|F_t| > mu F_z: the posture and swing accelerations (not z_CoM) change by the least
+    norm that puts the force on the cone's edge in the direction it had."""
+    rng = np.random.default_rng(3)
+    dgrf = rng.normal(0.0, 10.0, (3, 6))                        # [kg]: d F_c / d u
+    g_inv = np.eye(6) + 0.1 * rng.normal(size=(6, 6))
+    sol = solution(rng.normal(size=6), [-300.0, 120.0, 150.0], dgrf, g_inv)
+    u = np.arange(6.0)
+    import biped_core.controller as module
+    ctrl = module.WbosController.__new__(module.WbosController)
+    ctrl._config = build(ControllerConfig, {'safety.max_friction_ratio': MU})
+    tau, u_new, grf = ctrl._keep_contact_in_friction_cone(sol, u, sol.tau, sol.grf)
+    assert np.hypot(grf[0], grf[1]) == pytest.approx(MU * grf[2])
+    direction = sol.grf[:2] / np.hypot(*sol.grf[:2])
+    np.testing.assert_allclose(grf[:2] / np.hypot(*grf[:2]), direction, atol=1e-12)
+    assert u_new[0] == u[0]                                     # z_CoM is not touched
+    np.testing.assert_allclose(sol.contact_force(tau), grf, atol=1e-9)   # eq. (11) agrees
+    np.testing.assert_allclose(tau, sol.tau + g_inv @ (u_new - u), atol=1e-12)
+    # least norm: every other solution of the same two equations is longer
+    M = dgrf[:2, 1:] - MU * np.outer(direction, dgrf[2, 1:])
+    target = MU * sol.grf[2] * direction - sol.grf[:2]
+    null = np.linalg.svd(M)[2][2:]                              # (3, 5) null space of M
+    for k in range(3):
+        other = (u_new - u)[1:] + null[k]
+        np.testing.assert_allclose(M @ other, target, atol=1e-9)
+        assert np.linalg.norm(other) > np.linalg.norm((u_new - u)[1:])
+
+
+@pytest.mark.parametrize('backend', ['compiled', 'numpy'])
+def test_on_a_real_state_the_friction_guard_keeps_the_foot_from_sliding(robot, urdf_path,
+                                                                        stack_config, backend):
+    """A swing target to the side asks for a sideways stance force of 0.64 F_z on the
+    standing robot: with mu = 0.3 the torque sent puts it on the cone's edge in eq. (1)
+    solved independently (KKT), and the correction is flagged; without the guard (mu = 10)
+    the force is left as the tasks ask (no torque saturates in either)."""
+    state = MujocoSim(urdf_path, stack_config.sim).observe()
+    terms = compute_terms(robot, *robot.configuration(state))
+    ankle = terms.feet[Side.RIGHT].position_world
+    reference = SwingReference(state.stamp_ns, Side.LEFT, ankle + [0.0, -0.1, 0.05],
+                               np.zeros(3))
+    contact = terms.feet[Side.LEFT]
+
+    def tangential_over_normal(mu: float) -> tuple[float, bool]:
+        out = controller(robot, **{'backend': backend,
+                                   'safety.max_friction_ratio': mu}).compute(state, reference)
+        _, force = constrained_dynamics(terms.A, terms.h, contact.jacobian, contact.drift,
+                                        out.torque_nm)
+        np.testing.assert_allclose(force, out.predicted_grf_world, atol=1e-6)
+        assert not out.saturated
+        return float(np.hypot(force[0], force[1]) / force[2]), out.contact_corrected
+
+    free, flagged_free = tangential_over_normal(10.0)
+    assert free > 0.6 and not flagged_free
+    guarded, flagged = tangential_over_normal(0.3)
+    assert guarded == pytest.approx(0.3, abs=1e-6) and flagged

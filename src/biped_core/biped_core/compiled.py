@@ -65,6 +65,7 @@ class CompiledWbos:
         gains.pitch_rad = config.task.pitch_rad
         gains.roll_rad = config.task.roll_rad
         gains.min_normal_force_n = config.safety.min_normal_force_n
+        gains.max_friction_ratio = config.safety.max_friction_ratio
         gains.max_condition_number = config.safety.max_condition_number
         self._kernel.configure(gains)
 

@@ -28,7 +28,7 @@ class GainsConfig:
         'k_p* of eq. (6) for r = [z_CoM, pitch, roll, x_foot, y_foot, z_foot] [1/s^2]',
         0.0, 1e5)
     kd: tuple[float, ...] = param(
-        [40.0, 40.0, 40.0, 60.0, 60.0, 60.0],
+        [80.0, 40.0, 40.0, 60.0, 60.0, 60.0],
         'k_d* of eq. (6) for the same task order [1/s]', 0.0, 1e4)
 
 
@@ -39,6 +39,9 @@ class SafetyConfig:
     min_normal_force_n: float = param(
         30.0, 'least stance normal force the z_CoM command may ask for (unilateral contact)',
         0.0, 300.0)
+    max_friction_ratio: float = param(
+        0.7, 'friction guard: largest |F_t| / F_z the tasks may ask of the stance foot; the '
+        'posture and swing accelerations give way beyond it (docs/wbos.md)', 0.05, 10.0)
     damping_nm_per_radps: float = param(
         5.0, 'safe mode: joint damping torque -d q_dot, clipped to the effort limits', 0.0, 1e3)
     recovery_time_s: float = param(

@@ -3,7 +3,7 @@
 Inputs: measured RobotState and the planner's SwingReference (stance leg, swing reference).
 Output: ControlOutput with the actuated torques (actuated_joint_names() order) and the
 internals a user needs to see (task errors, CoM state, condition number, predicted GRF,
-whether the unilateral-contact guard acted).
+whether a contact guard acted).
 """
 from __future__ import annotations
 
@@ -41,7 +41,7 @@ class ControlOutput:
     task_acceleration: np.ndarray    # (6,) u of eq. (6)
     condition_number: float
     predicted_grf_world: np.ndarray  # (3,) stance force predicted by eq. (11) [N]
-    contact_corrected: bool          # the unilateral-contact guard raised u[0] this tick
+    contact_corrected: bool          # a contact guard (unilateral, friction) changed u or tau
     body: BodyKinematics             # CoM and ankle points of the state (the planner's input)
 
 
@@ -108,6 +108,10 @@ class WbosController:
         sol = wbos_torque(terms.A, terms.h, contact.jacobian, contact.drift, ts.jacobian,
                           ts.drift, u, self._config.safety.max_condition_number)
         tau_wbos, u, grf, corrected = self._keep_contact_unilateral(sol, u)
+        if self._friction_exceeded(grf):
+            tau_wbos, u, grf = self._keep_contact_in_friction_cone(sol, u, tau_wbos, grf)
+            tau_wbos, u, grf, _ = self._keep_contact_unilateral(sol, u, tau_wbos, grf)
+            corrected = True
         tau = np.minimum(np.maximum(tau_wbos, -self._effort), self._effort)
         saturated = tau.tolist() != tau_wbos.tolist()      # (lists: a fraction of numpy's cost)
         if saturated:
@@ -137,7 +141,8 @@ class WbosController:
             predicted_grf_world=out[compiled.GRF],
             contact_corrected=bool(out[compiled.CORRECTED]), body=body)
 
-    def _keep_contact_unilateral(self, sol: WbosSolution, u: np.ndarray
+    def _keep_contact_unilateral(self, sol: WbosSolution, u: np.ndarray,
+                                 tau: np.ndarray | None = None, grf: np.ndarray | None = None
                                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
         """Raise the CoM-height acceleration command until the stance normal force >= f_min.
 
@@ -148,12 +153,14 @@ class WbosController:
         F_z = f_min is exact. The other tasks keep their commanded accelerations. Returns
         (tau, u, F_c, whether u was changed); raises ControlError when raising u[0] cannot
         raise F_z (d F_z / d u[0] <= 0): then no correction of this kind exists, and sending
-        the pulling torque would lift the stance foot.
+        the pulling torque would lift the stance foot. ``tau`` and ``grf``: the solution at
+        ``u`` when it is not the WBOS one (after the friction guard).
         """
         f_min = self._config.safety.min_normal_force_n
-        grf = sol.grf
+        tau = sol.tau if tau is None else tau
+        grf = sol.grf if grf is None else grf
         if grf[2] >= f_min:
-            return sol.tau, u, grf, False
+            return tau, u, grf, False
         slope = float(sol.grf_per_task_acceleration[2, 0])                    # [kg]
         if not slope > 0.0:
             raise ControlError(f'the stance foot would be pulled (normal force '
@@ -163,8 +170,36 @@ class WbosController:
         delta = (f_min - grf[2]) / slope
         u_new = u.copy()
         u_new[0] += delta
-        tau = sol.tau + delta * sol.torque_per_task_acceleration(0)
+        tau = tau + delta * sol.torque_per_task_acceleration(0)
         return tau, u_new, grf + delta * sol.grf_per_task_acceleration[:, 0], True
+
+    def _friction_exceeded(self, grf: np.ndarray) -> bool:
+        ratio = self._config.safety.max_friction_ratio
+        return float(grf[0] * grf[0] + grf[1] * grf[1]) > (ratio * float(grf[2])) ** 2
+
+    def _keep_contact_in_friction_cone(self, sol: WbosSolution, u: np.ndarray,
+                                       tau: np.ndarray, grf: np.ndarray
+                                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Give way on the posture and swing tasks until the stance force is inside the
+        friction cone |F_t| <= mu F_z (mu = safety.max_friction_ratio).
+
+        A point foot has no other hold on the ground than friction, and eq. (1) treats the
+        contact as fixed whatever the tangential force: after a push the posture and swing
+        accelerations can ask for several times mu F_z sideways, the real foot slides, and
+        the stance model (and the estimate built on the stance foot) no longer holds. F_c is
+        affine in u (d F_c / d u = D), so with e = F_t / |F_t| the least-norm change du of
+        u[1:] (pitch, roll, swing foot xyz; z_CoM is the unilateral guard's) that puts F_t on
+        the cone's edge in the same direction, F_t + D_t du = mu (F_z + D_z du) e, solves
+        two linear equations exactly. The tasks that gave way return to their PD law at the
+        next tick. Returns (tau, u, F_c).
+        """
+        mu = self._config.safety.max_friction_ratio
+        D = sol.grf_per_task_acceleration[:, 1:]                           # (3, 5) [kg]
+        e = grf[:2] / float(np.hypot(grf[0], grf[1]))
+        M = D[:2] - mu * np.outer(e, D[2])                                 # (2, 5)
+        du = np.zeros(6)
+        du[1:] = M.T @ np.linalg.solve(M @ M.T, mu * grf[2] * e - grf[:2])  # least norm
+        return tau + sol.G_inv @ du, u + du, grf + sol.grf_per_task_acceleration @ du
 
     def _keep_clipped_contact_unilateral(self, sol: WbosSolution, tau: np.ndarray
                                          ) -> tuple[np.ndarray, np.ndarray, bool]:

@@ -30,6 +30,7 @@ NB_MODULE(_wbos, m) {
       .def_rw("pitch_rad", &Gains::pitch_rad)
       .def_rw("roll_rad", &Gains::roll_rad)
       .def_rw("min_normal_force_n", &Gains::min_normal_force_n)
+      .def_rw("max_friction_ratio", &Gains::max_friction_ratio)
       .def_rw("max_condition_number", &Gains::max_condition_number);
   nb::class_<WbosKernel>(m, "WbosKernel")
       .def(nb::init<const std::string &, int, int, const Vec6 &>(), nb::arg("model_text"),

@@ -131,22 +131,46 @@ std::string WbosKernel::compute(const Eigen::Ref<const Eigen::VectorXd> &q,
   Vec3 grf = grf0;
   bool corrected = false;
   const double f_min = g.min_normal_force_n;
-  if (grf0(2) < f_min) {
+  std::string refused;
+  auto keep_unilateral = [&]() -> bool {
+    if (grf(2) >= f_min) return false;
     const double slope = dgrf_du(2, 0);
     if (!(slope > 0.0)) {
       std::ostringstream s;
       s.precision(1);
-      s << std::fixed << "the stance foot would be pulled (normal force " << grf0(2)
+      s << std::fixed << "the stance foot would be pulled (normal force " << grf(2)
         << " N < " << f_min << " N) and raising the CoM acceleration cannot push it down "
         << "(d F_z / d u_z = ";
       s.precision(3);
       s << std::defaultfloat << slope << " kg, must be > 0)";
-      return s.str();
+      refused = s.str();
+      return false;
     }
-    const double delta = (f_min - grf0(2)) / slope;
+    const double delta = (f_min - grf(2)) / slope;
     u(0) += delta;
-    tau_wbos = tau0 + delta * G_inv.col(0);
-    grf = grf0 + delta * dgrf_du.col(0);
+    tau_wbos += delta * G_inv.col(0);
+    grf += delta * dgrf_du.col(0);
+    return true;
+  };
+  corrected = keep_unilateral();
+  if (!refused.empty()) return refused;
+  // --- friction guard (controller._keep_contact_in_friction_cone) ------------------------
+  const double mu = g.max_friction_ratio;
+  if (grf(0) * grf(0) + grf(1) * grf(1) > (mu * grf(2)) * (mu * grf(2))) {
+    const Eigen::Vector2d e = grf.head<2>() / std::hypot(grf(0), grf(1));
+    const Eigen::Matrix<double, 2, kTasks - 1> M =
+        dgrf_du.block<2, kTasks - 1>(0, 1) - mu * e * dgrf_du.block<1, kTasks - 1>(2, 1);
+    const Eigen::Vector2d rhs_f = mu * grf(2) * e - grf.head<2>();
+    // least-norm solution of the 2 x 5 system: M^T (M M^T)^-1 rhs
+    const Eigen::Matrix<double, kTasks - 1, 1> du_tail =
+        M.transpose() * (M * M.transpose()).ldlt().solve(rhs_f);
+    Vec6 du = Vec6::Zero();
+    du.tail<kTasks - 1>() = du_tail;
+    u += du;
+    tau_wbos += G_inv * du;
+    grf += dgrf_du * du;
+    keep_unilateral();
+    if (!refused.empty()) return refused;
     corrected = true;
   }
   // --- saturation, then the guard again (controller._keep_clipped_contact_unilateral) -----

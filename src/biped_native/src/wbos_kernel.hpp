@@ -1,6 +1,6 @@
 // One WBOS control tick compiled: whole-body terms (Pinocchio), the walking task space of
 // eq. (4), the PD law of eq. (6), the torque of eq. (5) from one LU of the 15 x 15
-// stance + task system, eq. (11)'s stance force, the unilateral-contact guard and torque
+// stance + task system, eq. (11)'s stance force, the unilateral-contact and friction guards and torque
 // saturation. The same algorithm as biped_core (dynamics.py, tasks.py, wbos.py,
 // controller.py), which stays the tested reference (docs/compiled.md).
 #pragma once
@@ -21,6 +21,7 @@ struct Gains {
   Vec6 kp, kd;                    // k_p*, k_d* of eq. (6), r = [z_CoM, pitch, roll, foot xyz]
   double com_height_m, pitch_rad, roll_rad;   // the constant task references
   double min_normal_force_n;      // f_min of the unilateral guard
+  double max_friction_ratio;      // mu of the friction guard
   double max_condition_number;
 };
 
