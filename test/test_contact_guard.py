@@ -133,7 +133,7 @@ def test_a_force_inside_the_friction_cone_is_left_alone(robot):
     assert ctrl._friction_exceeded(np.array([50.0, -50.0, 100.0]))         # |F_t| 70.7 N
 
 
-def test_a_sliding_force_is_put_on_the_cone_by_the_least_change_of_posture_and_swing():
+def test_a_sliding_force_is_put_on_the_cone_by_the_least_change_of_posture_and_swing(robot):
     """|F_t| > mu F_z: the posture and swing accelerations (not z_CoM) change by the least
     norm that puts the force on the cone's edge in the direction it had."""
     rng = np.random.default_rng(3)
@@ -141,9 +141,7 @@ def test_a_sliding_force_is_put_on_the_cone_by_the_least_change_of_posture_and_s
     g_inv = np.eye(6) + 0.1 * rng.normal(size=(6, 6))
     sol = solution(rng.normal(size=6), [-300.0, 120.0, 150.0], dgrf, g_inv)
     u = np.arange(6.0)
-    import biped_core.controller as module
-    ctrl = module.WbosController.__new__(module.WbosController)
-    ctrl._config = build(ControllerConfig, {'safety.max_friction_ratio': MU})
+    ctrl = controller(robot, **{'safety.max_friction_ratio': MU})
     tau, u_new, grf = ctrl._keep_contact_in_friction_cone(sol, u, sol.tau, sol.grf)
     assert np.hypot(grf[0], grf[1]) == pytest.approx(MU * grf[2])
     direction = sol.grf[:2] / np.hypot(*sol.grf[:2])
@@ -188,3 +186,12 @@ def test_on_a_real_state_the_friction_guard_keeps_the_foot_from_sliding(robot, u
     assert free > 0.6 and not flagged_free
     guarded, flagged = tangential_over_normal(0.3)
     assert guarded == pytest.approx(0.3, abs=1e-6) and flagged
+
+
+def test_a_sliding_force_the_tasks_cannot_move_is_an_error_not_a_slide(robot):
+    dgrf = np.zeros((3, 6))
+    dgrf[2, 0] = 29.1                           # only z_CoM moves the force, and only F_z
+    sol = solution(np.zeros(6), [200.0, 0.0, 100.0], dgrf)
+    ctrl = controller(robot, **{'safety.max_friction_ratio': MU})
+    with pytest.raises(ControlError, match=r'outside the friction cone \(mu = 0.7\).*cannot'):
+        ctrl._keep_contact_in_friction_cone(sol, np.zeros(6), sol.tau, sol.grf)

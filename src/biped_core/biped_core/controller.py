@@ -25,6 +25,7 @@ from .wbos import WbosSolution, wbos_torque
 
 
 FORCE_TOLERANCE_N = 1e-6       # the unilateral guard's round-off allowance below f_min [N]
+FRICTION_RANK_TOLERANCE = 1e-12   # det(M M^T) / trace^2 below it: the friction guard refuses
 
 
 @dataclass(slots=True)
@@ -197,8 +198,13 @@ class WbosController:
         D = sol.grf_per_task_acceleration[:, 1:]                           # (3, 5) [kg]
         e = grf[:2] / float(np.hypot(grf[0], grf[1]))
         M = D[:2] - mu * np.outer(e, D[2])                                 # (2, 5)
+        MMt = M @ M.T
+        if not np.linalg.det(MMt) > FRICTION_RANK_TOLERANCE * float(np.trace(MMt)) ** 2:
+            raise ControlError(f'the stance force {np.round(grf, 1).tolist()} N is outside '
+                               f'the friction cone (mu = {mu}) and the posture and swing '
+                               'accelerations cannot move it')
         du = np.zeros(6)
-        du[1:] = M.T @ np.linalg.solve(M @ M.T, mu * grf[2] * e - grf[:2])  # least norm
+        du[1:] = M.T @ np.linalg.solve(MMt, mu * grf[2] * e - grf[:2])     # least norm
         return tau + sol.G_inv @ du, u + du, grf + sol.grf_per_task_acceleration @ du
 
     def _keep_clipped_contact_unilateral(self, sol: WbosSolution, tau: np.ndarray

@@ -14,6 +14,7 @@ namespace {
 
 constexpr int kNv = 12, kBase = 6, kTasks = 6, kContact = 3, kSys = kNv + kContact;
 constexpr double kForceToleranceN = 1e-6;   // controller.FORCE_TOLERANCE_N
+constexpr double kFrictionRankTolerance = 1e-12;   // controller.FRICTION_RANK_TOLERANCE
 using Mat3x12 = Eigen::Matrix<double, 3, kNv>;
 using Mat6x12 = Eigen::Matrix<double, 6, kNv>;
 using Mat6 = Eigen::Matrix<double, 6, 6>;
@@ -161,9 +162,18 @@ std::string WbosKernel::compute(const Eigen::Ref<const Eigen::VectorXd> &q,
     const Eigen::Matrix<double, 2, kTasks - 1> M =
         dgrf_du.block<2, kTasks - 1>(0, 1) - mu * e * dgrf_du.block<1, kTasks - 1>(2, 1);
     const Eigen::Vector2d rhs_f = mu * grf(2) * e - grf.head<2>();
+    const Eigen::Matrix2d MMt = M * M.transpose();
+    const double trace = MMt.trace();
+    if (!(MMt.determinant() > kFrictionRankTolerance * trace * trace)) {
+      std::ostringstream s;
+      s.precision(1);
+      s << std::fixed << "the stance force [" << grf(0) << ", " << grf(1) << ", " << grf(2)
+        << "] N is outside the friction cone (mu = " << std::defaultfloat << mu
+        << ") and the posture and swing accelerations cannot move it";
+      return s.str();
+    }
     // least-norm solution of the 2 x 5 system: M^T (M M^T)^-1 rhs
-    const Eigen::Matrix<double, kTasks - 1, 1> du_tail =
-        M.transpose() * (M * M.transpose()).ldlt().solve(rhs_f);
+    const Eigen::Matrix<double, kTasks - 1, 1> du_tail = M.transpose() * MMt.inverse() * rhs_f;
     Vec6 du = Vec6::Zero();
     du.tail<kTasks - 1>() = du_tail;
     u += du;
