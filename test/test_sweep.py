@@ -73,6 +73,24 @@ def test_a_failure_below_the_bisection_result_lowers_the_threshold():
     assert search.threshold_Ns == 5.0
 
 
+def test_the_bar_is_decided_by_a_trial_at_it_not_by_the_tolerance():
+    """A true threshold just above the bar (8.5 N s for a bar of 8.4, tolerance 0.5 N s):
+    the bisection alone stops at 8.25 N s, under the bar; with the bar as target it is
+    tried right after the upper bound, recovers, and the threshold is at least the bar."""
+    plain = BisectionConfig(max_impulse_Ns=12.0, tolerance_Ns=0.5, checks=0)
+    recovers = lambda impulse: impulse <= 8.5                          # noqa: E731
+    assert bisect(recovers, plain).threshold_Ns == 8.25
+    aimed = dataclasses.replace(plain, target_Ns=8.4)
+    search = bisect(recovers, aimed)
+    assert search.threshold_Ns >= 8.4 and search.monotone
+    assert [s.stage for s in search.steps][:2] == ['upper', 'target']
+    assert search.steps[1].impulse_Ns == 8.4 and search.steps[1].recovered
+    assert ImpulseBisection(aimed).trials_left() >= len(search.steps)
+    failing = bisect(lambda impulse: impulse <= 8.0, aimed)           # under the bar
+    assert failing.threshold_Ns < 8.4 and failing.steps[1].stage == 'target'
+    assert [s.stage for s in bisect(lambda impulse: True, aimed).steps] == ['upper']
+
+
 def _case_result(direction: float, phase: float, seed: int, threshold: float) -> PushCaseResult:
     return PushCaseResult(PushCase(direction, phase, seed), 6.0, threshold, False, True, ())
 

@@ -133,7 +133,8 @@ def push_config(args: argparse.Namespace, planner: PlannerConfig) -> PushSweepCo
              f'max_forward_mps), got {args.vx}')
     swings = SWINGS if args.swings == 'both' else (args.swings,)
     return PushSweepConfig(args.directions, args.phases, args.seeds, args.noise_scale,
-                           BisectionConfig(args.max_impulse, args.tolerance, args.checks),
+                           BisectionConfig(args.max_impulse, args.tolerance, args.checks,
+                                           target_Ns=PUSH_TARGET_NS),
                            swings=swings, command_vx_mps=args.vx)
 
 

@@ -11,6 +11,8 @@ class BisectionConfig:
     max_impulse_Ns: float = 40.0    # upper bound of the search [N s]
     tolerance_Ns: float = 0.1       # bracket width at which the bisection stops [N s]
     checks: int = 2                 # spot checks below the result (monotonicity) [trials]
+    target_Ns: float | None = None  # tried right after the upper bound: a bar is decided by
+    #                                 a trial at it, not by the bracket's resolution [N s]
 
 
 @dataclass(frozen=True)
@@ -25,7 +27,10 @@ class ImpulseBisection:
 
     Assumption: recovery is monotone in the impulse (recovered below a threshold, not above),
     and an impulse of 0 is recovered (the unperturbed gait). The upper bound is tried first
-    (recovered there: the threshold is censored at the bound). The bisection then keeps
+    (recovered there: the threshold is censored at the bound), then ``target_Ns`` if it lies
+    inside the bracket (so whether a case reaches a bar is a trial at the bar, whatever the
+    tolerance: with a bracket of [8.25, 8.625] N s and a bar of 8.4 N s the bisection alone
+    could not say). The bisection then keeps
     ``low`` = largest recovered and ``high`` = smallest failed impulse, which alone can never
     reveal a non-monotone case, so ``checks`` more trials are spread evenly below the result.
     The threshold is the largest recovered impulse below every failed one: a failure found
@@ -43,13 +48,22 @@ class ImpulseBisection:
     def stage(self) -> str:
         if self._checks is not None:
             return 'check'
-        return 'bisect' if self.steps else 'upper'
+        if not self.steps:
+            return 'upper'
+        return 'target' if self._target_pending() else 'bisect'
+
+    def _target_pending(self) -> bool:
+        target = self._config.target_Ns
+        return (target is not None and self._low < target < self._high
+                and all(s.stage != 'target' for s in self.steps))
 
     def next_impulse(self) -> float | None:
         """The impulse to try next [N s], or None when the search is over."""
         if self._checks is None:
             if not self.steps:
                 return self._high
+            if self._target_pending():
+                return self._config.target_Ns
             if self._high - self._low > self._config.tolerance_Ns:
                 return 0.5 * (self._low + self._high)
             n = self._config.checks if self._low > 0.0 else 0
@@ -73,7 +87,9 @@ class ImpulseBisection:
         width = self._high - self._low
         halvings = math.ceil(math.log2(width / self._config.tolerance_Ns)) \
             if width > self._config.tolerance_Ns else 0
-        return (0 if self.steps else 1) + halvings + self._config.checks
+        target = self._config.target_Ns is not None and (not self.steps
+                                                         or self._target_pending())
+        return (0 if self.steps else 1) + int(target) + halvings + self._config.checks
 
     @property
     def threshold_Ns(self) -> float:
