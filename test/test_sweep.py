@@ -154,14 +154,17 @@ def test_a_tiny_push_sweep_runs_end_to_end_through_the_cli(tmp_path: Path):
     proc = subprocess.run(
         [sys.executable, '-m', 'biped_cli.main', 'sweep', 'push', '--directions', '1',
          '--phases', '1', '--seeds', '1', '--max-impulse', '20', '--tolerance', '10',
-         '--checks', '0', '--swings', 'right', '--jobs', '1', '--out', str(out)],
+         '--checks', '0', '--swings', 'right', '--jobs', '1', '--out', str(out),
+         '--set', 'safety.max_friction_ratio=0.7'],
         capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     report = json.loads((out / 'sweep_push.json').read_text())
     assert report['target_Ns'] == 8.4 and report['paper_push_Ns'] == 4.2
     (case,) = report['cases']
-    assert [t['stage'] for t in case['trials']][0] == 'upper'
-    assert len(case['trials']) in (1, 2)
+    stages = [t['stage'] for t in case['trials']]
+    assert stages[0] == 'upper' and len(stages) <= 3       # upper, the target, one halving
+    assert stages[1:2] in ([], ['target'])
+    assert '--set safety.max_friction_ratio=0.7' in report['command']
     (direction,) = report['directions']
     assert direction['robust_threshold_Ns'] == case['threshold_Ns']
     assert direction['target_met'] == (case['threshold_Ns'] >= 8.4)
@@ -195,6 +198,9 @@ def test_the_sweep_pushes_both_swings_at_six_phases_and_can_walk_while_pushed():
     (['terrain', '--duration', '-1'], '--duration'),
     (['margins', '--duration', '-1'], '--duration'),
     (['margins', '--duration', '10', '--push-time', '12'], '--push-time'),
+    (['push', '--set', 'duration_s=3'], 'not scenario keys: duration_s'),
+    (['terrain', '--set', 'safety.max_friction_ratio=99'], 'max_friction_ratio'),
+    (['push', '--set', 'no.such_key=1'], "unknown key 'no.such_key'"),
 ])
 def test_bad_arguments_exit_2_naming_the_argument(argv, named, tmp_path, capsys):
     assert main(['sweep', *argv, '--out', str(tmp_path / 'out')]) == 2

@@ -26,9 +26,11 @@ from biped_sim.sweeps.push import (PAPER_PUSH_NS, PUSH_TARGET_NS, DirectionEnvel
                                    PushCaseResult, SWINGS, PushSweepConfig, envelope)
 from biped_sim.sweeps.terrain import (TERRAIN_TARGETS, TerrainRate, TerrainSweepConfig,
                                       TerrainTrial, terrain_rates)
+from biped_sim.scenario import split_overrides
 from biped_sim.sweeps.trials import Plant
 
 from .executors import EXECUTORS, make_executor
+from .overrides import parse_overrides
 from .journal import TrialJournal, open_journal
 from .stack import load_stack_config
 from .sweep_run import sweep_push, sweep_terrain
@@ -83,11 +85,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         sweep.add_argument('--out', type=Path, default=Path('bags') / f'sweep_{name}',
                            help=f'output directory (default bags/sweep_{name})')
         sweep.add_argument('--no-progress', action='store_true', help='no progress bar')
+        sweep.add_argument('--set', dest='overrides', action='append', default=[],
+                           metavar='KEY=VALUE', help='override a stack parameter for every '
+                           'trial (the keys of biped params, as biped walk --set)')
 
 
 def run(args: argparse.Namespace) -> int:
     executor(args)                       # the executor options checked before any work
-    stack = load_stack_config(default_config())
+    stack = load_stack_config(default_config(), stack_overrides(args.overrides))
     plant = Plant(default_urdf(), stack.sim, stack.walking, stack.estimator_in_loop)
     if args.sweep == 'push':
         return run_push(args, push_config(args, stack.planner), plant)
@@ -98,11 +103,20 @@ def run(args: argparse.Namespace) -> int:
     return run_terrain(args, terrain_config(args), plant)
 
 
+def stack_overrides(pairs: list[str]) -> dict:
+    """``--set`` pairs of stack parameters; a scenario key is an error (a sweep makes its
+    own scenarios)."""
+    scenario, stack = split_overrides(parse_overrides(pairs))
+    _require(not scenario, f'biped sweep --set takes stack parameters (biped params), not '
+             f'scenario keys: {", ".join(sorted(scenario))}')
+    return stack
+
+
 def command(args: argparse.Namespace) -> str:
     """The command line that reproduces this sweep (every option spelled out)."""
     skip = {'command', 'sweep', 'no_progress', 'out', 'jobs', 'executor', 'address', 'retries',
-            'resume'}
-    options = []
+            'resume', 'overrides'}
+    options = [f'--set {pair}' for pair in getattr(args, 'overrides', [])]
     for name, value in vars(args).items():
         if name not in skip:
             if value is None:
@@ -153,7 +167,10 @@ def executor(args: argparse.Namespace):
 
 
 def journal(args: argparse.Namespace, config: dict[str, Any]) -> TrialJournal:
-    return open_journal(args.out, args.sweep, config, args.resume)
+    """The journal of this sweep, its header the sweep's config and the --set pairs (a
+    resume must sweep the same stack)."""
+    return open_journal(args.out, args.sweep, {**config, 'overrides': list(args.overrides)},
+                        args.resume)
 
 
 def machine(args: argparse.Namespace) -> dict[str, Any]:

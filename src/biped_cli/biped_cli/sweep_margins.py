@@ -37,7 +37,8 @@ def run_margins(args: argparse.Namespace, plant: Plant, executor, info: dict[str
     cases = [c for c in default_cases() if args.only is None or c.family in args.only]
     args.out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    header = {**asdict(config), 'cases': [c.label for c in cases]}
+    header = {**asdict(config), 'cases': [c.label for c in cases],
+              'overrides': list(args.overrides)}     # a resume must sweep the same stack
     with executor as workers, open_journal(args.out, 'margins', header, args.resume) as kept:
         trials = sweep_margins(plant, config, cases, workers, kept, not args.no_progress)
     wall = time.perf_counter() - start
