@@ -49,9 +49,12 @@ def test_in_process_messages_are_delivered_by_the_next_spin_in_publish_order(con
 
 
 def test_spin_once_waits_for_its_timeout_when_nothing_comes(context):
+    """(The service poll is set 1 s apart: at the default 10 ms a slow first call, which
+    polls the services, leaves less than the timeout until the next poll, and the wait is
+    cut to that, as it should be.)"""
     node = rclpy.create_node('idle', context=context, enable_rosout=False)
     node.create_subscription(String, '/nothing', lambda _: None, 10, raw=True)
-    executor = TakeExecutor(context)
+    executor = TakeExecutor(context, service_period_s=1.0)
     executor.add_node(node)
     executor.spin_once(0.0)                  # the first call also polls the services
     start = time.monotonic()
