@@ -300,16 +300,9 @@ def section_controller(qp: Json) -> str:
         f"{r['qp_over_wbos_median']:.2f}x (median), {r['qp_over_wbos_p99']:.2f}x (p99). QP "
         f"torque = WBOS torque to {a['max_relative_torque_difference']:.1e} (relative) on "
         f"{a['states_compared']} states without an active inequality "
-        f"({a['states_with_active_inequality']} had one"
-        f"{guard_note(a)}); ProxQP "
+        f"({a['states_with_active_inequality']} had one, a WBOS contact guard acted on "
+        f"{a['wbos_guard_acted']}); ProxQP "
         f"{qp['solver']['iterations_median']:.0f} iterations median."])
-
-
-def guard_note(agreement: Json) -> str:
-    """On how many states a WBOS contact guard acted (not compared: its cone is not the
-    QP's); absent from results written before the friction guard."""
-    acted = agreement.get('wbos_guard_acted')
-    return '' if acted is None else f', a WBOS contact guard acted on {acted}'
 
 
 def section_core(core: Json) -> str:

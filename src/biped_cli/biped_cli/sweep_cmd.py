@@ -116,7 +116,7 @@ def command(args: argparse.Namespace) -> str:
     """The command line that reproduces this sweep (every option spelled out)."""
     skip = {'command', 'sweep', 'no_progress', 'out', 'jobs', 'executor', 'address', 'retries',
             'resume', 'overrides'}
-    options = [f'--set {pair}' for pair in getattr(args, 'overrides', [])]
+    options = [f'--set {pair}' for pair in args.overrides]
     for name, value in vars(args).items():
         if name not in skip:
             if value is None:

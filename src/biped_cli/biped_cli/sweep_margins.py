@@ -29,7 +29,7 @@ def run_margins(args: argparse.Namespace, plant: Plant, executor, info: dict[str
                 command: str) -> int:
     from biped_core.errors import ConfigError
 
-    from .journal import open_journal
+    from .sweep_cmd import journal
     from .sweep_run import sweep_margins
     if not 0.0 < args.push_time < args.duration:
         raise ConfigError(f'--push-time must be in (0, --duration) s, got {args.push_time}')
@@ -37,9 +37,8 @@ def run_margins(args: argparse.Namespace, plant: Plant, executor, info: dict[str
     cases = [c for c in default_cases() if args.only is None or c.family in args.only]
     args.out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    header = {**asdict(config), 'cases': [c.label for c in cases],
-              'overrides': list(args.overrides)}     # a resume must sweep the same stack
-    with executor as workers, open_journal(args.out, 'margins', header, args.resume) as kept:
+    header = {**asdict(config), 'cases': [c.label for c in cases]}
+    with executor as workers, journal(args, header) as kept:
         trials = sweep_margins(plant, config, cases, workers, kept, not args.no_progress)
     wall = time.perf_counter() - start
     report = {'command': command, 'config': asdict(config),

@@ -1,7 +1,7 @@
 // One WBOS control tick compiled: whole-body terms (Pinocchio), the walking task space of
 // eq. (4), the PD law of eq. (6), the torque of eq. (5) from one LU of the 15 x 15
-// stance + task system, eq. (11)'s stance force, the unilateral-contact and friction guards and torque
-// saturation. The same algorithm as biped_core (dynamics.py, tasks.py, wbos.py,
+// stance + task system, eq. (11)'s stance force, the unilateral-contact and friction guards
+// and torque saturation. The same algorithm as biped_core (dynamics.py, tasks.py, wbos.py,
 // controller.py), which stays the tested reference (docs/compiled.md).
 #pragma once
 
