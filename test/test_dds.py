@@ -148,27 +148,49 @@ def test_node_with_an_invalid_parameter_file_exits_non_zero_naming_it(tmp_path, 
 
 def test_realtime_walk_follows_the_wall_clock(tmp_path):
     """The real-time loop is not broken: after the lock-step warm-up the physics follows the
-    wall clock, every tick is commanded, deadlines and latency are measured. Whether it walks
-    10 s without a fall, and the missed-deadline rate, are make bench's figures (5 runs,
-    docs/benchmarks.md): on this 2-core VM they vary with its speed from run to run (0.1 %
-    missed and no fall in one phase, 11 % and a fall in a slower one, the same code), so they
-    are reported here, not asserted."""
+    wall clock, every tick is commanded, deadlines and latency are measured, and the exit
+    code says what the run showed. Whether it walks 10 s without a fall, and the
+    missed-deadline rate, are make bench's figures (5 runs, docs/benchmarks.md): they depend
+    on this computer's speed, so they are reported here, not asserted."""
     out = tmp_path / 'rt'
     proc = biped('walk', '--mode', 'dds', '--timing', 'realtime', '--duration', '11.0',
                  '--out', str(out), '--no-figures', '--keep-going', domain=next(_domains))
-    assert proc.returncode in (0, 1), proc.stdout + proc.stderr      # 1: it fell
+    assert proc.returncode in (0, 1, 4), proc.stdout + proc.stderr      # 1 fell, 4 late
     report = json.loads((out / 'report.json').read_text())
     timing = report['timing']
     print(f"realtime: fell {report['fell']} at {report['fall_time_s']}, missed "
           f"{timing['missed_deadline_rate'] * 100:.2f} %, latency p99 "
-          f"{timing['command_latency_s']['p99'] * 1e3:.2f} ms")
+          f"{timing['command_latency_s']['p99'] * 1e3:.2f} ms; {timing['headroom']['text']}")
     assert timing['mode'] == 'realtime' and report['composed'] == 'control'
-    # --keep-going: the loop runs the whole scenario, a fall or not (the report's time comes
-    # from the bag's /sim/com, best effort in real time: a few samples may be missing)
-    assert timing['ticks'] == 11_000 and report['sim_time_s'] == pytest.approx(11.0, rel=0.02)
-    assert timing['command_latency_s']['count'] > 0.9 * 11_000
-    assert 0.0 <= timing['missed_deadline_rate'] <= 1.0
-    assert 0.9 * 10.0 < timing['wall_time_s'] < 1.5 * 10.0 + 4.0     # the wall clock's pace
+    # --keep-going: the loop runs the whole scenario, a fall or not; the outcome is the
+    # driver's own (every tick), whatever the best-effort recording kept
+    assert timing['ticks'] == 11_000 and report['sim_time_s'] == pytest.approx(11.0)
+    assert timing['command_latency_s']['count'] > 0.5 * 11_000
+    phase = timing['wall_clock_phase']
+    assert phase['sim_s'] == pytest.approx(phase['wall_s'], rel=0.02, abs=0.05)
+    expected = 1 if report['fell'] else (0 if timing['kept_clock'] else 4)
+    assert proc.returncode == expected and timing['headroom']['ticks'] == 500
+    assert ('real time kept' if timing['kept_clock'] else 'real time NOT kept') in proc.stdout
+
+
+def test_a_slow_controller_misses_deadlines_on_the_wall_clock_and_the_run_says_so(tmp_path):
+    """Real time does not wait for its controller: one made slow on purpose (3 ms a tick,
+    ``added_delay_s``) misses deadlines while the plant follows the wall clock (simulated
+    time = wall time, not a slow-motion run), the warm-up says there is no headroom before
+    the robot moves, and the run ends non-zero saying it did not keep real time."""
+    out = tmp_path / 'slow'
+    proc = biped('walk', '--mode', 'dds', '--timing', 'realtime', '--duration', '3.0',
+                 '--out', str(out), '--no-figures', '--no-progress', '--keep-going',
+                 '--set', 'added_delay_s=0.003', domain=next(_domains))
+    report = json.loads((out / 'report.json').read_text())
+    timing = report['timing']
+    assert proc.returncode == (1 if report['fell'] else 4), proc.stdout + proc.stderr
+    assert 'real time NOT kept' in proc.stdout and 'NO headroom' in proc.stderr
+    assert timing['kept_clock'] is False and timing['missed_deadline_rate'] > 0.5
+    phase = timing['wall_clock_phase']
+    assert phase['sim_s'] == pytest.approx(2.0) and \
+        phase['wall_s'] == pytest.approx(phase['sim_s'], rel=0.05)
+    assert report['sim_time_s'] == pytest.approx(3.0)
 
 
 def test_a_run_without_the_realtime_privilege_still_walks(tmp_path):

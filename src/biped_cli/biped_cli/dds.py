@@ -24,13 +24,14 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import yaml
 
 from biped_core.errors import BipedError
 from biped_core.params import flatten
-from biped_ros.node_config import FAILURE_PREFIX, PROGRESS_PREFIX, RECORDING_FAILED
+from biped_ros.node_config import (FAILURE_PREFIX, HEADROOM_PREFIX, PROGRESS_PREFIX,
+                                   RECORDING_FAILED)
 from biped_sim.scenario import ScenarioConfig
 
 from .lifecycle import MANAGED, drive
@@ -132,11 +133,13 @@ def node_env() -> dict[str, str]:
 def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode: str,
             on_progress, pin_cpus: bool = True, record: bool = True, compose: str = 'none',
             realtime: bool = True, keep_going: bool = False,
-            bridge_prefix: list[str] | None = None) -> dict[str, Any]:
+            bridge_prefix: list[str] | None = None,
+            on_note: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Run the scenario over DDS; returns the bridge's result (report fields + timing) and,
     when recording, ``bag``: the bag directory. ``bridge_prefix``: the command the bridge's
     process is started under (another host: e.g. ``ip netns exec robot``, docs/hosts.md);
-    it must run the same Python with this workspace and see ``out``."""
+    it must run the same Python with this workspace and see ``out``. ``on_note(text)``:
+    what the driver says the user must hear during the run (the real-time headroom)."""
     result_path = out / 'bridge_result.json'
     result_path.unlink(missing_ok=True)
     for old in out.glob('*_stats.json'):
@@ -196,6 +199,8 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
             logs[driver].write(line)
             if line.startswith(PROGRESS_PREFIX):
                 on_progress(float(line.split()[1]))
+            elif line.startswith(HEADROOM_PREFIX) and on_note is not None:
+                on_note(line[len(HEADROOM_PREFIX):].strip())
             for name in (n for n in procs if n != driver):
                 if procs[name].poll() is not None:
                     raise BipedError(f'{name} exited with code {procs[name].returncode} '

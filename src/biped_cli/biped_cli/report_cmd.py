@@ -84,17 +84,20 @@ def render_media_files(run: BagRun, out: Path) -> dict[str, Path]:
 
 
 def write_bag_report(bag_path: Path, out: Path, extra: dict[str, Any],
-                     render_media: bool = True, figures: bool = True) -> dict[str, Any]:
+                     render_media: bool = True, figures: bool = True,
+                     driver: dict[str, Any] | None = None) -> dict[str, Any]:
     """Summarise the bag into ``out``: report.json (``extra`` fields first), figures,
-    snapshots + MP4 (``render_media``) and report.html. Returns the report."""
+    snapshots + MP4 (``render_media``) and report.html. ``driver``: the outcome fields of
+    the driver's own result (biped_cli.outcome), which override the bag's (a lossy
+    recording must not decide whether the robot fell). Returns the report."""
     from .figures import write_figures
     from .html_report import write_html
 
     bag = Bag(bag_path)
     run = load_bag_run(bag)
     out.mkdir(parents=True, exist_ok=True)
-    report: dict[str, Any] = {**extra, **summarize(run.result), 'bag': str(bag_path),
-                              'recorder': recorder_summary(bag)}
+    report: dict[str, Any] = {**extra, **summarize(run.result), **(driver or {}),
+                              'bag': str(bag_path), 'recorder': recorder_summary(bag)}
     images = write_figures(run.result, out) if figures else []
     media = render_media_files(run, out) if render_media else {}
     images += [media['snapshots']] if 'snapshots' in media else []

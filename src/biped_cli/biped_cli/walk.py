@@ -14,12 +14,12 @@ from typing import Any
 
 from biped_core.params import flatten
 from biped_core.resources import default_config, default_urdf
-from biped_ros.node_config import RECORDING_FAILED
 from biped_sim.report import summarize
 from biped_sim.runner import CoreLoop
 from biped_sim.scenario import load_scenario, scenario_path, split_overrides
 from biped_sim.trace import RunResult, load_run
 
+from .outcome import driver_outcome, exit_code, summary_line
 from .overrides import parse_overrides
 from .space import check_space
 from .stack import load_stack_config
@@ -92,7 +92,8 @@ def run(args: argparse.Namespace) -> int:
                              pin_cpus=not args.no_pinning, record=not args.no_bag,
                              compose=composition(args.compose, args.timing),
                              realtime=not args.no_realtime, keep_going=args.keep_going,
-                             bridge_prefix=prefix)
+                             bridge_prefix=prefix,
+                             on_note=lambda text: progress.note(f'biped walk: {text}'))
         finally:
             progress.close()
         return finish_dds(args, bridge, time.perf_counter() - wall_start, overrides, stack,
@@ -132,6 +133,8 @@ def bridge_prefix(args: argparse.Namespace) -> list[str] | None:
 
 def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
                overrides: dict[str, Any], stack, scenario, out: Path) -> int:
+    """The report of a DDS run: the outcome from the driver's own result (outcome.py), the
+    rest from the bag, or from the driver's trace when there is no bag."""
     timing = bridge.pop('timing')
     bag = bridge.pop('bag', None)
     failure = bridge.pop('recording_failure', None)
@@ -147,16 +150,16 @@ def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
         result = load_run(out / 'bridge_result.npz', scenario, report['sim_time_s'],
                           report['fell'], report['fall_time_s'])
         try:
-            code = write_report(args, report, result, overrides, stack, out)
+            return write_report(args, report, result, overrides, stack, out)
         except OSError as exc:
             print(f'biped walk: cannot write the report into {out}: {exc.strerror}',
                   file=sys.stderr)
-            code = 0
-        return RECORDING_FAILED if failure is not None and code == 0 else code
+            return exit_code(report)
     from .report_cmd import write_bag_report
     report = write_bag_report(Path(bag), out, {**report, **context(overrides, stack)},
-                              render_media=not args.no_figures, figures=not args.no_figures)
-    print(_summary_line(report, out / 'report.json'))
+                              render_media=not args.no_figures, figures=not args.no_figures,
+                              driver=driver_outcome(bridge))
+    print(summary_line(report, out / 'report.json'))
     print(f'bag: {bag}\nhtml: {report["html"]}')
     return exit_code(report)
 
@@ -188,12 +191,6 @@ def context(overrides: dict[str, Any], stack) -> dict[str, Any]:
                            'foot_placement_planner': flatten(stack.planner)}}
 
 
-def exit_code(report: dict[str, Any]) -> int:
-    """0: walked; 1: fell, or a fault; 2 (from main): an error; 3: walked, but the recording
-    stopped early (a full disk; the report says why)."""
-    return 1 if report['fell'] or report.get('fault') else 0
-
-
 def write_report(args: argparse.Namespace, report: dict[str, Any], result: RunResult,
                  overrides: dict[str, Any], stack, out: Path) -> int:
     """A report without a bag (core mode, or --no-bag): figures, report.json, report.html."""
@@ -208,20 +205,9 @@ def write_report(args: argparse.Namespace, report: dict[str, Any], result: RunRe
     report['html'] = str(out / 'report.html')
     (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
     write_html(out, report, images, None)
-    print(_summary_line(report, out / 'report.json'))
+    print(summary_line(report, out / 'report.json'))
     print(f'html: {report["html"]}')
     return exit_code(report)
-
-
-def _summary_line(report: dict[str, Any], path: Path) -> str:
-    band = report['com_height_m']['band']
-    swing = report['swing_time_s']['mean']
-    outcome = f'FELL at {report["fall_time_s"]:.3f} s' if report['fell'] else 'no fall'
-    return (f'{report["scenario"]}: {outcome}, '
-            f'{report["sim_time_s"]:.1f} s sim in {report["wall_time_s"]:.1f} s wall '
-            f'(x{report["real_time_factor"]:.1f}), {report["steps"]} steps, mean swing '
-            f'{swing if swing is None else round(swing, 4)} s, CoM band '
-            f'{band if band is None else round(band * 1000, 2)} mm -> {path}')
 
 
 class Progress:
@@ -240,6 +226,13 @@ class Progress:
         if self._bar is not None and whole > self._shown:
             self._bar.update(whole - self._shown)
             self._shown = whole
+
+    def note(self, text: str) -> None:
+        """A line for the user, above the bar."""
+        if self._bar is not None:
+            self._bar.write(text, file=sys.stderr)
+        else:
+            print(text, file=sys.stderr, flush=True)
 
     def close(self) -> None:
         if self._bar is not None:

@@ -4,10 +4,16 @@
   LOCKSTEP policy: that stamp exactly); the driver clock is simulated time, so a run is
   reproducible, safe-mode recovery included.
 - :class:`Realtime`: physics follows the wall clock at 1 / control_period_s and applies the
-  newest command, as a robot does; the driver clock is the monotonic clock. The first
+  newest command, as a robot does; the driver clock is the monotonic clock. A loop that
+  comes late steps every period that has elapsed, holding the command it has (a motor does
+  not wait for its controller): simulated time stays the wall clock's, and an overloaded
+  controller shows its real consequence instead of a slow-motion run. The first
   ``realtime_warmup_s`` are lock-step ticks (the start-up, while the freshly started Python
-  processes warm up).
-Both book the state-to-command latency and the waits (:class:`LatencyBook`).
+  processes warm up); the second half of them measures the process's CPU per tick, the
+  headroom said before the robot walks on the wall clock (:class:`Headroom`).
+Both book the state-to-command latency and the waits (:class:`LatencyBook`). A missed
+deadline is a physics period that did not get the answer to the state published before it:
+a period stepped late (held), or one whose command had not come.
 """
 from __future__ import annotations
 
@@ -26,11 +32,38 @@ Spin = Callable[[float], None]            # executor.spin_once(timeout_s)
 
 @dataclass(slots=True)
 class Answer:
-    """What a tick got: the command (None: missing), the driver clock, why it is missing."""
+    """What a tick got: the command (None: missing), the driver clock, why it is missing,
+    and how many physics periods are due now (real time: every one elapsed since the last
+    step; lock-step: one)."""
 
     command_nm: np.ndarray | None
     now_ns: int
     missing: str
+    periods: int = 1
+
+
+@dataclass(slots=True)
+class Headroom:
+    """The process's CPU per tick over the second half of the lock-step warm-up, against the
+    control period: what this computer has to spare before the robot moves on the wall
+    clock (the bridge's process: composed, the whole control path)."""
+
+    cpu_per_tick_s: float
+    period_s: float
+    ticks: int
+
+    @property
+    def margin(self) -> float:
+        """1 - CPU per tick / period (negative: the tick costs more than its period)."""
+        return 1.0 - self.cpu_per_tick_s / self.period_s
+
+    def text(self) -> str:
+        used = (f'{self.cpu_per_tick_s * 1e6:.0f} us of CPU per {self.period_s * 1e6:.0f} us '
+                f'tick in the lock-step warm-up ({self.ticks} ticks)')
+        if self.margin > 0.0:
+            return f'headroom {self.margin * 100:.0f} %: this process used {used}'
+        return (f'NO headroom: this process used {used}: this computer cannot hold '
+                f'{1.0 / self.period_s:.0f} Hz with this composition; expect missed deadlines')
 
 
 class LatencyBook:
@@ -41,6 +74,9 @@ class LatencyBook:
         self.latencies_s: list[float] = []
         self.waits_s: list[float] = []
         self.missed = 0
+        self.headroom: Headroom | None = None
+        self.clock_start_s: float | None = None    # when physics began following the wall
+        self.clock_start_tick = 0                  # clock, and from which tick
         self.last_command_wall_s = time.perf_counter()
         self.last_command_sim_s = 0.0
 
@@ -60,13 +96,27 @@ class LatencyBook:
         while book and (oldest := next(iter(book))) < floor:
             del book[oldest]
 
-    def summary(self, mode: str, wall_s: float, ticks: int, period_s: float) -> dict[str, Any]:
+    def summary(self, mode: str, wall_s: float, ticks: int, period_s: float,
+                missed_limit: float) -> dict[str, Any]:
+        """The run's timing; ``kept_clock`` (real time): missed deadlines at most
+        ``missed_limit`` of the ticks."""
         lat, waits = np.array(self.latencies_s), np.array(self.waits_s)
+        periods = ticks - self.clock_start_tick
+        rate = self.missed / periods if periods else None
         return {
             'mode': mode, 'wall_time_s': wall_s, 'ticks': ticks,
             'real_time_factor': ticks * period_s / wall_s if wall_s > 0 else None,
             'missed_deadlines': self.missed,
-            'missed_deadline_rate': self.missed / ticks if ticks else None,
+            'missed_deadline_rate': rate,
+            'missed_limit': missed_limit,
+            'kept_clock': None if mode != 'realtime' else rate is not None and
+            rate <= missed_limit,
+            'wall_clock_phase': None if self.clock_start_s is None else {
+                'sim_s': periods * period_s,
+                'wall_s': time.perf_counter() - self.clock_start_s},
+            'headroom': None if self.headroom is None else {
+                'cpu_per_tick_s': self.headroom.cpu_per_tick_s, 'margin': self.headroom.margin,
+                'ticks': self.headroom.ticks, 'text': self.headroom.text()},
             'command_latency_s': ({'p50': float(np.percentile(lat, 50)),
                                    'p99': float(np.percentile(lat, 99)),
                                    'max': float(lat.max()), 'count': int(lat.size)}
@@ -133,46 +183,76 @@ class Realtime:
     clock_ns = staticmethod(monotonic_clock_ns)
 
     def __init__(self, config: BridgeConfig, commands: StampSync, book: LatencyBook,
-                 commander: str, period_s: float) -> None:
+                 commander: str, period_s: float,
+                 on_headroom: Callable[[Headroom], None] | None = None) -> None:
         self._commands = commands
         self._book = book
         self._period_s = period_s
         self._warmup = Lockstep(config, commands, book, commander, monotonic_clock_ns)
         self._warmup_ticks = round(config.realtime_warmup_s / period_s)
+        self._measure_from = self._warmup_ticks // 2 + 1     # the second half of the warm-up
+        self._cpu_start = 0.0
+        self._on_headroom = on_headroom
         self._ticks = 0
         self._deadline = 0.0
         self._latest: np.ndarray | None = None
+        self._latest_stamp_ns: int | None = None
 
     def answer(self, spin: Spin, stamp_ns: int, safe: bool) -> Answer:
+        """The command for the physics period after the state ``stamp_ns``: the newest there
+        is at its deadline; ``periods`` > 1 when the loop came that many periods late."""
         self._ticks += 1
         if self._ticks <= self._warmup_ticks:
-            # lock-step, but never ahead of the wall clock: a composed controller answers at
-            # once, and the planner in its own process must not be left behind
-            if self._ticks == 1:
-                self._deadline = time.perf_counter()
-            self._deadline += self._period_s
-            answer = self._warmup.answer(spin, stamp_ns, safe)
-            self._latest = answer.command_nm if answer.command_nm is not None else self._latest
-            self._wait_until(spin, self._deadline)
-            self._deadline = max(self._deadline, time.perf_counter() - self._period_s)
-            return answer
+            return self._warm_up(spin, stamp_ns, safe)
         if self._ticks == self._warmup_ticks + 1:
-            self._deadline = time.perf_counter()
+            self._measured()
+            self._deadline = self._book.clock_start_s = time.perf_counter()
+            self._book.clock_start_tick = self._warmup_ticks
         self._deadline += self._period_s
-        self._book.missed += self._wait_until(spin, self._deadline)
+        now = self._wait_until(spin, self._deadline)
+        # every period whose deadline has passed is due (one, unless the loop came late)
+        periods = int((now - self._deadline) / self._period_s) + 1
+        self._deadline += (periods - 1) * self._period_s
         while (frame := self._commands.next_frame()) is not None:
-            self._latest = frame.items['command']
-        return Answer(self._latest, time.monotonic_ns(), 'no command yet')
+            self._latest, self._latest_stamp_ns = frame.items['command'], frame.stamp_ns
+        fresh = self._latest_stamp_ns == stamp_ns
+        self._book.missed += periods - 1 + (0 if fresh else 1)
+        return Answer(self._latest, time.monotonic_ns(), 'no command yet', periods)
 
-    def _wait_until(self, spin: Spin, deadline: float) -> int:
-        """Process messages until the wall-clock deadline; 1 if it was already missed. Even
-        a late tick processes what has arrived (in a container the controller's callbacks
-        run only here)."""
+    def _warm_up(self, spin: Spin, stamp_ns: int, safe: bool) -> Answer:
+        """Lock-step, but never ahead of the wall clock: a composed controller answers at
+        once, and the planner in its own process must not be left behind."""
+        if self._ticks == 1:
+            self._deadline = time.perf_counter()
+        if self._ticks == self._measure_from:
+            self._cpu_start = time.process_time()
+        self._deadline += self._period_s
+        answer = self._warmup.answer(spin, stamp_ns, safe)
+        if answer.command_nm is not None:
+            self._latest, self._latest_stamp_ns = answer.command_nm, stamp_ns
+        self._wait_until(spin, self._deadline)
+        self._deadline = max(self._deadline, time.perf_counter() - self._period_s)
+        return answer
+
+    def _measured(self) -> None:
+        ticks = self._warmup_ticks - self._measure_from + 1
+        if ticks < 1:
+            return
+        headroom = Headroom((time.process_time() - self._cpu_start) / ticks, self._period_s,
+                            ticks)
+        self._book.headroom = headroom
+        if self._on_headroom is not None:
+            self._on_headroom(headroom)
+
+    def _wait_until(self, spin: Spin, deadline: float) -> float:
+        """Process messages until the wall-clock deadline; returns the time then (later
+        than the deadline when the loop came late). Even a late tick processes what has
+        arrived (in a container the controller's callbacks run only here)."""
         now = time.perf_counter()
-        if now > deadline + self._period_s:
+        if now >= deadline:
             spin(0.0)
-            return 1
+            return time.perf_counter()
         while now < deadline:
             spin(max(0.0, deadline - now))
             now = time.perf_counter()
-        return 0
+        return now

@@ -52,6 +52,7 @@ class NodeConfig:
 
 PROGRESS_PREFIX = 'biped-progress'   # sim_bridge stdout line `<prefix> <sim time>`, read by
 #                                      `biped walk --mode dds` for its progress bar
+HEADROOM_PREFIX = 'biped-headroom'   # sim_bridge stdout line after the real-time warm-up
 RECORDING_FAILED = 3          # the recorder's exit code: the recording stopped early (full disk)
 FAILURE_PREFIX = 'recorder: recording stopped: '     # and its one line on stdout then
 
@@ -81,7 +82,10 @@ class BridgeConfig:
                                'before applying the safe torque [s]', 0.0, 10.0)
     realtime_warmup_s: float = param(
         1.0, 'realtime mode: lock-step ticks before following the wall clock (start-up while '
-        'the nodes warm up)', 0.0, 60.0)
+        'the nodes warm up; the second half measures the headroom)', 0.0, 60.0)
+    missed_limit: float = param(
+        0.01, 'realtime mode: a run that misses more than this fraction of its deadlines did '
+        'not keep real time (biped walk says so and exits 4)', 0.0, 1.0)
     clock_every: int = param(10, 'publish /clock every N ticks (as a simulator\'s /clock '
                              'publish rate below its physics rate; 1 = every tick)', 1, 1000)
 
@@ -132,6 +136,9 @@ class ControllerNodeConfig:
     introspection: IntrospectionConfig = field(default_factory=IntrospectionConfig)
     command_token: str = param('', 'appended to the commands\' frame_id (<node>/<token>): the '
                                'driver\'s command_token (biped walk draws one per run)')
+    added_delay_s: float = param(0.0, 'busy time added to every tick [s]: a controller made '
+                                 'slow on purpose, to see what late commands do (tests, '
+                                 'benchmarks); 0 = none', 0.0, 1.0)
 
 
 @dataclass(frozen=True)

@@ -32,15 +32,17 @@ from biped_sim.scenario_sim import ScenarioSim
 from biped_sim.trace import Touchdown
 
 from . import graph, topics
-from .bridge_timing import LatencyBook, Lockstep, Realtime
+from .bridge_timing import Headroom, LatencyBook, Lockstep, Realtime
 from .convert import stamp_to_ns
 from .diagnostics import LoopStats
 from .driver_io import StatePublisher, read_command
-from .node_config import PROGRESS_PREFIX, BridgeConfig, NodeConfig
+from .node_config import HEADROOM_PREFIX, PROGRESS_PREFIX, BridgeConfig, NodeConfig
 from .node_tools import StackNode, make_executor, run_node, urdf_path
 from .params import declare_config
 from .operator import OperatorPublisher
 from .sim_truth import SimTruthPublisher
+
+PROGRESS_TICKS = 1000        # a progress line (and a check of the command's publishers)
 
 
 class SimBridgeNode(StackNode):
@@ -66,7 +68,7 @@ class SimBridgeNode(StackNode):
         self._schedule = (Lockstep(self._cfg, self._commands, self.book, commander)
                           if mode == 'lockstep' else
                           Realtime(self._cfg, self._commands, self.book, commander,
-                                   self._period_s))
+                                   self._period_s, self._say_headroom))
         self._effort = np.zeros(len(plant.joint_names))
         self._touchdowns: list[Touchdown] = []
         self._safety_log: list[dict[str, Any]] = []
@@ -103,6 +105,15 @@ class SimBridgeNode(StackNode):
         last = self._touchdowns[-1].time_s if self._touchdowns else 0.0
         p = msg.transform.translation
         self._touchdowns.append(Touchdown(t, side, t - last, np.array([p.x, p.y, p.z])))
+
+    def _say_headroom(self, headroom: Headroom) -> None:
+        """Before the robot walks on the wall clock: whether this computer has the margin."""
+        text = headroom.text()
+        if headroom.margin > 0.0:
+            self.get_logger().info(text)
+        else:
+            self.get_logger().warning(text)
+        print(f'{HEADROOM_PREFIX} {text}', flush=True)
 
     def _error(self, text: str) -> None:
         now = time.monotonic()                     # at most one report a second
@@ -154,7 +165,8 @@ class SimBridgeNode(StackNode):
         sim, safety = self.sim, self._safety
         wall_start = time.perf_counter()
         self._publish_state()
-        while not sim.done and not (sim.fell and self._cfg.stop_on_fall):
+        next_progress = PROGRESS_TICKS
+        while not self._over():
             truth = sim.truth
             answer = self._schedule.answer(spin, truth.stamp_ns, safety.supervisor.safe)
             decision = safety.decide(answer.now_ns, answer.command_nm,
@@ -163,17 +175,34 @@ class SimBridgeNode(StackNode):
             self._report_safety(decision, truth.time_s)
             self._effort[self._actuated_index] = decision.torque_nm
             self.book.forget_before(truth.stamp_ns)
-            push = sim.act(decision.torque_nm)
-            if sim.fall_time_s == truth.time_s:
-                self.get_logger().error(f'fall detected at t = {truth.time_s:.3f} s')
+            self._step(decision.torque_nm)
+            for _ in range(answer.periods - 1):      # came late: the elapsed periods, held
+                if self._over():
+                    break
+                sim.sense()                          # sampled; too late to be published
+                self._step(decision.torque_nm)
             if not sim.done:
                 self._publish_state()         # the controller starts on it now; we book-keep
-            self.truth_out.publish(truth.stamp_ns, *sim.trace.last_com(), push)
             self.loop_stats.tick(self.book.waits_s[-1] if self.book.waits_s else 0.0)
-            if sim.plant.tick % 1000 == 0:
+            if sim.plant.tick >= next_progress:
+                next_progress += PROGRESS_TICKS
                 self._check_command_publishers()
                 print(f'{PROGRESS_PREFIX} {sim.plant.time_s:.3f}', flush=True)
         return self._result(time.perf_counter() - wall_start)
+
+    def _over(self) -> bool:
+        sim = self.sim
+        return sim.done or (sim.fell and self._cfg.stop_on_fall)
+
+    def _step(self, torque_nm: np.ndarray) -> None:
+        """One physics period with ``torque_nm`` from the state sensed last, and what only
+        the simulator knows of it."""
+        sim = self.sim
+        truth = sim.truth
+        push = sim.act(torque_nm)
+        if sim.fall_time_s == truth.time_s:
+            self.get_logger().error(f'fall detected at t = {truth.time_s:.3f} s')
+        self.truth_out.publish(truth.stamp_ns, *sim.trace.last_com(), push)
 
     def _check_command_publishers(self) -> None:
         """A second publisher on /joint_commands is reported (its commands are rejected);
@@ -206,7 +235,7 @@ class SimBridgeNode(StackNode):
         result = self.sim.result(list(self._touchdowns))
         authority = self._safety.authority
         extra = {'timing': self.book.summary(self._mode, wall_s, result.trace.ticks,
-                                             self._period_s),
+                                             self._period_s, self._cfg.missed_limit),
                  'joint_states_sha256': self._joint_digest.hexdigest(),
                  'safety': {'events': self._safety_log,
                             'safe_at_end': self._safety.supervisor.safe,

@@ -67,6 +67,7 @@ class WbosControllerNode(ManagedStackNode):
         allow_runtime_changes(self, ControllerConfig, lambda: ctrl.config, ctrl.reconfigure)
         own = declare_config(self, ControllerNodeConfig)
         self._introspection_every = own.introspection.publish_every
+        self._added_delay_s = own.added_delay_s
         commander = f'{self.get_name()}/{own.command_token}' if own.command_token \
             else self.get_name()
         self._decoder = StateDecoder(model.joint_names)
@@ -146,6 +147,10 @@ class WbosControllerNode(ManagedStackNode):
                 guarded = self._guard.compute(state, frame.partner)
         except BipedError as exc:           # the message itself is unusable
             guarded = self._guard.reject(stamp, str(exc))
+        if self._added_delay_s:             # made slow on purpose (added_delay_s)
+            until = start + self._added_delay_s
+            while time.perf_counter() < until:
+                pass
         elapsed = time.perf_counter() - start
         self._command_pub.publish(self._command.encode(stamp, guarded.torque_nm))
         self._report_safety(guarded)
