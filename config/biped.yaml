@@ -7,6 +7,7 @@
     timing_mode: lockstep            # lockstep | realtime (every node)
     robot_description_path: ''       # empty: the installed urdf/passive_foot_biped.urdf
     stats_path: ''                   # loop statistics (JSON) at exit; biped walk sets one per node
+    message_path: compiled           # compiled (biped_native) | python (the reference)
 
 sim_bridge:
   ros__parameters:
@@ -88,6 +89,7 @@ wbos_controller:
     introspection:
       publish_every: 10              # /wbos/* every 10 ticks (docs/realtime.md, message budget)
     command_token: ''                # biped walk draws one per run (docs/safety.md)
+    added_delay_s: 0.0               # > 0: a controller made slow on purpose (tests)
 
 foot_placement_planner:
   ros__parameters:

@@ -69,9 +69,10 @@ def test_separate_processes_walk_20_s_on_the_estimate_in_lockstep_as_the_core_ru
     np.testing.assert_allclose(dds['torque_nm'][first_2_s], core['torque_nm'][first_2_s],
                                atol=1e-9, rtol=0)
     np.testing.assert_allclose(dds['com_world'], core['com_world'], atol=1e-9, rtol=0)
-    # the estimate (bag /odom) against the truth (bag /sim/odom): the issue's bars
+    # the estimate (bag /odom) against the truth (bag /sim/odom, every truth_every = 10
+    # ticks: off the control path)
     est = report['estimator']
-    assert est['samples'] >= 14_000
+    assert est['samples'] >= 1_400
     assert est['horizontal_velocity_error_mps']['rms'] <= 0.05
     assert est['height_error_m']['rms'] <= 0.01 and est['tilt_error_deg']['rms'] <= 0.5
     assert report['real_time_factor'] > 0
@@ -80,14 +81,22 @@ def test_separate_processes_walk_20_s_on_the_estimate_in_lockstep_as_the_core_ru
     assert recorder['complete'] and recorder['lost'] == 0, recorder
     assert {'/joint_states', '/joint_commands', '/odom', '/sim/odom', '/wbos/com',
             '/sim/com'} <= set(recorder['checked_topics'])
-    # report.json comes from the bag; it agrees with what the bridge booked itself
+    # the outcome is the bridge's own (every tick), whatever the bag kept
     bridge = json.loads((tmp_path / 'dds' / 'bridge_result.json').read_text())
     for key in ('steps', 'swing_time_s', 'com_height_m', 'fell', 'sim_time_s', 'pushes'):
         assert report[key] == bridge[key], key
     from biped_bag.reader import Bag
     bag = Bag(Path(report['bag']))
     assert bag.counts['/joint_states'] == 20_000 and bag.counts['/joint_commands'] == 20_000
-    assert bag.counts['/odom'] == 20_000 and bag.counts['/sim/odom'] == 20_000
+    assert bag.counts['/odom'] == 20_000 and bag.counts['/sim/odom'] == 2_000
+    # a report rebuilt from the bag alone (100 Hz truth) agrees with the driver's
+    from biped_cli.bag_run import load_bag_run
+    from biped_sim.report import summarize
+    alone = summarize(load_bag_run(bag).result)
+    assert alone['fell'] is False and alone['steps'] == bridge['steps']
+    assert alone['sim_time_s'] == pytest.approx(bridge['sim_time_s'])
+    assert alone['com_height_m']['band'] == pytest.approx(bridge['com_height_m']['band'],
+                                                          abs=2e-5)
 
 
 def test_ground_truth_run_relays_sim_odom_and_equals_the_core_runners_comparison(tmp_path):
@@ -104,11 +113,13 @@ def test_ground_truth_run_relays_sim_odom_and_equals_the_core_runners_comparison
     assert len(relayed) == 2000 and relayed == [m.data for m in bag.messages(['/sim/odom'])]
 
 
-@pytest.mark.parametrize('compose', ['all', 'control'])
-def test_composed_nodes_walk_in_lockstep_and_equal_the_core_runner(tmp_path, compose):
+@pytest.mark.parametrize('compose, path', [('all', 'compiled'), ('control', 'compiled'),
+                                           ('all', 'python')])
+def test_composed_nodes_walk_in_lockstep_and_equal_the_core_runner(tmp_path, compose, path):
     """The same nodes in one container process (Fast DDS delivers between them in-process):
-    the same run, bit for bit."""
-    report = dds_walk(tmp_path / 'dds', 2.0, '--compose', compose)
+    the same run, bit for bit, with the compiled message paths and with the reference."""
+    report = dds_walk(tmp_path / 'dds', 2.0, '--compose', compose, '--set',
+                      f'message_path={path}')
     assert report['timing']['processes'][-1] == 'container' and report['composed'] == compose
     dds = np.load(tmp_path / 'dds' / 'bridge_result.npz')
     core = core_walk(2.0)
@@ -161,7 +172,7 @@ def test_realtime_walk_follows_the_wall_clock(tmp_path):
     print(f"realtime: fell {report['fell']} at {report['fall_time_s']}, missed "
           f"{timing['missed_deadline_rate'] * 100:.2f} %, latency p99 "
           f"{timing['command_latency_s']['p99'] * 1e3:.2f} ms; {timing['headroom']['text']}")
-    assert timing['mode'] == 'realtime' and report['composed'] == 'control'
+    assert timing['mode'] == 'realtime' and report['composed'] == 'all'
     # --keep-going: the loop runs the whole scenario, a fall or not; the outcome is the
     # driver's own (every tick), whatever the best-effort recording kept
     assert timing['ticks'] == 11_000 and report['sim_time_s'] == pytest.approx(11.0)

@@ -64,7 +64,8 @@ def test_gain_lists_need_six_numbers():
         build(ControllerConfig, {'gains.kp': [1.0, 2.0]})
 
 
-SHARED = {'introspection.publish_every'}    # one --set decimates every node's internals
+SHARED = {'introspection.publish_every',   # one --set decimates every node's internals
+          'message_path'}                 # and chooses every node's message path
 
 
 def test_override_keys_are_unique_across_nodes_and_scenario_but_the_shared_ones():

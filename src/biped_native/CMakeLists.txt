@@ -25,16 +25,29 @@ execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
 find_package(nanobind CONFIG REQUIRED)
 find_package(pinocchio REQUIRED)
 
-nanobind_add_module(_wbos NB_STATIC src/bindings.cpp src/wbos_kernel.cpp src/kalman.cpp
-                    src/estimator_kernel.cpp)
-target_link_libraries(_wbos PRIVATE pinocchio::pinocchio)
+# the kernels (ROS-free), linked into both modules
+add_library(biped_kernels STATIC src/wbos_kernel.cpp src/kalman.cpp src/estimator_kernel.cpp)
+set_target_properties(biped_kernels PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(biped_kernels PUBLIC pinocchio::pinocchio)
+target_compile_options(biped_kernels PRIVATE -O2)
+
+# _wbos: the kernels for biped_core (the controller's and the estimator's compiled backends)
+nanobind_add_module(_wbos NB_STATIC src/bindings.cpp)
+target_link_libraries(_wbos PRIVATE biped_kernels)
 target_compile_options(_wbos PRIVATE -O2)
 
+# _paths: the nodes' message paths (CDR in, kernel, CDR out) for biped_ros; no ROS headers
+nanobind_add_module(_paths NB_STATIC src/paths_bindings.cpp src/messages.cpp
+                    src/controller_path.cpp src/estimator_path.cpp src/planner_path.cpp
+                    src/driver_path.cpp)
+target_link_libraries(_paths PRIVATE biped_kernels)
+target_compile_options(_paths PRIVATE -O2)
+
 if(SKBUILD)
-  install(TARGETS _wbos LIBRARY DESTINATION biped_native)
+  install(TARGETS _wbos _paths LIBRARY DESTINATION biped_native)
 else()
   set(SITE "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/site-packages")
-  install(TARGETS _wbos LIBRARY DESTINATION "${SITE}/biped_native")
+  install(TARGETS _wbos _paths LIBRARY DESTINATION "${SITE}/biped_native")
   install(FILES biped_native/__init__.py DESTINATION "${SITE}/biped_native")
   install(FILES package.xml DESTINATION share/biped_native)
   install(FILES resource/biped_native DESTINATION share/ament_index/resource_index/packages)

@@ -1,7 +1,8 @@
 """A run rebuilt from its bag: what ``biped report BAG`` summarises and plots.
 
 Only recorded messages are used (no file the bridge wrote): the scenario from /sim/scenario,
-the ground-truth CoM from /sim/com (the values the bridge's own trace books, tick by tick),
+the ground-truth CoM from /sim/com (the values the bridge's own trace books, every
+``truth_every`` ticks: the report's timeline),
 commanded torques from /joint_commands, touchdowns from /planner/touchdown, pushes from
 /sim/push, the true base (fall detection, rendering) from /sim/odom, the estimated base from
 /odom (the state_estimator's: the estimator's errors) and joint positions from
@@ -110,7 +111,10 @@ def load_bag_run(bag: Bag) -> BagRun:
     if len(com) < 2:
         raise BagError(f'{bag.directory}: /sim/com has {len(com)} message(s); nothing to report')
     stamps = np.array([c.stamp_ns for c in com])
-    period_s = float(np.median(np.diff(stamps))) / 1e9
+    period_s = float(np.median(np.diff(stamps))) / 1e9        # of the truth (the timeline)
+    joint_stamps = np.array([j.stamp_ns for j in msgs['/joint_states']])
+    control_period_s = float(np.median(np.diff(joint_stamps))) / 1e9 \
+        if joint_stamps.size > 1 else period_s
     torques = {js.stamp_ns: js.effort for js in msgs['/joint_commands']}
     n_act = len(next(iter(torques.values()))) if torques else 6
     truth_base = msgs['/sim/odom'] or msgs['/odom']
@@ -142,8 +146,9 @@ def load_bag_run(bag: Bag) -> BagRun:
             break
     joints = msgs['/joint_states']
     names = tuple(joints[0].name) if joints else ()
-    result = RunResult(scenario, len(com) * period_s, fall_time is not None, fall_time,
-                       touchdowns, _pushes(msgs['/sim/push'], period_s), trace)
+    sim_time_s = (stamps[-1] - stamps[0]) / 1e9 + period_s
+    result = RunResult(scenario, sim_time_s, fall_time is not None, fall_time, touchdowns,
+                       _pushes(msgs['/sim/push'], control_period_s), trace)
     return BagRun(result, base_t, base_p, base_q, names,
                   np.array([j.stamp_ns for j in joints]) / 1e9,
                   np.array([j.position for j in joints]).reshape(len(joints), len(names)))

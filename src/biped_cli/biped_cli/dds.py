@@ -34,6 +34,7 @@ from biped_ros.node_config import (FAILURE_PREFIX, HEADROOM_PREFIX, PROGRESS_PRE
                                    RECORDING_FAILED)
 from biped_sim.scenario import ScenarioConfig
 
+from .cost import cost_figures
 from .lifecycle import MANAGED, drive
 from .space import recorder_reserve
 from .stack import StackConfig
@@ -92,7 +93,8 @@ def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
         return {f'model_error.{k}': v       # allowed in a ROS params file
                 for k, v in flatten(scenario.model_error).items()}
     tree = {
-        '/**': {'ros__parameters': {'timing_mode': timing_mode}},
+        '/**': {'ros__parameters': {'timing_mode': timing_mode,
+                                    **flatten(stack.message_path)}},
         'sim_bridge': {'ros__parameters': {
             **flatten(stack.sim), 'result_path': str(result_path), **stats['sim_bridge'],
             # /joint_states: estimator (not as a ground-truth relay), controller, planner, recorder
@@ -220,6 +222,7 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
             f.close()
     result['timing']['nodes'] = node_stats(out)
     result['timing']['processes'] = names
+    result['timing']['cost'] = cost_figures(result['timing']['nodes'], result['timing']['ticks'])
     if bag is not None:
         if recorder.returncode == RECORDING_FAILED:         # a full disk: the run went on
             result['recording_failure'] = recording_failure(out, bag)

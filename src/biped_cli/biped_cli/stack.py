@@ -8,15 +8,15 @@ from typing import Any, Mapping
 
 from biped_core.config import ControllerConfig, EstimatorConfig, PlannerConfig, WalkingConfig
 from biped_ros.node_config import (ControllerNodeConfig, EstimatorNodeConfig,
-                                   PlannerNodeConfig, RecorderConfig)
+                                   MessagePathConfig, PlannerNodeConfig, RecorderConfig)
 from biped_sim.config import SimConfig
 from biped_sim.params_file import load_sections, section_names
 
 NODE_SECTIONS: dict[str, tuple[type, ...]] = {
-    'sim_bridge': (SimConfig,),
-    'state_estimator': (EstimatorConfig, EstimatorNodeConfig),
-    'wbos_controller': (ControllerConfig, ControllerNodeConfig),
-    'foot_placement_planner': (PlannerConfig, PlannerNodeConfig),
+    'sim_bridge': (SimConfig, MessagePathConfig),
+    'state_estimator': (EstimatorConfig, EstimatorNodeConfig, MessagePathConfig),
+    'wbos_controller': (ControllerConfig, ControllerNodeConfig, MessagePathConfig),
+    'foot_placement_planner': (PlannerConfig, PlannerNodeConfig, MessagePathConfig),
     'recorder': (RecorderConfig,),
 }
 
@@ -30,6 +30,7 @@ class StackConfig:
     controller_node: ControllerNodeConfig = field(default_factory=ControllerNodeConfig)
     planner_node: PlannerNodeConfig = field(default_factory=PlannerNodeConfig)
     recorder: RecorderConfig = field(default_factory=RecorderConfig)
+    message_path: MessagePathConfig = field(default_factory=MessagePathConfig)
 
     @property
     def estimator_in_loop(self) -> EstimatorConfig | None:
@@ -60,7 +61,8 @@ def load_stack_config(path: Path, overrides: Mapping[str, Any] | None = None) ->
         estimator_node=estimator[EstimatorNodeConfig],
         controller_node=controller[ControllerNodeConfig],
         planner_node=nodes['foot_placement_planner'][PlannerNodeConfig],
-        recorder=nodes['recorder'][RecorderConfig])
+        recorder=nodes['recorder'][RecorderConfig],
+        message_path=controller[MessagePathConfig])
 
 
 def stack_keys() -> list[str]:

@@ -44,10 +44,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--compose', choices=('auto', 'none', 'control', 'all'),
                         default='auto',
                         help='dds mode: nodes in one process (biped_ros.container), still '
-                        'over DDS topics: none = three processes, control = the bridge and '
-                        'the controller, all = and the planner; auto (default) = all in '
-                        'lock-step, control in realtime, each measured best '
-                        '(docs/realtime.md)')
+                        'over DDS topics: none = a process each, control = the bridge, the '
+                        'estimator and the controller, all = and the planner; auto (default) '
+                        '= all, measured best (docs/realtime.md)')
     parser.add_argument('--no-pinning', action='store_true',
                         help='dds mode: do not pin the nodes to CPUs (docs/realtime.md)')
     parser.add_argument('--no-realtime', action='store_true',
@@ -165,12 +164,10 @@ def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
 
 
 def composition(compose: str, timing: str) -> str:
-    """``--compose auto``: every node of the control path in one process in lock-step (the
-    fastest there), the bridge and the controller in one in real time (the lowest latency
-    and the fewest missed deadlines there; docs/realtime.md)."""
-    if compose != 'auto':
-        return compose
-    return 'all' if timing == 'lockstep' else 'control'
+    """``--compose auto``: every node of the control path in one process, in lock-step and
+    in real time (the least CPU per tick, the fewest missed deadlines and the lowest
+    latency of the compositions: docs/realtime.md)."""
+    return 'all' if compose == 'auto' else compose
 
 
 def freeze_heap() -> None:

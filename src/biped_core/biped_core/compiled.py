@@ -45,6 +45,20 @@ def native(what: str):
     return _wbos
 
 
+def gains(config: ControllerConfig):
+    """The kernel's gains, references and guard limits of ``config`` (biped_native)."""
+    out = native('controller backend').Gains()
+    out.kp = np.array(config.gains.kp)
+    out.kd = np.array(config.gains.kd)
+    out.com_height_m = config.task.com_height_m
+    out.pitch_rad = config.task.pitch_rad
+    out.roll_rad = config.task.roll_rad
+    out.min_normal_force_n = config.safety.min_normal_force_n
+    out.max_friction_ratio = config.safety.max_friction_ratio
+    out.max_condition_number = config.safety.max_condition_number
+    return out
+
+
 class CompiledWbos:
     """The compiled kernel for one RobotModel (same model: serialized from Pinocchio)."""
 
@@ -58,16 +72,7 @@ class CompiledWbos:
         self.configure(config)
 
     def configure(self, config: ControllerConfig) -> None:
-        gains = _wbos.Gains()
-        gains.kp = np.array(config.gains.kp)
-        gains.kd = np.array(config.gains.kd)
-        gains.com_height_m = config.task.com_height_m
-        gains.pitch_rad = config.task.pitch_rad
-        gains.roll_rad = config.task.roll_rad
-        gains.min_normal_force_n = config.safety.min_normal_force_n
-        gains.max_friction_ratio = config.safety.max_friction_ratio
-        gains.max_condition_number = config.safety.max_condition_number
-        self._kernel.configure(gains)
+        self._kernel.configure(gains(config))
 
     def compute(self, q: np.ndarray, v: np.ndarray, stance: Side,
                 swing_position_world: np.ndarray, swing_velocity_world: np.ndarray

@@ -119,8 +119,21 @@ class StateEstimator:
         if config.kalman_backend == 'compiled':
             self._native, self._out = self._native_kernel(native('estimator backend'))
 
+    @property
+    def config(self) -> EstimatorConfig:
+        return self._cfg
+
     def _native_kernel(self, module):
-        cfg, params = self._cfg, module.EstimatorParams()
+        model = self._model
+        kernel = module.EstimatorKernel(model.model.saveToString(),
+                                        model.contact_frame_id[Side.LEFT],
+                                        model.contact_frame_id[Side.RIGHT],
+                                        self.native_params())
+        return kernel, np.zeros(module.EST_SIZE)
+
+    def native_params(self):
+        """The compiled update's parameters (biped_native EstimatorParams) of this config."""
+        cfg, params = self._cfg, native('estimator backend').EstimatorParams()
         for name in ('attitude_time_constant_s', 'acceleration_noise_mps2', 'position_noise_m',
                      'stance_foot_noise_mps', 'swing_foot_noise_mps', 'kinematics_noise_m',
                      'ground_height_noise_m', 'ground_gate_m', 'ground_gate_timeout_s',
@@ -130,11 +143,7 @@ class StateEstimator:
         params.slip_limit = int(cfg.slip_limit)
         params.ankle_height_m = self.ankle_height_m
         params.gravity_mps2 = GRAVITY_MPS2
-        model = self._model
-        kernel = module.EstimatorKernel(model.model.saveToString(),
-                                        model.contact_frame_id[Side.LEFT],
-                                        model.contact_frame_id[Side.RIGHT], params)
-        return kernel, np.zeros(module.EST_SIZE)
+        return params
 
     def update(self, frame: SensorFrame) -> Estimate:
         try:

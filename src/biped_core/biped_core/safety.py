@@ -162,8 +162,7 @@ class GuardedController:
             self._check(state, reference)
             out = self.controller.compute(state, reference)
             if not command_is_safe(out.torque_nm, self._limit):
-                raise ControlError(f'WBOS torque {out.torque_nm} is not finite or exceeds '
-                                   f'the limits {self._limit}')
+                raise ControlError(unsafe_torque(out.torque_nm, self._limit))
         except BipedError as exc:
             return self.reject(stamp, str(exc), state.joint_velocity_radps)
         finally:
@@ -188,14 +187,24 @@ class GuardedController:
             raise StateError(f'planner silent: the newest swing reference is {age / 1e6:.1f} '
                              f'ms older than the state (limit '
                              f'{self._planner_timeout_ns / 1e6:.1f} ms)')
-        position, velocity = reference.swing_position_world, reference.swing_velocity_world
-        if np.shape(position) == (3,) and np.shape(velocity) == (3,) and \
-                not any_non_finite(np.concatenate((position, velocity))):
-            return
-        for name in ('swing_position_world', 'swing_velocity_world'):
-            value = getattr(reference, name)
-            if np.shape(value) != (3,) or not np.all(np.isfinite(value)):
-                raise StateError(f'swing reference {name} must be 3 finite values, got {value}')
+        check_swing_reference(reference)
+
+
+def check_swing_reference(reference: SwingReference) -> None:
+    """Raise StateError naming a swing reference field that is not 3 finite values."""
+    position, velocity = reference.swing_position_world, reference.swing_velocity_world
+    if np.shape(position) == (3,) and np.shape(velocity) == (3,) and \
+            not any_non_finite(np.concatenate((position, velocity))):
+        return
+    for name in ('swing_position_world', 'swing_velocity_world'):
+        value = getattr(reference, name)
+        if np.shape(value) != (3,) or not np.all(np.isfinite(value)):
+            raise StateError(f'swing reference {name} must be 3 finite values, got {value}')
+
+
+def unsafe_torque(torque_nm: np.ndarray, effort_limit_nm: np.ndarray) -> str:
+    """Why a torque may not be sent (command_is_safe refused it)."""
+    return f'WBOS torque {torque_nm} is not finite or exceeds the limits {effort_limit_nm}'
 
 
 class CommandAuthority:

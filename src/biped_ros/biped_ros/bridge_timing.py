@@ -28,6 +28,7 @@ from biped_core.sync import StampSync
 from .node_config import BridgeConfig
 
 Spin = Callable[[float], None]            # executor.spin_once(timeout_s)
+SpinUntil = Callable[[float], None]       # executor.spin_until(deadline_s): one wake-up
 
 
 @dataclass(slots=True)
@@ -184,8 +185,10 @@ class Realtime:
 
     def __init__(self, config: BridgeConfig, commands: StampSync, book: LatencyBook,
                  commander: str, period_s: float,
-                 on_headroom: Callable[[Headroom], None] | None = None) -> None:
+                 on_headroom: Callable[[Headroom], None] | None = None,
+                 spin_until: SpinUntil | None = None) -> None:
         self._commands = commands
+        self.spin_until = spin_until
         self._book = book
         self._period_s = period_s
         self._warmup = Lockstep(config, commands, book, commander, monotonic_clock_ns)
@@ -247,10 +250,15 @@ class Realtime:
     def _wait_until(self, spin: Spin, deadline: float) -> float:
         """Process messages until the wall-clock deadline; returns the time then (later
         than the deadline when the loop came late). Even a late tick processes what has
-        arrived (in a container the controller's callbacks run only here)."""
+        arrived (in a container the controller's callbacks run only here). With
+        ``spin_until`` (biped_ros.executor.TakeExecutor) one sleep to the deadline; else a
+        spin per message."""
         now = time.perf_counter()
         if now >= deadline:
             spin(0.0)
+            return time.perf_counter()
+        if self.spin_until is not None:
+            self.spin_until(deadline)
             return time.perf_counter()
         while now < deadline:
             spin(max(0.0, deadline - now))

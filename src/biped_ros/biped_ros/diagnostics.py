@@ -2,7 +2,10 @@
 from __future__ import annotations
 
 import dataclasses
+import os
+import time
 from array import array
+from typing import Callable
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -11,8 +14,22 @@ from rclpy.node import Node
 from . import topics
 
 
+def timed(record: Callable[[float], None], call: Callable) -> Callable:
+    """``call`` with its duration given to ``record`` [s] (a kernel's time: LoopStats.kernel)."""
+    clock = time.perf_counter
+
+    def wrapper(*args, **kwargs):
+        start = clock()
+        out = call(*args, **kwargs)
+        record(clock() - start)
+        return out
+    return wrapper
+
+
 class LoopStats:
-    """Counts ticks and compute times; publishes a DiagnosticStatus every ``every`` ticks."""
+    """Counts ticks and compute times; publishes a DiagnosticStatus every ``every`` ticks.
+    Also what the run's cost figures need (docs/realtime.md): the kernel's own time per
+    tick (``kernel``) and the process's CPU time from the first tick on."""
 
     def __init__(self, node: Node, name: str, every: int = 1000,
                  deadline_s: float = 0.001) -> None:
@@ -23,6 +40,8 @@ class LoopStats:
         self._pub = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         self._times: list[float] = []
         self._all = array('d')          # every compute time, for summary() (no float objects)
+        self._kernel = array('d')       # every kernel time
+        self._cpu_start: float | None = None     # process CPU time at the first tick
         self.ticks = 0
         self.deadline_misses = 0
         self.faults = 0
@@ -34,7 +53,14 @@ class LoopStats:
         """The next tick publishes (build its values only then)."""
         return len(self._times) + 1 >= self._every
 
+    def kernel(self, seconds: float) -> None:
+        """The kernel's time of this tick (the MuJoCo step, the compiled update or tick, the
+        planner's update) [s]: what the tick would cost with no glue around it."""
+        self._kernel.append(seconds)
+
     def tick(self, compute_s: float, values: dict[str, str] | None = None) -> None:
+        if self._cpu_start is None:
+            self._cpu_start = time.process_time()
         self.ticks += 1
         self._times.append(compute_s)
         self._all.append(compute_s)
@@ -71,9 +97,15 @@ class LoopStats:
     def summary(self) -> dict:
         """The whole run: ticks, compute time percentiles [us], deadline misses, faults."""
         t = np.frombuffer(self._all, dtype=float) * 1e6 if self._all else np.zeros(1)
-        return {'node': self._name, 'ticks': self.ticks,
+        k = np.frombuffer(self._kernel, dtype=float) * 1e6
+        return {'node': self._name, 'ticks': self.ticks, 'pid': os.getpid(),
                 'compute_time_us': {'p50': float(np.percentile(t, 50)),
                                     'p99': float(np.percentile(t, 99)),
                                     'mean': float(t.mean()), 'max': float(t.max())},
+                'kernel_time_us': None if not k.size else {
+                    'p50': float(np.percentile(k, 50)), 'p99': float(np.percentile(k, 99)),
+                    'count': int(k.size)},
+                'process_cpu_s': None if self._cpu_start is None
+                else time.process_time() - self._cpu_start,
                 'deadline_misses': self.deadline_misses, 'faults': self.faults,
                 'realtime': dataclasses.asdict(self.realtime) if self.realtime else None}

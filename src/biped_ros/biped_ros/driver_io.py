@@ -1,7 +1,9 @@
 """The topics a robot driver publishes, as one object any driver can use (the simulator
 bridge here): /joint_states, /foot_contact/{left,right}, /imu and /clock, from what the
-robot senses (biped_core.sensors.SensorFrame), as serialized templates (biped_ros.cdr).
-A driver publishes no /odom: the state_estimator does, from these."""
+robot senses (biped_core.sensors.SensorFrame), as serialized templates (biped_ros.cdr) or
+with ``compiled`` in one call of biped_native (native_paths); and /joint_commands as any
+driver takes them (:class:`CommandIntake`). A driver publishes no /odom: the
+state_estimator does, from these."""
 from __future__ import annotations
 
 from typing import Callable
@@ -28,9 +30,10 @@ class StatePublisher:
     def __init__(self, node: Node, joint_names: tuple[str, ...], timing_mode: str,
                  imu_topic: str = topics.IMU,
                  contact_topics: dict[Side, str] | None = None,
-                 qos: QoSProfile | None = None) -> None:
+                 qos: QoSProfile | None = None, compiled: bool = False) -> None:
         """``imu_topic``, ``contact_topics``, ``qos``: other names and QoS for those streams
-        (a driver that publishes as ros2_control's broadcasters do)."""
+        (a driver that publishes as ros2_control's broadcasters do); ``compiled``: encode
+        them in one call of biped_native (the node's message_path)."""
         qos = qos or topics.stream_qos(timing_mode)
         self.joints = node.create_publisher(JointState, topics.JOINT_STATES, qos)
         contact_topics = contact_topics or topics.FOOT_CONTACT
@@ -41,10 +44,17 @@ class StatePublisher:
         self._encoder = StateEncoder(joint_names)
         self._imu = imu_template(topics.BASE_FRAME)
         self._clock = clock_template()
+        self._native = None
+        if compiled:
+            from .native_paths import module
+            self._native = module().SensorEncoder(list(joint_names), topics.BASE_FRAME,
+                                                  *(s.prefix + 'sole' for s in Side))
 
     def publish(self, frame: SensorFrame, effort_nm: np.ndarray, clock: bool = True) -> bytes:
         """Publish the sensors of one tick; returns the /joint_states bytes (for a digest).
         ``effort_nm``: every joint's applied torque; ``clock``: /clock too this tick."""
+        if self._native is not None:
+            return self._publish_native(frame, effort_nm, clock)
         enc = self._encoder
         imu = self._imu
         imu.set('orientation', frame.imu_orientation_xyzw.tolist())
@@ -57,6 +67,21 @@ class StatePublisher:
             self.contacts[side].publish(enc.contact(frame, side))
         if clock:
             self.clock.publish(self._clock.serialize(frame.stamp_ns))
+        return joints
+
+    def _publish_native(self, frame: SensorFrame, effort_nm: np.ndarray, clock: bool) -> bytes:
+        enc = self._native
+        forces = frame.foot_force_sole
+        enc.encode(frame.stamp_ns, frame.imu_orientation_xyzw, frame.imu_angular_velocity_body,
+                   frame.imu_linear_acceleration_body, frame.joint_position_rad,
+                   frame.joint_velocity_radps, effort_nm, forces[Side.LEFT], forces[Side.RIGHT])
+        self.imu.publish(enc.imu)
+        joints = enc.joints
+        self.joints.publish(joints)
+        self.contacts[Side.LEFT].publish(enc.contact(0))
+        self.contacts[Side.RIGHT].publish(enc.contact(1))
+        if clock:
+            self.clock.publish(enc.clock(frame.stamp_ns))
         return joints
 
     def flush(self, timeout_s: float = 2.0) -> None:
@@ -83,3 +108,33 @@ def read_command(data: bytes, authority: CommandAuthority, actuated_names,
         report(f'rejected command: {exc}')
         authority.invalid()
         return None
+
+
+class CommandIntake:
+    """/joint_commands as any driver takes them (docs/driver.md, K1-K4), compiled when
+    ``compiled`` (biped_native's CommandReader): what it refuses is given to the reference,
+    :func:`read_command`, which reports why exactly as it always does."""
+
+    def __init__(self, authority: CommandAuthority, actuated_names,
+                 report: Callable[[str], None], compiled: bool) -> None:
+        self._authority = authority
+        self._names = tuple(actuated_names)
+        self._report = report
+        self._reader = None
+        if compiled:
+            from .native_paths import module
+            self._reader = module().CommandReader(list(self._names))
+
+    def read(self, data: bytes) -> tuple[int, np.ndarray] | None:
+        """(stamp [ns], torques in actuated order: a fresh array), or None: rejected."""
+        reader = self._reader
+        if reader is not None and reader.read(data) == 0:
+            authority = self._authority
+            if authority.accepts(reader.frame_id):
+                return reader.stamp_ns, np.array(reader.torque)
+            if authority.first_rejection(reader.frame_id):
+                self._report(f'rejected /joint_commands from {reader.frame_id!r}: only '
+                             f'{authority.source!r} may command this robot')
+            return None
+        got = read_command(data, self._authority, self._names, self._report)
+        return None if got is None else (got[0].stamp_ns, got[1])

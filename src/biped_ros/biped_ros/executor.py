@@ -3,11 +3,18 @@
 Measured here (docs/realtime.md, `bench/message_cost.py`): a message delivered through
 rclpy's EventsExecutor costs 18-37 us of CPU, through a wait set and ``take_message`` 8-26
 us; between two nodes of one process (Fast DDS delivers intra-process, synchronously) 7-8
-us for publish and take together. So :class:`TakeExecutor` waits on one wait set of every
-subscription of its nodes and drains each ready queue, calling the subscription's callback
-with the (raw) message; services, timers and guard conditions (parameter services, above
-all) are served by an inner rclpy executor, polled every ``service_period_s``. One thread,
-no locks: a callback always runs to its end before the next one starts.
+us for publish and take together. So :class:`TakeExecutor` drains each subscription's queue
+of its nodes, calling the subscription's callback with the (raw) message, and waits on one
+wait set of them when nothing has come; services, timers and guard conditions (parameter
+and lifecycle services, above all) are served by an inner rclpy executor, polled every
+``service_period_s``. One thread, no locks: a callback always runs to its end before the
+next one starts.
+
+A wait costs: rcl_wait takes 30 us of CPU (and 90 us of wall time) even when something is
+ready, every sleep and wake-up of a thread on this VM about 30 us, and one poll of the
+services about 450 us (rclpy walks every entity of every node). A driver on the wall clock
+therefore calls :meth:`spin_until`: it takes what has come, polls the services when the tick
+leaves room for it, and sleeps once, to the deadline, instead of waking for every message.
 """
 from __future__ import annotations
 
@@ -19,6 +26,8 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 
 SERVICE_PERIOD_S = 0.01
+SERVICE_POLL_S = 0.0006     # spin_until polls the services when this much time is left ...
+SERVICE_OVERDUE_S = 0.1     # ... or, whatever is left, once they wait this long
 
 
 class TakeExecutor:
@@ -78,6 +87,26 @@ class TakeExecutor:
         for sub in self._subs:
             ws.add_subscription(sub.handle)
         ws.wait(round(wait_s * 1e9))
+        self.drain()
+
+    def spin_until(self, deadline_s: float) -> None:
+        """Take what has come, serve the services if they are due and the tick has room
+        for it, sleep to ``deadline_s`` (time.perf_counter) and take what came meanwhile:
+        one wake-up per tick."""
+        if not self._context.ok():
+            raise ExternalShutdownException()
+        self.drain()
+        now = time.monotonic()
+        due = now - self._next_service_poll
+        if due >= 0.0 and (deadline_s - time.perf_counter() > SERVICE_POLL_S
+                           or due > SERVICE_OVERDUE_S):
+            self._refresh()
+            self._services.spin_once(timeout_sec=0.0)
+            self._next_service_poll = now + self._service_period_s
+            self.drain()
+        left = deadline_s - time.perf_counter()
+        if left > 0.0:
+            time.sleep(left)
         self.drain()
 
     def shutdown(self) -> None:

@@ -15,22 +15,24 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from biped_core.config import ModelErrorConfig, PlannerConfig
+from biped_core.dynamics import BodyKinematics
 from biped_core.errors import BipedError
 from biped_core.model import RobotModel
 from biped_core.planner import FootPlacementPlanner, PlannerOutput
 from biped_core.side import Side
+from biped_core.state import RobotState
 from biped_core.sync import Frame, StampSync, TimingPolicy
 
-from . import topics
+from . import native_paths, topics
 from .cdr import (point_stamped_template, read_joint_state, read_odometry,
                   read_wrench_stamped)
 from .convert import StateDecoder, SwingReferenceEncoder, set_stamp
 from .diagnostics import LoopStats
-from .node_config import PlannerNodeConfig
+from .node_config import MessagePathConfig, PlannerNodeConfig
 from .managed import ManagedStackNode
 from .node_tools import run_node, spin_events, urdf_path
 from .params import declare_config
-from .synced import Input, SyncedInputs
+from .synced import Input, NativeInputs, SyncedInputs
 
 
 class FootPlacementPlannerNode(ManagedStackNode):
@@ -53,12 +55,22 @@ class FootPlacementPlannerNode(ManagedStackNode):
         mode = node_cfg.timing_mode
         self.loop_stats = LoopStats(self, 'foot_placement_planner')
         sub_qos = topics.stream_subscription_qos(mode)
-        self.inputs = SyncedInputs(
-            self, StampSync(TimingPolicy(mode), ('joints', 'odom', *(s.value for s in Side))),
-            [Input(JointState, topics.JOINT_STATES, 'joints', read_joint_state, sub_qos),
-             Input(Odometry, topics.ODOM, 'odom', read_odometry, sub_qos),
-             *(Input(WrenchStamped, topics.FOOT_CONTACT[side], side.value, read_wrench_stamped,
-                     sub_qos) for side in Side)], self._tick, on_wait=self.loop_stats.warn)
+        inputs = [Input(JointState, topics.JOINT_STATES, 'joints', read_joint_state, sub_qos),
+                  Input(Odometry, topics.ODOM, 'odom', read_odometry, sub_qos),
+                  *(Input(WrenchStamped, topics.FOOT_CONTACT[side], side.value,
+                          read_wrench_stamped, sub_qos) for side in Side)]
+        # compiled: decoding, the synchronizer and the kinematics in biped_native
+        # (native_paths), the planner itself here; python: the reference
+        self._path = None
+        if declare_config(self, MessagePathConfig).message_path == 'compiled':
+            self._path = native_paths.planner_path(self._model, mode)
+            self.inputs = NativeInputs(self, self._path, inputs, self._tick_native,
+                                       on_wait=self.loop_stats.warn)
+        else:
+            self.inputs = SyncedInputs(
+                self, StampSync(TimingPolicy(mode), ('joints', 'odom',
+                                                     *(s.value for s in Side))),
+                inputs, self._tick, on_wait=self.loop_stats.warn)
         self._reference = SwingReferenceEncoder()
         self._state_ns = 0                  # stamp of the last state: a command's clock
         self._warned_turn = False
@@ -97,18 +109,58 @@ class FootPlacementPlannerNode(ManagedStackNode):
         try:
             state = self._decoder.state(msgs['joints'], msgs['odom'],
                                         {side: msgs[side.value] for side in Side})
-            self._state_ns = frame.stamp_ns
-            plan = self._planner.update(state)
         except BipedError as exc:
-            self.get_logger().error(f'no plan for stamp {frame.stamp_ns}: {exc}',
-                                    throttle_duration_sec=1.0)
-            self.loop_stats.fault(str(exc))
-            # an explicit answer: the controller does not wait for a plan that never comes
-            self._reference_pub.publish(self._reference.no_plan(frame.stamp_ns))
+            self._no_plan(frame.stamp_ns, str(exc), self._reference.no_plan(frame.stamp_ns))
+            return
+        self._plan(state, None, start)
+
+    def _tick_native(self) -> bool:
+        """Every frame the compiled path has (decoded and its kinematics computed there),
+        planned here. Returns whether it acted on one."""
+        path, acted = self._path, False
+        while (stamp := path.next()) >= 0:
+            acted = True
+            if not self._publishing:                # configured, never activated yet
+                continue
+            if not self.active:
+                self._reference_pub.publish(path.no_plan())
+                continue
+            start = time.perf_counter()
+            problem = path.decode()
+            if problem:
+                self._no_plan(stamp, problem, path.no_plan())
+                continue
+            self._plan(*native_paths.planner_inputs(path, len(self._model.joint_names)), start)
+        return acted
+
+    def _no_plan(self, stamp_ns: int, cause: str, no_plan: bytes) -> None:
+        """No plan for this state: say why, and answer explicitly (the controller does not
+        wait for a plan that never comes)."""
+        self.get_logger().error(f'no plan for stamp {stamp_ns}: {cause}',
+                                throttle_duration_sec=1.0)
+        self.loop_stats.fault(cause)
+        self._reference_pub.publish(no_plan)
+
+    def _plan(self, state: RobotState, body: BodyKinematics | None, start: float) -> None:
+        """Plan for ``state`` (``body``: its kinematics, when the message path has them)
+        and publish the reference and what a user sees of it."""
+        try:
+            self._state_ns = state.stamp_ns
+            kernel = time.perf_counter()
+            plan = self._planner.update(state, body)
+            self.loop_stats.kernel(time.perf_counter() - kernel)
+        except BipedError as exc:
+            self._no_plan(state.stamp_ns, str(exc), self._reference.no_plan(state.stamp_ns))
             return
         elapsed = time.perf_counter() - start
-        self._reference_pub.publish(self._reference.encode(plan.reference(),
-                                                           plan.swing_time_s))
+        if self._path is not None:
+            swing_ns = max(0, round(plan.swing_time_s * 1e9))
+            self._reference_pub.publish(self._path.reference(
+                plan.stance_side is Side.LEFT, plan.swing_position_world,
+                plan.swing_velocity_world, swing_ns))
+        else:
+            self._reference_pub.publish(self._reference.encode(plan.reference(),
+                                                               plan.swing_time_s))
         self._publish_extras(plan)
         command = plan.command
         if command.clipped != self._clip_note:       # each new clipping: a WARN
@@ -128,8 +180,11 @@ class FootPlacementPlannerNode(ManagedStackNode):
     def _publish_extras(self, plan: PlannerOutput) -> None:
         self._ticks += 1
         if self._ticks % self._target_every == 0:
-            self._target.set('point', plan.foot_target_world.tolist())
-            self._target_pub.publish(self._target.serialize(plan.stamp_ns))
+            if self._path is not None:
+                self._target_pub.publish(self._path.foot_target(plan.foot_target_world))
+            else:
+                self._target.set('point', plan.foot_target_world.tolist())
+                self._target_pub.publish(self._target.serialize(plan.stamp_ns))
         if plan.touchdown:
             landed = TransformStamped()
             set_stamp(landed, plan.stamp_ns)

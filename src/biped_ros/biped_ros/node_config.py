@@ -37,6 +37,17 @@ class RealtimeConfig:
 
 
 @dataclass(frozen=True)
+class MessagePathConfig:
+    """How a node of the control path handles its 1 kHz messages (every node declares it)."""
+
+    message_path: str = param('compiled', 'compiled: each message is one call into '
+                              'biped_native (decode, synchronize, check, kernel, encode; needs '
+                              'the compiled backends); python: the reference (biped_ros.cdr, '
+                              'biped_core.sync and the backends\' own code; docs/realtime.md)',
+                              choices=('compiled', 'python'))
+
+
+@dataclass(frozen=True)
 class NodeConfig:
     """Parameters every node of the stack declares (``/**`` section of config/biped.yaml)."""
 
@@ -86,6 +97,10 @@ class BridgeConfig:
     missed_limit: float = param(
         0.01, 'realtime mode: a run that misses more than this fraction of its deadlines did '
         'not keep real time (biped walk says so and exits 4)', 0.0, 1.0)
+    truth_every: int = param(10, 'publish the simulator\'s truth (/sim/odom, /sim/com) every N '
+                             'ticks: off the control path (the bridge\'s trace keeps every '
+                             'tick for the outcome; a ground-truth relay gets /sim/odom every '
+                             'tick); 1 = every tick', 1, 1000)
     clock_every: int = param(10, 'publish /clock every N ticks (as a simulator\'s /clock '
                              'publish rate below its physics rate; 1 = every tick)', 1, 1000)
 

@@ -34,10 +34,12 @@ from biped_sim.trace import Touchdown
 from . import graph, topics
 from .bridge_timing import Headroom, LatencyBook, Lockstep, Realtime
 from .convert import stamp_to_ns
-from .diagnostics import LoopStats
-from .driver_io import StatePublisher, read_command
-from .node_config import HEADROOM_PREFIX, PROGRESS_PREFIX, BridgeConfig, NodeConfig
-from .node_tools import StackNode, make_executor, run_node, urdf_path
+from .diagnostics import LoopStats, timed
+from .driver_io import CommandIntake, StatePublisher
+from .node_config import (HEADROOM_PREFIX, PROGRESS_PREFIX, BridgeConfig, MessagePathConfig,
+                          NodeConfig)
+from .executor import TakeExecutor
+from .node_tools import StackNode, run_node, urdf_path
 from .params import declare_config
 from .operator import OperatorPublisher
 from .sim_truth import SimTruthPublisher
@@ -62,6 +64,9 @@ class SimBridgeNode(StackNode):
         self._actuated_index = np.array([plant.joint_names.index(n) for n in self._actuated])
         effort = np.array([plant.model.actuator(n).ctrlrange[1] for n in self._actuated])
         self._safety = DriverSafety(safety_cfg, effort)
+        self._compiled = declare_config(self, MessagePathConfig).message_path == 'compiled'
+        self._intake = CommandIntake(self._safety.authority, self._actuated, self._error,
+                                     self._compiled)
         self._commands = StampSync(TimingPolicy(mode), ('command',))
         self.book = LatencyBook()
         commander = safety_cfg.command_source
@@ -75,8 +80,9 @@ class SimBridgeNode(StackNode):
         self._last_error_s = 0.0
         self._joint_digest = hashlib.sha256()    # of every /joint_states payload, in order
         self.loop_stats = LoopStats(self, 'sim_bridge', deadline_s=self._period_s)
+        self.sim.plant.step = timed(self.loop_stats.kernel, self.sim.plant.step)  # MuJoCo
         self.state_out = self.make_state_publisher(plant.joint_names, mode)
-        self.truth_out = SimTruthPublisher(self, scenario, mode)
+        self.truth_out = SimTruthPublisher(self, scenario, mode, self._cfg.truth_every)
         self.operator = OperatorPublisher(self, scenario.command, self._period_s)
         self.subscribe_commands()
         self.create_subscription(TransformStamped, topics.TOUCHDOWN, self._on_touchdown,
@@ -84,20 +90,20 @@ class SimBridgeNode(StackNode):
 
     # --- what a stand-in for another driver interface replaces ------------------------------
     def make_state_publisher(self, joint_names: tuple[str, ...], mode: str) -> StatePublisher:
-        return StatePublisher(self, joint_names, mode)
+        return StatePublisher(self, joint_names, mode, compiled=self._compiled)
 
     def subscribe_commands(self) -> None:
         self.create_subscription(JointState, topics.JOINT_COMMANDS, self._on_command,
                                  topics.command_subscription_qos(), raw=True)
 
     def _on_command(self, data: bytes) -> None:
-        got = read_command(data, self._safety.authority, self._actuated, self._error)
+        got = self._intake.read(data)
         if got is None:
             return
-        msg, torque = got
-        self._safety.feed(self._schedule.clock_ns(msg.stamp_ns))
-        self.book.answered(msg.stamp_ns, self.sim.plant.time_s)
-        self._commands.put('command', msg.stamp_ns, torque)
+        stamp_ns, torque = got
+        self._safety.feed(self._schedule.clock_ns(stamp_ns))
+        self.book.answered(stamp_ns, self.sim.plant.time_s)
+        self._commands.put('command', stamp_ns, torque)
 
     def _on_touchdown(self, msg: TransformStamped) -> None:
         side = Side.LEFT if msg.child_frame_id.startswith('l_') else Side.RIGHT
@@ -129,7 +135,7 @@ class SimBridgeNode(StackNode):
         frame = self.sim.sense()
         self.book.published(frame.stamp_ns)
         clock = self.sim.plant.tick % self._cfg.clock_every == 0
-        self.truth_out.publish_base(self.sim.truth)     # first: a ground-truth relay waits
+        self.truth_out.publish_base(self.sim.truth, plant.tick)  # first: a relay waits
         self._joint_digest.update(self.state_out.publish(frame, self._effort, clock))
 
     def wait_for_peers(self, spin) -> None:
@@ -155,13 +161,26 @@ class SimBridgeNode(StackNode):
         graph.wait_for(spin, needs, self._cfg.peer_timeout_s, self._cfg.discovery_settle_s,
                        'estimator/controller/planner')
 
+    def _truth_read_live(self) -> bool:
+        """/sim/odom read as a state (a ground-truth relay, sensing.ground_truth), not only
+        recorded: then every tick."""
+        return any(i.node_name != topics.RECORDER_NODE
+                   for i in self.get_subscriptions_info_by_topic(topics.SIM_ODOM))
+
     def _estimator_subscribed(self) -> int:
         return int(any(i.node_name == topics.ESTIMATOR_NODE
                        for t in (topics.IMU, topics.SIM_ODOM)
                        for i in self.get_subscriptions_info_by_topic(t)))
 
-    def run(self, spin) -> dict[str, Any]:
+    def run(self, spin, spin_until=None) -> dict[str, Any]:
+        """The scenario, tick by tick. ``spin(timeout_s)`` serves the process's nodes while
+        the bridge waits; ``spin_until(deadline_s)``, where there is one, serves them and
+        sleeps to a real-time deadline in one wake-up (biped_ros.executor)."""
+        if isinstance(self._schedule, Realtime):
+            self._schedule.spin_until = spin_until
         self.wait_for_peers(spin)
+        if self._truth_read_live():
+            self.truth_out.base_every = 1
         sim, safety = self.sim, self._safety
         wall_start = time.perf_counter()
         self._publish_state()
@@ -175,6 +194,7 @@ class SimBridgeNode(StackNode):
             self._report_safety(decision, truth.time_s)
             self._effort[self._actuated_index] = decision.torque_nm
             self.book.forget_before(truth.stamp_ns)
+            work = time.perf_counter()
             self._step(decision.torque_nm)
             for _ in range(answer.periods - 1):      # came late: the elapsed periods, held
                 if self._over():
@@ -183,7 +203,7 @@ class SimBridgeNode(StackNode):
                 self._step(decision.torque_nm)
             if not sim.done:
                 self._publish_state()         # the controller starts on it now; we book-keep
-            self.loop_stats.tick(self.book.waits_s[-1] if self.book.waits_s else 0.0)
+            self.loop_stats.tick(time.perf_counter() - work)   # the bridge's own work
             if sim.plant.tick >= next_progress:
                 next_progress += PROGRESS_TICKS
                 self._check_command_publishers()
@@ -198,11 +218,11 @@ class SimBridgeNode(StackNode):
         """One physics period with ``torque_nm`` from the state sensed last, and what only
         the simulator knows of it."""
         sim = self.sim
-        truth = sim.truth
+        truth, tick = sim.truth, sim.plant.tick
         push = sim.act(torque_nm)
         if sim.fall_time_s == truth.time_s:
             self.get_logger().error(f'fall detected at t = {truth.time_s:.3f} s')
-        self.truth_out.publish(truth.stamp_ns, *sim.trace.last_com(), push)
+        self.truth_out.publish(tick, truth.stamp_ns, *sim.trace.last_com(), push)
 
     def _check_command_publishers(self) -> None:
         """A second publisher on /joint_commands is reported (its commands are rejected);
@@ -249,9 +269,14 @@ class SimBridgeNode(StackNode):
 def spin_bridge(nodes: list) -> None:
     """Run the scenario with the bridge in ``nodes`` (alone, or composed with the others:
     biped_ros.container), spinning every node of the process while it waits."""
-    executor = make_executor(nodes)
+    # the take executor even alone: its spin_until wakes once per real-time tick; the
+    # planner's callbacks last in each pass (the command first: it is on the clock)
+    executor = TakeExecutor()
+    for n in sorted(nodes, key=lambda n: n.get_name() == 'foot_placement_planner'):
+        executor.add_node(n)
     node = next(n for n in nodes if isinstance(n, SimBridgeNode))
-    report = node.run(lambda timeout_s: executor.spin_once(timeout_sec=timeout_s))
+    report = node.run(lambda timeout_s: executor.spin_once(timeout_sec=timeout_s),
+                      executor.spin_until)
     node.state_out.flush()
     node.truth_out.flush()
     node.get_logger().info(

@@ -1,7 +1,13 @@
 """What only a simulator knows, published for bags and reports (never read by the
 controller or planner): /sim/odom (the true base state, as /odom; relayed to /odom only
 with ``sensing.ground_truth``), /sim/com (the true CoM), /sim/push (the push force on the
-ticks it acts), /sim/scenario (the scenario as YAML, latched)."""
+ticks it acts), /sim/scenario (the scenario as YAML, latched).
+
+/sim/odom and /sim/com are off the control path: every ``every`` ticks (the bridge's
+``truth_every``), each a message the control process and every subscriber pays for
+(docs/realtime.md); the bridge's own trace keeps every tick, and the outcome of a run comes
+from it (biped_cli.outcome). A ground-truth relay reads /sim/odom as its state: then it is
+published every tick."""
 from __future__ import annotations
 
 import numpy as np
@@ -23,8 +29,13 @@ from .convert import StateEncoder
 
 
 class SimTruthPublisher:
-    def __init__(self, node: Node, scenario: ScenarioConfig, timing_mode: str) -> None:
+    def __init__(self, node: Node, scenario: ScenarioConfig, timing_mode: str,
+                 every: int = 1, base_every: int | None = None) -> None:
+        """``every``: publish /sim/com (and /sim/odom) on ticks whose stamp is a multiple of
+        it; ``base_every``: /sim/odom's own (1 for a ground-truth relay)."""
         qos = topics.stream_qos(timing_mode)
+        self._every = every
+        self.base_every = every if base_every is None else base_every
         self.odom = node.create_publisher(Odometry, topics.SIM_ODOM, qos)
         self.com = node.create_publisher(Odometry, topics.SIM_COM, qos)
         self.push = node.create_publisher(WrenchStamped, topics.SIM_PUSH, topics.event_qos())
@@ -36,15 +47,19 @@ class SimTruthPublisher:
         self._push = wrench_stamped_template(topics.ODOM_FRAME)
         self._odom = StateEncoder(())
 
-    def publish_base(self, truth: RobotState) -> None:
-        """The true floating base of this tick (/sim/odom)."""
-        self.odom.publish(self._odom.odometry(truth))
+    def publish_base(self, truth: RobotState, tick: int) -> None:
+        """The true floating base of tick ``tick`` (/sim/odom), on its ticks."""
+        if tick % self.base_every == 0:
+            self.odom.publish(self._odom.odometry(truth))
 
-    def publish(self, stamp_ns: int, com_world: np.ndarray, com_velocity_world: np.ndarray,
-                push_force_world: np.ndarray | None) -> None:
-        self._com.set('pose', com_world.tolist() + [0.0, 0.0, 0.0, 1.0])
-        self._com.set('twist', com_velocity_world.tolist() + [0.0, 0.0, 0.0])
-        self.com.publish(self._com.serialize(stamp_ns))
+    def publish(self, tick: int, stamp_ns: int, com_world: np.ndarray,
+                com_velocity_world: np.ndarray, push_force_world: np.ndarray | None) -> None:
+        """The true CoM of tick ``tick`` (/sim/com) on its ticks; a push on every tick it
+        acts (a push is an event: never decimated)."""
+        if tick % self._every == 0:
+            self._com.set('pose', com_world.tolist() + [0.0, 0.0, 0.0, 1.0])
+            self._com.set('twist', com_velocity_world.tolist() + [0.0, 0.0, 0.0])
+            self.com.publish(self._com.serialize(stamp_ns))
         if push_force_world is not None:
             self._push.set('wrench', list(push_force_world) + [0.0, 0.0, 0.0])
             self.push.publish(self._push.serialize(stamp_ns))

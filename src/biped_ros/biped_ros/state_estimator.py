@@ -37,15 +37,15 @@ from biped_core.sensors import SensorFrame
 from biped_core.side import Side
 from biped_core.sync import Frame, StampSync, TimingPolicy
 
-from . import topics
+from . import native_paths, topics
 from .cdr import odometry_template, read_imu, read_joint_state, read_wrench_stamped
 from .convert import StateDecoder
 from .diagnostics import LoopStats
-from .node_config import EstimatorNodeConfig
+from .node_config import MessagePathConfig, EstimatorNodeConfig
 from .managed import ManagedStackNode
 from .node_tools import run_node, spin_events, urdf_path
 from .params import declare_config
-from .synced import Input, SyncedInputs
+from .synced import Input, NativeInputs, SyncedInputs
 
 INVALID_COVARIANCE = -1.0          # covariance[0] of an estimate not to be used
 _NUMBERS = re.compile(r'-?\d+(\.\d+)?(e-?\d+)?')
@@ -105,17 +105,28 @@ class StateEstimatorNode(ManagedStackNode):
             self.create_subscription(Odometry, topics.SIM_ODOM, self._relay, sub_qos, raw=True)
             return
         model = RobotModel(urdf_path(node_cfg), model_error)
+        self._model = model
         self._estimator = StateEstimator(model, config)
         self._decoder = StateDecoder(model.joint_names)
         self._encoder = EstimateEncoder()
         self._cause = ''
         self._slips = 0
-        self.inputs = SyncedInputs(
-            self, StampSync(TimingPolicy(mode), ('imu', 'joints', *(s.value for s in Side))),
-            [Input(Imu, topics.IMU, 'imu', read_imu, sub_qos),
-             Input(JointState, topics.JOINT_STATES, 'joints', read_joint_state, sub_qos),
-             *(Input(WrenchStamped, topics.FOOT_CONTACT[side], side.value, read_wrench_stamped,
-                     sub_qos) for side in Side)], self._tick, on_wait=self.loop_stats.warn)
+        inputs = [Input(Imu, topics.IMU, 'imu', read_imu, sub_qos),
+                  Input(JointState, topics.JOINT_STATES, 'joints', read_joint_state, sub_qos),
+                  *(Input(WrenchStamped, topics.FOOT_CONTACT[side], side.value,
+                          read_wrench_stamped, sub_qos) for side in Side)]
+        # message_path compiled: the whole message path in biped_native (native_paths)
+        self._path = None
+        message_path = declare_config(self, MessagePathConfig).message_path
+        if native_paths.wanted(message_path, 'kalman_backend', config.kalman_backend):
+            self._native = native_paths.module()
+            self._path = native_paths.estimator_path(model, self._estimator, mode)
+            self.inputs = NativeInputs(self, self._path, inputs, self._tick_native,
+                                       on_wait=self.loop_stats.warn)
+        else:
+            self.inputs = SyncedInputs(
+                self, StampSync(TimingPolicy(mode), ('imu', 'joints', *(s.value for s in Side))),
+                inputs, self._tick, on_wait=self.loop_stats.warn)
 
     def create_publishers(self) -> None:
         mode = self.node_cfg.timing_mode
@@ -136,11 +147,37 @@ class StateEstimatorNode(ManagedStackNode):
         estimate = self._estimate(frame) if self.active else \
             self._estimator.reject(frame.stamp_ns, 'estimator inactive (lifecycle)')
         self._odom_pub.publish(self._encoder.encode(frame.stamp_ns, estimate))
-        self._report(frame.stamp_ns, estimate)
+        self._report(frame.stamp_ns, estimate.cause, estimate.slipped)
         stats = self.loop_stats              # the diagnostic's values: once a publish, not a tick
         stats.tick(time.perf_counter() - start,
                    {'valid': str(estimate.valid), 'nis': f'{estimate.nis:.2f}',
                     'slips': str(self._slips), 'cause': estimate.cause} if stats.due else None)
+
+    def _tick_native(self) -> bool:
+        """Every frame the compiled path has: the same steps as _tick (the reference
+        explains a frame it refuses). Returns whether it acted on one."""
+        path, acted = self._path, False
+        while True:
+            if not self._publishing:                # configured, never activated yet
+                if not path.skip():
+                    return acted
+                continue
+            status = path.tick(self.active)
+            if status == self._native.TICK_NONE:
+                return acted
+            acted = True
+            if status != self._native.TICK_DONE:
+                path.reject(native_paths.explain_frame(path, path.stamp_ns,
+                                                       len(self._model.joint_names),
+                                                       self._estimator))
+            self._odom_pub.publish(path.odom)
+            slipped = tuple(s for k, s in enumerate(Side) if path.slipped(k))
+            self._report(path.stamp_ns, path.cause, slipped)
+            stats = self.loop_stats
+            stats.kernel(path.kernel_time_s)
+            stats.tick(path.compute_time_s, None if not stats.due else {
+                'valid': str(path.valid), 'nis': f'{path.nis:.2f}', 'slips': str(self._slips),
+                'cause': path.cause})
 
     def _estimate(self, frame: Frame) -> Estimate:
         msgs = frame.items
@@ -157,18 +194,18 @@ class StateEstimatorNode(ManagedStackNode):
             joint_position_rad=position, joint_velocity_radps=velocity,
             foot_force_sole={side: np.array(msgs[side.value].force) for side in Side}))
 
-    def _report(self, stamp_ns: int, estimate: Estimate) -> None:
+    def _report(self, stamp_ns: int, cause: str, slipped: tuple[Side, ...]) -> None:
         """One ERROR per new kind of cause (log and diagnostic; the numbers in a cause do
-        not make it new), one INFO when valid again."""
-        for side in estimate.slipped:
+        not make it new), one INFO when valid again; a WARN per slip."""
+        for side in slipped:
             self._slips += 1
             self.get_logger().warning(
                 f'{side.value} foot slipped at stamp {stamp_ns} (released: it anchors again '
                 f'after contact_settle_s; {self._slips} slips so far)', throttle_duration_sec=1.0)
-        kind = _NUMBERS.sub('#', estimate.cause) if estimate.cause else ''
+        kind = _NUMBERS.sub('#', cause) if cause else ''
         if kind and kind != self._cause:
-            self.get_logger().error(f'estimate invalid at stamp {stamp_ns}: {estimate.cause}')
-            self.loop_stats.fault(f'estimate invalid: {estimate.cause}')
+            self.get_logger().error(f'estimate invalid at stamp {stamp_ns}: {cause}')
+            self.loop_stats.fault(f'estimate invalid: {cause}')
         elif not kind and self._cause:
             self.get_logger().info(f'estimate valid again at stamp {stamp_ns}')
             self.loop_stats.publish({'valid': 'True'})

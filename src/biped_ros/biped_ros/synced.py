@@ -25,6 +25,37 @@ class Input:
 WAIT_REPORT_S = 1.0     # inputs held this long without a frame: say what is missing
 
 
+class _WaitReport:
+    """Says, at most every WAIT_REPORT_S, what a node holding messages waits for."""
+
+    def __init__(self, node: Node, topics: dict[str, str],
+                 on_wait: Callable[[str], None] | None) -> None:
+        self._node = node
+        self._topics = topics                        # stream -> topic
+        self._on_wait = on_wait
+        self._last_frame_s: float | None = None     # counted from the first message
+        self._last_report_s = 0.0
+
+    def note(self, handed: bool, waiting: Callable[[], tuple[int, list[str]] | None]) -> None:
+        now = time.monotonic()
+        if handed or self._last_frame_s is None:
+            self._last_frame_s = now
+        elif now - self._last_frame_s > WAIT_REPORT_S and \
+                now - self._last_report_s > WAIT_REPORT_S:
+            held = waiting()
+            if held is None:
+                return
+            self._last_report_s = now
+            stamp, streams = held
+            names = ', '.join(self._topics.get(s, s) for s in streams)
+            text = (f'waiting for {names} (stamp {stamp} ns): nothing acted on for '
+                    f'{now - self._last_frame_s:.1f} s; is its publisher running on this '
+                    'ROS_DOMAIN_ID?')
+            self._node.get_logger().warning(text)
+            if self._on_wait is not None:
+                self._on_wait(text)
+
+
 class SyncedInputs:
     def __init__(self, node: Node, sync: StampSync, inputs: Sequence[Input],
                  on_frame: Callable[[Frame], None],
@@ -34,10 +65,7 @@ class SyncedInputs:
         self._node = node
         self.sync = sync
         self._on_frame = on_frame
-        self._on_wait = on_wait
-        self._topics = {i.stream: i.topic for i in inputs}
-        self._last_frame_s: float | None = None     # counted from the first message
-        self._last_report_s = 0.0
+        self._wait = _WaitReport(node, {i.stream: i.topic for i in inputs}, on_wait)
         for item in inputs:
             node.create_subscription(item.msg_type, item.topic,
                                      lambda data, i=item: self.receive(i, data), item.qos,
@@ -59,23 +87,57 @@ class SyncedInputs:
         while (frame := self.sync.next_frame()) is not None:
             self._on_frame(frame)
             handed = True
-        now = time.monotonic()
-        if handed or self._last_frame_s is None:
-            self._last_frame_s = now
-        elif now - self._last_frame_s > WAIT_REPORT_S and \
-                now - self._last_report_s > WAIT_REPORT_S:
-            self._report_wait(now)
+        self._wait.note(handed, self.sync.waiting_for)
 
-    def _report_wait(self, now: float) -> None:
-        waiting = self.sync.waiting_for()
-        if waiting is None:
+
+class NativeInputs:
+    """The same inputs into a compiled message path (biped_ros.native_paths): each
+    message's bytes go to ``path.put(index, data)``; ``on_ready()`` acts on every frame the
+    path completes (and says whether it acted). A message the path refuses is decoded by
+    the reference (``Input.decode``) to say why, with the same ERROR as SyncedInputs."""
+
+    def __init__(self, node: Node, path, inputs: Sequence[Input],
+                 on_ready: Callable[[], bool],
+                 on_wait: Callable[[str], None] | None = None) -> None:
+        from .native_paths import module
+        self._m = module()
+        self._node = node
+        self.path = path
+        self._inputs = tuple(inputs)
+        self._on_ready = on_ready
+        self._streams = [i.stream for i in inputs]
+        self._wait = _WaitReport(node, {i.stream: i.topic for i in inputs}, on_wait)
+        for index, item in enumerate(inputs):
+            node.create_subscription(item.msg_type, item.topic,
+                                     lambda data, k=index: self.receive(k, data), item.qos,
+                                     raw=True)
+
+    def receive(self, index: int, data: bytes) -> None:
+        status = self.path.put(index, data)
+        if status < 0:
+            self._refused(self._inputs[index], status, data)
+        handed = self._on_ready() if status == self._m.PUT_READY else False
+        self._wait.note(handed, self._waiting_for)
+
+    def _refused(self, item: Input, status: int, data: bytes) -> None:
+        log = self._node.get_logger()
+        try:
+            msg = item.decode(data)
+        except BipedError as exc:
+            log.error(f'rejected {item.topic}: {exc}')
             return
-        self._last_report_s = now
-        stamp, streams = waiting
-        names = ', '.join(self._topics.get(s, s) for s in streams)
-        text = (f'waiting for {names} (stamp {stamp} ns): nothing acted on for '
-                f'{now - self._last_frame_s:.1f} s; is its publisher running on this '
-                'ROS_DOMAIN_ID?')
-        self._node.get_logger().warning(text)
-        if self._on_wait is not None:
-            self._on_wait(text)
+        if status == self._m.PUT_STALE:
+            log.error(f'rejected {item.topic}: stamp {msg.stamp_ns} ns is not newer than the '
+                      f'last tick ({self.path.last_stamp_ns} ns)', throttle_duration_sec=1.0)
+        else:
+            log.error(f'rejected {item.topic}: the compiled reader refused it (status '
+                      f'{status}) but the reference reads it: a bug, please report it')
+
+    def _waiting_for(self) -> tuple[int, list[str]] | None:
+        held = self.path.waiting_for()
+        if held is None:
+            return None
+        stamp, missing = held            # missing 0: the partner (the last input)
+        if missing == 0:
+            return stamp, [self._streams[-1]]
+        return stamp, [s for k, s in enumerate(self._streams) if missing & (1 << k)]

@@ -23,6 +23,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from biped_core.compiled import gains
 from biped_core.config import ControllerConfig, ModelErrorConfig
 from biped_core.controller import ControlOutput
 from biped_core.errors import BipedError
@@ -31,16 +32,16 @@ from biped_core.safety import GuardedController, GuardedOutput
 from biped_core.sync import Frame, StampSync, TimingPolicy
 from biped_core.tasks import TASK_NAMES
 
-from . import topics
+from . import native_paths, topics
 from .cdr import (joint_state_template, odometry_template, read_joint_state,
                   read_multi_dof_trajectory, read_odometry, wrench_stamped_template)
 from .convert import CommandEncoder, NoPlan, StateDecoder, plan_message
 from .diagnostics import LoopStats
-from .node_config import ControllerNodeConfig
+from .node_config import MessagePathConfig, ControllerNodeConfig
 from .managed import ManagedStackNode
 from .node_tools import run_node, spin_events, urdf_path
 from .params import allow_runtime_changes, declare_config
-from .synced import Input, SyncedInputs
+from .synced import Input, NativeInputs, SyncedInputs
 
 RUNTIME_PARAMETERS = frozenset({'gains.kp', 'gains.kd', 'task.com_height_m', 'task.pitch_rad',
                                 'task.roll_rad'})   # settable while walking; the rest read-only
@@ -64,31 +65,47 @@ class WbosControllerNode(ManagedStackNode):
         config = declare_config(self, ControllerConfig, runtime=RUNTIME_PARAMETERS)
         self._guard = GuardedController(model, config)
         ctrl = self._guard.controller
-        allow_runtime_changes(self, ControllerConfig, lambda: ctrl.config, ctrl.reconfigure)
+        allow_runtime_changes(self, ControllerConfig, lambda: ctrl.config, self._reconfigure)
         own = declare_config(self, ControllerNodeConfig)
         self._introspection_every = own.introspection.publish_every
         self._added_delay_s = own.added_delay_s
         commander = f'{self.get_name()}/{own.command_token}' if own.command_token \
             else self.get_name()
         self._decoder = StateDecoder(model.joint_names)
+        self._model = model
         mode = node_cfg.timing_mode
         self._ticks = 0
         self.loop_stats = LoopStats(self, 'wbos_controller')
         state_qos = topics.stream_subscription_qos(mode)
-        # the state of tick k with the plan of tick k - 1: biped_core.stack's rule
-        self.inputs = SyncedInputs(
-            self, StampSync(TimingPolicy(mode), ('joints', 'odom'), partner='plan'),
-            [Input(JointState, topics.JOINT_STATES, 'joints', read_joint_state, state_qos),
-             Input(Odometry, topics.ODOM, 'odom', read_odometry, state_qos),
-             Input(MultiDOFJointTrajectory, topics.SWING_REFERENCE, 'plan',
-                   lambda d: plan_message(read_multi_dof_trajectory(d)),
-                   topics.plan_subscription_qos(mode))], self._tick,
-            on_wait=self.loop_stats.warn)
+        inputs = [Input(JointState, topics.JOINT_STATES, 'joints', read_joint_state, state_qos),
+                  Input(Odometry, topics.ODOM, 'odom', read_odometry, state_qos),
+                  Input(MultiDOFJointTrajectory, topics.SWING_REFERENCE, 'plan',
+                        lambda d: plan_message(read_multi_dof_trajectory(d)),
+                        topics.plan_subscription_qos(mode))]
+        # the state of tick k with the plan of tick k - 1: biped_core.stack's rule; with the
+        # compiled backend, the whole message path compiled (native_paths), else the reference
+        self._path = None
+        message_path = declare_config(self, MessagePathConfig).message_path
+        if native_paths.wanted(message_path, 'backend', config.backend):
+            self._native = native_paths.module()
+            self._path = native_paths.controller_path(model, config, commander, mode,
+                                                      self._introspection_every, STATUS_NAMES)
+            self.inputs = NativeInputs(self, self._path, inputs, self._tick_native,
+                                       on_wait=self.loop_stats.warn)
+        else:
+            self.inputs = SyncedInputs(
+                self, StampSync(TimingPolicy(mode), ('joints', 'odom'), partner='plan'),
+                inputs, self._tick, on_wait=self.loop_stats.warn)
         self._command = CommandEncoder(model.actuated_names, commander)
         self._internals = InternalsEncoder()
         self._last_velocity = None                  # of the last state (the safe command)
         self._last_stamp_ns = 0
         self.create_service(Trigger, '~/emergency_stop', self._emergency_stop)
+
+    def _reconfigure(self, config: ControllerConfig) -> None:
+        self._guard.controller.reconfigure(config)
+        if self._path is not None:
+            self._path.configure(gains(config))
 
     def create_publishers(self) -> None:
         mode = self.node_cfg.timing_mode
@@ -100,6 +117,8 @@ class WbosControllerNode(ManagedStackNode):
         self._com_pub = self.create_publisher(Odometry, topics.COM, qos)
         self._grf_pub = self.create_publisher(WrenchStamped, topics.GRF, qos)
         self._status_pub = self.create_publisher(JointState, topics.STATUS, qos)
+        self._internals_pubs = (self._task_ref_pub, self._task_pub, self._com_pub,
+                                self._grf_pub, self._status_pub)
 
     def _emergency_stop(self, request: Trigger.Request, response: Trigger.Response
                         ) -> Trigger.Response:
@@ -109,8 +128,7 @@ class WbosControllerNode(ManagedStackNode):
         self.get_logger().error(f'{self.estopped} (called after the state of stamp '
                                 f'{self._last_stamp_ns} ns)')
         if self._publishing:
-            self._command_pub.publish(self._command.encode(
-                self._last_stamp_ns, self._guard.safe_torque(self._last_velocity)))
+            self._command_pub.publish(self._safe_command())
             self.loop_stats.fault(self.estopped)
         response.success, response.message = True, self.estopped
         return response
@@ -121,8 +139,59 @@ class WbosControllerNode(ManagedStackNode):
 
     def on_inactive(self) -> None:
         if self._publishing:                        # the safe command now, not at the next tick
-            self._command_pub.publish(self._command.encode(
-                self._last_stamp_ns, self._guard.safe_torque(self._last_velocity)))
+            self._command_pub.publish(self._safe_command())
+
+    def _safe_command(self) -> bytes:
+        """The safe command for the last state's stamp (damping of its joint velocities)."""
+        if self._path is not None:
+            return self._path.safe_command()
+        return self._command.encode(self._last_stamp_ns,
+                                    self._guard.safe_torque(self._last_velocity))
+
+    def _tick_native(self) -> bool:
+        """Every frame the compiled path has: the same steps as _tick, compiled (the
+        reference explains what it refuses). Returns whether it acted on one."""
+        path, acted = self._path, False
+        while True:
+            if not self._publishing:                # configured, never activated yet
+                if not path.skip():
+                    return acted
+                continue
+            status = path.tick(self.active, self.estopped)
+            if status == self._native.TICK_NONE:
+                return acted
+            acted = True
+            if status != self._native.TICK_DONE:
+                path.reject(native_paths.explain_controller(
+                    path, status, len(self._model.joint_names), self._model.limits.effort_nm))
+            if self.estopped and not self._estop_answered:
+                self._estop_answered = True
+                self.get_logger().error(f'emergency stop: the safe command answers stamp '
+                                        f'{path.last_state_stamp_ns} ns')
+            self._delay(time.perf_counter())
+            self._command_pub.publish(path.command)
+            if path.entered:
+                self.get_logger().error(f'safe mode (joint damping) at stamp {path.stamp_ns}: '
+                                        f'{path.cause}')
+                self.loop_stats.fault(f'safe mode: {path.cause}')
+            elif path.left:
+                self.get_logger().info(f'safe mode left at stamp {path.stamp_ns}')
+                self.loop_stats.publish({'safe_mode': 'False'})
+            if path.introspection_due:
+                for pub, data in zip(self._internals_pubs, path.internals()):
+                    pub.publish(data)
+            stats = self.loop_stats
+            stats.kernel(path.kernel_time_s)
+            stats.tick(path.compute_time_s, None if not stats.due else {
+                'stance': ('left' if path.stance_is_left else 'right') if path.computed
+                else '', 'safe_mode': str(path.safe), 'cause': path.cause})
+
+    def _delay(self, start: float) -> None:
+        """``added_delay_s``: busy until then (a controller made slow on purpose)."""
+        if self._added_delay_s:
+            until = start + self._added_delay_s
+            while time.perf_counter() < until:
+                pass
 
     def _tick(self, frame: Frame) -> None:
         if not self._publishing:                    # configured, never activated yet
@@ -147,10 +216,7 @@ class WbosControllerNode(ManagedStackNode):
                 guarded = self._guard.compute(state, frame.partner)
         except BipedError as exc:           # the message itself is unusable
             guarded = self._guard.reject(stamp, str(exc))
-        if self._added_delay_s:             # made slow on purpose (added_delay_s)
-            until = start + self._added_delay_s
-            while time.perf_counter() < until:
-                pass
+        self._delay(start)
         elapsed = time.perf_counter() - start
         self._command_pub.publish(self._command.encode(stamp, guarded.torque_nm))
         self._report_safety(guarded)

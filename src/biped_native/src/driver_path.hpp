@@ -1,0 +1,60 @@
+// A robot driver's message path compiled (the simulator bridge's, the driver template's):
+// the sensor topics encoded from one tick's readings in one call (biped_ros.driver_io
+// StatePublisher: /imu, /joint_states, /foot_contact/{left,right}, /clock), and
+// /joint_commands decoded to the actuated joints' torques with the checks of
+// biped_ros.convert.command_torques (a command the path refuses is explained by that
+// reference, which names what is wrong).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "messages.hpp"
+
+namespace biped {
+
+class SensorEncoder {
+ public:
+  SensorEncoder(const std::vector<std::string> &joint_names, const std::string &imu_frame,
+                const std::string &left_sole_frame, const std::string &right_sole_frame);
+  // One tick: quat xyzw (4), gyro (3), accelerometer (3), joint positions, velocities and
+  // efforts (n each), contact forces left and right (3 each, sole frames).
+  void encode(std::int64_t stamp_ns, const double *quat, const double *gyro,
+              const double *accel, const double *position, const double *velocity,
+              const double *effort, const double *force_left, const double *force_right);
+  const std::string &imu() const { return imu_.bytes; }
+  const std::string &joints() const { return joints_.bytes; }
+  const std::string &contact(int side) const { return contact_[side].bytes; }
+  const std::string &clock(std::int64_t stamp_ns);
+  std::size_t joint_count() const { return n_; }
+
+ private:
+  std::size_t n_;
+  msg::ImuTemplate imu_;
+  msg::JointStateTemplate joints_;
+  std::array<msg::WrenchTemplate, 2> contact_;
+  cdr::Template clock_;
+};
+
+class CommandReader {
+ public:
+  explicit CommandReader(std::vector<std::string> actuated_names)
+      : names_(std::move(actuated_names)), torque_(names_.size(), 0.0) {}
+  // 0: read (stamp_ns(), frame_id(), torque() are set); -1 malformed; -2 the names or the
+  // efforts are not one finite effort per actuated joint (the reference says which).
+  int read(const char *data, std::size_t size);
+  std::int64_t stamp_ns() const { return js_.stamp_ns; }
+  const std::string &frame_id() const { return js_.frame_id; }
+  const std::vector<double> &torque() const { return torque_; }
+
+ private:
+  std::vector<std::string> names_;
+  msg::JointState js_;
+  std::unordered_map<std::string, std::vector<int>> cache_;   // names_raw -> index, or empty
+  std::vector<double> torque_;
+};
+
+}  // namespace biped

@@ -1,0 +1,265 @@
+// Python bindings of the nodes' compiled message paths (nanobind): CDR bytes in, CDR bytes
+// out, one call per message (biped_ros.native_paths).
+#include <nanobind/eigen/dense.h>
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include <pinocchio/config.hpp>
+
+#include "controller_path.hpp"
+#include "driver_path.hpp"
+#include "estimator_path.hpp"
+#include "planner_path.hpp"
+
+namespace nb = nanobind;
+using namespace biped;
+
+namespace {
+
+nb::bytes as_bytes(const std::string &s) { return nb::bytes(s.data(), s.size()); }
+
+template <class T>
+nb::ndarray<nb::numpy, const double, nb::ndim<1>> view(const T &values, nb::handle owner) {
+  return nb::ndarray<nb::numpy, const double, nb::ndim<1>>(values.data(), {values.size()},
+                                                           owner);
+}
+
+template <class Path>
+nb::object waiting(const Path &p) {
+  std::int64_t stamp;
+  unsigned missing;
+  if (!p.waiting_for(&stamp, &missing)) return nb::none();
+  return nb::make_tuple(stamp, missing);
+}
+
+}  // namespace
+
+NB_MODULE(_paths, m) {
+  m.doc() = "The nodes' message paths compiled: CDR in, kernel, CDR out (biped_ros.native_paths)";
+  nb::set_leak_warnings(false);
+  m.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;
+  m.attr("PUT_OK") = static_cast<int>(PUT_OK);
+  m.attr("PUT_READY") = static_cast<int>(PUT_READY);
+  m.attr("PUT_MALFORMED") = static_cast<int>(PUT_MALFORMED);
+  m.attr("PUT_STALE") = static_cast<int>(PUT_STALE);
+  m.attr("PUT_BAD_PLAN") = static_cast<int>(PUT_BAD_PLAN);
+  m.attr("TICK_NONE") = static_cast<int>(TICK_NONE);
+  m.attr("TICK_DONE") = static_cast<int>(TICK_DONE);
+  m.attr("EXPLAIN_STATE") = static_cast<int>(EXPLAIN_STATE);
+  m.attr("EXPLAIN_REFERENCE") = static_cast<int>(EXPLAIN_REFERENCE);
+  m.attr("EXPLAIN_TORQUE") = static_cast<int>(EXPLAIN_TORQUE);
+  m.attr("EXPLAIN_FRAME") = static_cast<int>(EXPLAIN_FRAME);
+
+  // Gains and EstimatorParams are _wbos's types (one registration: nanobind shares them)
+  nb::module_::import_("biped_native._wbos");
+
+  nb::class_<ControllerPathConfig>(m, "ControllerPathConfig")
+      .def(nb::init<>())
+      .def_rw("joint_names", &ControllerPathConfig::joint_names)
+      .def_rw("actuated", &ControllerPathConfig::actuated)
+      .def_rw("actuated_names", &ControllerPathConfig::actuated_names)
+      .def_rw("commander", &ControllerPathConfig::commander)
+      .def_rw("task_names", &ControllerPathConfig::task_names)
+      .def_rw("status_names", &ControllerPathConfig::status_names)
+      .def_rw("lockstep", &ControllerPathConfig::lockstep)
+      .def_rw("planner_timeout_ns", &ControllerPathConfig::planner_timeout_ns)
+      .def_rw("recovery_ns", &ControllerPathConfig::recovery_ns)
+      .def_rw("damping_nm_per_radps", &ControllerPathConfig::damping_nm_per_radps)
+      .def_rw("introspection_every", &ControllerPathConfig::introspection_every);
+
+  nb::class_<ControllerPath>(m, "ControllerPath")
+      .def(nb::init<const std::string &, int, int, const Vec6 &, ControllerPathConfig>(),
+           nb::arg("model_text"), nb::arg("left_ankle_frame"), nb::arg("right_ankle_frame"),
+           nb::arg("effort_limit_nm"), nb::arg("config"))
+      .def("configure", &ControllerPath::configure, nb::arg("gains"))
+      .def("put", [](ControllerPath &p, int stream, nb::bytes data) {
+             return p.put(stream, data.c_str(), data.size());
+           }, nb::arg("stream"), nb::arg("data"),
+           "One message (0 /joint_states, 1 /odom, 2 the plan): a PUT_* status.")
+      .def("tick", &ControllerPath::tick, nb::arg("active"), nb::arg("refuse"),
+           "The next frame: TICK_NONE, TICK_DONE or EXPLAIN_*.")
+      .def("reject", &ControllerPath::reject, nb::arg("cause"))
+      .def("skip", &ControllerPath::skip)
+      .def("waiting_for", [](const ControllerPath &p) { return waiting(p); },
+           "(stamp, missing stream bits; 0: the partner) of the oldest held stamp, or None")
+      .def_prop_ro("last_state_stamp_ns", &ControllerPath::last_state_stamp_ns)
+      .def("safe_command", [](ControllerPath &p) { return as_bytes(p.safe_command()); })
+      .def_prop_ro("command", [](const ControllerPath &p) { return as_bytes(p.command()); })
+      .def_prop_ro("introspection_due", &ControllerPath::introspection_due)
+      .def("internals", [](const ControllerPath &p) {
+             return nb::make_tuple(as_bytes(p.task_reference()), as_bytes(p.task_state()),
+                                   as_bytes(p.com()), as_bytes(p.grf()), as_bytes(p.status()));
+           }, "(task_reference, task_state, com, grf, status) of the last tick")
+      .def_prop_ro("stamp_ns", &ControllerPath::stamp_ns)
+      .def_prop_ro("safe", &ControllerPath::safe)
+      .def_prop_ro("entered", &ControllerPath::entered)
+      .def_prop_ro("left", &ControllerPath::left_safe)
+      .def_prop_ro("cause", &ControllerPath::cause)
+      .def_prop_ro("computed", &ControllerPath::computed)
+      .def_prop_ro("stance_is_left", &ControllerPath::stance_is_left)
+      .def_prop_ro("compute_time_s", &ControllerPath::compute_time_s)
+      .def_prop_ro("kernel_time_s", &ControllerPath::kernel_time_s)
+      .def_prop_ro("stale", &ControllerPath::stale)
+      .def_prop_ro("last_stamp_ns", &ControllerPath::last_stamp_ns)
+      .def_prop_ro("state_values", [](nb::handle self) {
+             return view(nb::cast<const ControllerPath &>(self).state_values(), self);
+           })
+      .def_prop_ro("plan_values", [](nb::handle self) {
+             return view(nb::cast<const ControllerPath &>(self).plan_values(), self);
+           })
+      .def_prop_ro("torque", [](nb::handle self) {
+             return view(nb::cast<const ControllerPath &>(self).torque(), self);
+           });
+
+  nb::class_<EstimatorPathConfig>(m, "EstimatorPathConfig")
+      .def(nb::init<>())
+      .def_rw("joint_names", &EstimatorPathConfig::joint_names)
+      .def_rw("actuated", &EstimatorPathConfig::actuated)
+      .def_rw("lower", &EstimatorPathConfig::lower)
+      .def_rw("upper", &EstimatorPathConfig::upper)
+      .def_rw("lockstep", &EstimatorPathConfig::lockstep)
+      .def_rw("max_gap_s", &EstimatorPathConfig::max_gap_s)
+      .def_rw("divergence_nis", &EstimatorPathConfig::divergence_nis)
+      .def_rw("divergence_time_s", &EstimatorPathConfig::divergence_time_s)
+      .def_rw("slip_limit", &EstimatorPathConfig::slip_limit);
+
+  nb::class_<EstimatorPath>(m, "EstimatorPath")
+      .def(nb::init<const std::string &, int, int, const EstimatorParams &,
+                    EstimatorPathConfig>(),
+           nb::arg("model_text"), nb::arg("left_ankle_frame"), nb::arg("right_ankle_frame"),
+           nb::arg("params"), nb::arg("config"))
+      .def("put", [](EstimatorPath &p, int stream, nb::bytes data) {
+             return p.put(stream, data.c_str(), data.size());
+           }, nb::arg("stream"), nb::arg("data"),
+           "One message (0 /imu, 1 /joint_states, 2 left, 3 right contact): a PUT_* status.")
+      .def("tick", &EstimatorPath::tick, nb::arg("active"))
+      .def("reject", &EstimatorPath::reject, nb::arg("cause"))
+      .def("skip", &EstimatorPath::skip)
+      .def("waiting_for", [](const EstimatorPath &p) { return waiting(p); })
+      .def_prop_ro("odom", [](const EstimatorPath &p) { return as_bytes(p.odom()); })
+      .def_prop_ro("stamp_ns", &EstimatorPath::stamp_ns)
+      .def_prop_ro("valid", &EstimatorPath::valid)
+      .def_prop_ro("cause", &EstimatorPath::cause)
+      .def_prop_ro("nis", &EstimatorPath::nis)
+      .def("slipped", &EstimatorPath::slipped, nb::arg("side"))
+      .def_prop_ro("compute_time_s", &EstimatorPath::compute_time_s)
+      .def_prop_ro("kernel_time_s", &EstimatorPath::kernel_time_s)
+      .def_prop_ro("stale", &EstimatorPath::stale)
+      .def_prop_ro("last_stamp_ns", &EstimatorPath::last_stamp_ns)
+      .def_prop_ro("frame_values", [](nb::handle self) {
+             return view(nb::cast<const EstimatorPath &>(self).frame_values(), self);
+           });
+
+  nb::class_<PlannerPathConfig>(m, "PlannerPathConfig")
+      .def(nb::init<>())
+      .def_rw("joint_names", &PlannerPathConfig::joint_names)
+      .def_rw("actuated", &PlannerPathConfig::actuated)
+      .def_rw("lockstep", &PlannerPathConfig::lockstep);
+
+  nb::class_<PlannerPath>(m, "PlannerPath")
+      .def(nb::init<const std::string &, int, int, PlannerPathConfig>(), nb::arg("model_text"),
+           nb::arg("left_ankle_frame"), nb::arg("right_ankle_frame"), nb::arg("config"))
+      .def("put", [](PlannerPath &p, int stream, nb::bytes data) {
+             return p.put(stream, data.c_str(), data.size());
+           }, nb::arg("stream"), nb::arg("data"),
+           "One message (0 /joint_states, 1 /odom, 2 left, 3 right contact): a PUT_* status.")
+      .def("next", &PlannerPath::next, "The next frame's stamp (consumed), or -1.")
+      .def("decode", &PlannerPath::decode, "'' (the state and kinematics are set) or why not.")
+      .def("reference", [](PlannerPath &p, bool stance_is_left, const Vec3 &position,
+                           const Vec3 &velocity, std::int64_t swing_time_ns) {
+             return as_bytes(p.reference(stance_is_left, position, velocity, swing_time_ns));
+           }, nb::arg("stance_is_left"), nb::arg("position"), nb::arg("velocity"),
+           nb::arg("swing_time_ns"))
+      .def("no_plan", [](PlannerPath &p) { return as_bytes(p.no_plan()); })
+      .def("foot_target", [](PlannerPath &p, const Vec3 &point) {
+             return as_bytes(p.foot_target(point));
+           }, nb::arg("point"))
+      .def("waiting_for", [](const PlannerPath &p) { return waiting(p); })
+      .def_prop_ro("stamp_ns", &PlannerPath::stamp_ns)
+      .def_prop_ro("kinematics_time_s", &PlannerPath::kinematics_time_s)
+      .def_prop_ro("stale", &PlannerPath::stale)
+      .def_prop_ro("last_stamp_ns", &PlannerPath::last_stamp_ns)
+      .def_prop_ro("state_values", [](nb::handle self) {
+             return view(nb::cast<const PlannerPath &>(self).state_values(), self);
+           })
+      .def_prop_ro("body_values", [](nb::handle self) {
+             return view(nb::cast<const PlannerPath &>(self).body_values(), self);
+           });
+
+  using Ro = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+  nb::class_<SensorEncoder>(m, "SensorEncoder")
+      .def(nb::init<const std::vector<std::string> &, const std::string &, const std::string &,
+                    const std::string &>(),
+           nb::arg("joint_names"), nb::arg("imu_frame"), nb::arg("left_sole_frame"),
+           nb::arg("right_sole_frame"))
+      .def("encode", [](SensorEncoder &e, std::int64_t stamp_ns, Ro quat, Ro gyro, Ro accel,
+                        Ro position, Ro velocity, Ro effort, Ro left, Ro right) {
+             const std::size_t n = e.joint_count();
+             if (quat.size() != 4 || gyro.size() != 3 || accel.size() != 3 ||
+                 position.size() != n || velocity.size() != n || effort.size() != n ||
+                 left.size() != 3 || right.size() != 3) {
+               throw nb::value_error("SensorEncoder.encode: wrong sizes (quat 4, gyro 3, "
+                                     "accel 3, joints n each, forces 3 each)");
+             }
+             e.encode(stamp_ns, quat.data(), gyro.data(), accel.data(), position.data(),
+                      velocity.data(), effort.data(), left.data(), right.data());
+           })
+      .def_prop_ro("imu", [](const SensorEncoder &e) { return as_bytes(e.imu()); })
+      .def_prop_ro("joints", [](const SensorEncoder &e) { return as_bytes(e.joints()); })
+      .def("contact", [](const SensorEncoder &e, int side) {
+             return as_bytes(e.contact(side));
+           }, nb::arg("side"))
+      .def("clock", [](SensorEncoder &e, std::int64_t stamp_ns) {
+             return as_bytes(e.clock(stamp_ns));
+           }, nb::arg("stamp_ns"));
+
+  nb::class_<CommandReader>(m, "CommandReader")
+      .def(nb::init<std::vector<std::string>>(), nb::arg("actuated_names"))
+      .def("read", [](CommandReader &r, nb::bytes data) {
+             return r.read(data.c_str(), data.size());
+           }, nb::arg("data"), "0 read; -1 malformed; -2 not one finite effort per joint")
+      .def_prop_ro("stamp_ns", &CommandReader::stamp_ns)
+      .def_prop_ro("frame_id", &CommandReader::frame_id)
+      .def_prop_ro("torque", [](nb::handle self) {
+             return view(nb::cast<const CommandReader &>(self).torque(), self);
+           });
+
+  // The synchronizer on its own, items being their stamps: for test_native_paths.py to hold
+  // it to biped_core.sync on any sequence of messages.
+  struct SyncProbe {
+    struct Frame {
+      std::vector<std::int64_t> items;
+    };
+    StampSync<Frame, std::int64_t> sync;
+    int streams;
+    SyncProbe(bool lockstep, int n, bool partner) : sync(lockstep, n, partner), streams(n) {}
+  };
+  nb::class_<SyncProbe>(m, "SyncProbe")
+      .def(nb::init<bool, int, bool>(), nb::arg("lockstep"), nb::arg("streams"),
+           nb::arg("partner"))
+      .def("put", [](SyncProbe &p, int stream, std::int64_t stamp, std::int64_t item) {
+             auto *frame = p.sync.slot(stamp);
+             if (frame == nullptr) return false;
+             frame->items.resize(p.streams, -1);
+             frame->items[stream] = item;
+             p.sync.filled(stamp, stream);
+             return true;
+           })
+      .def("put_partner", [](SyncProbe &p, std::int64_t stamp, std::int64_t item) {
+             p.sync.put_partner(stamp, item);
+           })
+      .def("next", [](SyncProbe &p) -> nb::object {
+             std::int64_t stamp;
+             SyncProbe::Frame *frame;
+             const std::int64_t *partner;
+             if (!p.sync.next(&stamp, &frame, &partner)) return nb::none();
+             return nb::make_tuple(stamp, frame->items,
+                                   partner ? nb::cast(*partner) : nb::none());
+           })
+      .def("discard_before", [](SyncProbe &p, std::int64_t stamp) {
+             p.sync.discard_before(stamp);
+           })
+      .def_prop_ro("stale", [](const SyncProbe &p) { return p.sync.stale(); });
+}
