@@ -38,6 +38,7 @@ STEPS = [
     ('pingpong', ['pingpong.py', '--count', '10000']),
     ('message_cost', ['message_cost.py', '--count', '5000']),
     ('realtime', ['realtime.py']),
+    ('make_walk', ['make_walk.py', '--repeats', '2']),
     ('cpu_per_node', ['cpu_per_node.py', '--duration', '15', '--compose', 'auto']),
     ('recorder', ['recorder.py', '--duration', '20', '--repeats', '4']),
     ('kill_controller', ['kill_controller.py', '--trials', '4']),
@@ -56,6 +57,7 @@ SMOKE = {                       # the same steps, seconds long (CI: it runs, not
     'message_cost': ['--count', '200'],
     'realtime': ['--runs', '1', '--duration', '2', '--compositions', 'auto', '--rates', '1000',
                  '--rate-duration', '1.5', '--lockstep-duration', '1'],
+    'make_walk': ['--repeats', '1', '--duration', '2'],
     'cpu_per_node': ['--duration', '2.5', '--compose', 'auto'],
     'recorder': ['--duration', '1', '--repeats', '1'],
     'kill_controller': ['--trials', '1'],
@@ -113,40 +115,80 @@ def table(r: dict[str, dict]) -> list[Row]:
     falls = sum(x['fell'] for x in runs)
     missed = max(x['missed_deadline_rate'] for x in runs)
     p99 = max(x['latency_p99_ms'] for x in runs)
+    on_clock = all(x['wall_clock_phase_sim_s'] is not None and abs(
+        x['wall_clock_phase_sim_s'] - x['wall_clock_phase_wall_s'])
+        <= 0.01 * x['wall_clock_phase_wall_s'] + 0.05 for x in runs)
     retried = sum(len(x.get('start_failures', [])) for x in runs)
+    costs = sorted(x['cost_ratio'] for x in runs if x.get('cost_ratio'))
+    ratio = costs[len(costs) // 2] if costs else None
+    median_run = next((x for x in runs if x.get('cost_ratio') == ratio), runs[0])
+    apart = {k: v for k, v in rt['realtime'].items() if k != 'auto'}
+    separate = next(iter(apart.get('none', [])), None)
     lock = rt['lockstep'].get('auto', next(iter(rt['lockstep'].values())))
     cpu = r['cpu_per_node']
     rec = r['recorder']
+    make = r.get('make_walk')
     agreement = r['qp_vs_wbos']['agreement']['max_relative_torque_difference']
     wbos, floor = t['wbos']['median'], t['floor']['median']
+    against = core.get('tick_against_kernels')
     rows: list[Row] = [
+        (f"CPU per tick of the control process(es) / the kernels' medians, same realtime "
+         f"walk (median of {len(runs)}, composed {runs[0]['composed']})",
+         (f"{ratio:.2f} ({median_run['control_cpu_per_tick_us']:.0f} us against "
+          f"{median_run['kernel_median_us_sum']:.0f} us)" if ratio else 'not measured'),
+         '<= 3', '<= 2', ratio is not None and ratio <= 3, ratio is not None and ratio <= 2,
+         'kernels [us]: ' + ', '.join(f'{k} {v:.0f}' for k, v in
+                                      (median_run.get('kernel_median_us') or {}).items())
+         + '; the rest is the middleware (a publish, a take and a wake-up each cost several '
+           'us here: docs/realtime.md) and the Python around the kernels'),
         (f"realtime {runs[0]['sim_time_s']:.0f} s walks ({len(runs)} runs, composed "
          f"{runs[0]['composed']}, recorded): falls, missed deadlines (worst), latency p99 "
-         "(worst)", f"{falls} falls, {missed * 100:.2f} %, {p99:.2f} ms"
+         "(worst), the plant on the wall clock", f"{falls} falls, {missed * 100:.2f} %, "
+         f"{p99:.2f} ms, {'on the clock' if on_clock else 'NOT on the clock'}"
          + (f', {retried} failed to start (retried)' if retried else ''),
          'no fall, <= 1 %, <= 1 ms', '<= 0.1 %, <= 0.5 ms',
-         falls == 0 and missed <= 0.01 and p99 <= 1.0, missed <= 0.001 and p99 <= 0.5,
-         'late ticks follow spikes of the composed tick (its CPU per tick: cpu_per_node) and '
-         'the VM\'s scheduling; the median latency is in the realtime section'),
+         falls == 0 and missed <= 0.01 and p99 <= 1.0 and on_clock,
+         missed <= 0.001 and p99 <= 0.5,
+         'late ticks follow the VM\'s scheduling (cyclictest\'s own maximum here is about 2 ms) '
+         'and the spikes of the composed tick; the median latency is in the realtime section'),
         ('highest control rate with <= 1 % missed and no fall',
          f"{rt['highest_rate_hz']:.0f} Hz" if rt['highest_rate_hz'] else 'none of the rates',
-         'reported', '>= 1 kHz', None,
-         bool(rt['highest_rate_hz'] and rt['highest_rate_hz'] >= 1000),
-         'the composed tick needs most of its CPU at higher rates (see the rate search)'),
+         '>= 1 kHz', '>= 2 kHz', bool(rt['highest_rate_hz'] and rt['highest_rate_hz'] >= 1000),
+         bool(rt['highest_rate_hz'] and rt['highest_rate_hz'] >= 2000),
+         'the composed tick needs most of a shorter period (see the rate search)'),
         (f"lock-step real-time factor with the recorder (composed {lock['composed']})",
-         f"{lock['real_time_factor']:.2f}x, lost {lock['lost']}", '>= 1.0x', '>= 2x',
-         lock['real_time_factor'] >= 1.0 and lock['lost'] == 0,
-         lock['real_time_factor'] >= 2.0,
-         'every message also goes to the recorder in another process (bench/message_cost.py)'),
+         f"{lock['real_time_factor']:.2f}x, lost {lock['lost']}", '>= 1.5x', '>= 3x',
+         lock['real_time_factor'] >= 1.5 and lock['lost'] == 0,
+         lock['real_time_factor'] >= 3.0,
+         'one thread runs the whole control path; every message also goes to the recorder '
+         'in another process, reliably (bench/message_cost.py)'),
+        ('core runner tick (sensing + estimator + stack + physics, trace on) / its kernels '
+         '(MuJoCo step, compiled WBOS, compiled estimator), medians',
+         (f"{against['tick_over_kernels']:.2f} ({against['tick_median_us']:.0f} us against "
+          f"{against['kernels_median_us']:.0f} us)" if against else 'not measured'),
+         '<= 2', '<= 1.5', bool(against and against['tick_over_kernels'] <= 2),
+         bool(against and against['tick_over_kernels'] <= 1.5),
+         f'per tick [us, medians]: {per_tick}; the planner (Python) is not among the kernels'),
+        (f"`make walk` ({make['duration_s']:.0f} s) wall time" if make else '`make walk`',
+         (f"{make['median_wall_s']:.1f} s (start-up {make['runs'][0]['startup_s']:.1f}, walk "
+          f"{make['runs'][0]['walk_s']:.1f}, report {make['runs'][0]['report_s']:.1f} s)"
+          if make else 'not measured'), '<= 25 s', '<= 15 s',
+         bool(make and make['median_wall_s'] <= 25), bool(make and make['median_wall_s'] <= 15),
+         'the report renders a video and figures from the bag'),
+        (f"separate processes (composed none), realtime {separate['sim_time_s']:.0f} s: missed, "
+         "p99, recorder losses (counted in report.json)" if separate else 'separate processes',
+         (f"{'fell, ' if separate['fell'] else ''}{separate['missed_deadline_rate'] * 100:.2f} "
+          f"%, {separate['latency_p99_ms']:.2f} ms, lost {separate['lost']}"
+          if separate else 'not measured'), 'measured, losses counted', '<= 1 % missed',
+         separate is not None and separate['lost'] is not None,
+         bool(separate and separate['missed_deadline_rate'] <= 0.01 and not separate['fell']),
+         'a message between processes costs a wake-up of the other process each'),
         ('CPU per 1 ms tick, all nodes (lock-step, recorded)',
-         f"{cpu['cpu_ms_per_tick_sum']:.2f} ms", '<= 1.2 ms', '<= 0.8 ms',
-         cpu['cpu_ms_per_tick_sum'] <= 1.2, cpu['cpu_ms_per_tick_sum'] <= 0.8,
+         f"{cpu['cpu_ms_per_tick_sum']:.2f} ms", 'reported', '', None, None,
          'per process: ' + ', '.join(f'{n} {v:.2f} ms' for n, v in
                                      cpu['cpu_ms_per_tick'].items())),
         ('core loop real-time factor (median)', f"{core['real_time_factor']['median']:.2f}x",
-         '>= 10x', '>= 20x', core['real_time_factor']['median'] >= 10,
-         core['real_time_factor']['median'] >= 20,
-         f'per tick [us, medians]: {per_tick}, plus the loop'),
+         'reported', '', None, None, f'per tick [us, medians]: {per_tick}, plus the loop'),
         ('WBOS tick median (state in, torque out) / Pinocchio floor',
          f"{wbos:.0f} us / {ratios['wbos_over_floor_median']:.2f}x (floor {floor:.0f} us)",
          '<= 40 us, <= 2.5x', '<= 25 us', wbos <= 40 and ratios['wbos_over_floor_median'] <= 2.5,

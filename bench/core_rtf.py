@@ -78,6 +78,43 @@ def component_times(stack: StackConfig, duration_s: float) -> dict[str, float]:
     return out
 
 
+class _Timed:
+    """A compiled kernel object with its ``method`` timed into ``record`` (the nanobind
+    objects' methods cannot be wrapped in place)."""
+
+    def __init__(self, kernel, method: str, record: list[float]) -> None:
+        self._kernel, self._method, self._record = kernel, method, record
+
+    def __getattr__(self, name: str):
+        call = getattr(self._kernel, name)
+        return timed(self._record, call) if name == self._method else call
+
+
+def tick_against_kernels(stack: StackConfig, duration_s: float) -> dict[str, float]:
+    """The core runner's tick (sensing + estimator + stack + physics, trace on: from one
+    physics step to the next) against its kernels alone, medians [us]: the MuJoCo step, the
+    compiled WBOS tick and the compiled estimator update (their C++ calls)."""
+    loop = CoreLoop(default_urdf(), stack.sim, stack.walking,
+                    build(ScenarioConfig, {'duration_s': duration_s}))
+    kernels: dict[str, list[float]] = {'mujoco_step': [], 'wbos_tick': [],
+                                       'estimator_update': []}
+    starts: list[float] = []
+    plant = loop.sim.plant
+    step = timed(kernels['mujoco_step'], plant.step)
+    plant.step = lambda *a, **k: (starts.append(time.perf_counter()), step(*a, **k))[1]
+    compiled = loop.stack.controller.controller._compiled
+    compiled._kernel = _Timed(compiled._kernel, 'compute', kernels['wbos_tick'])
+    estimator = loop.estimator
+    estimator._native = _Timed(estimator._native, 'update', kernels['estimator_update'])
+    freeze_heap()
+    loop.run()
+    out = {f'{k}_median_us': float(np.median(v) * 1e6) for k, v in kernels.items()}
+    out['kernels_median_us'] = sum(out.values())
+    out['tick_median_us'] = float(np.median(np.diff(starts)) * 1e6)
+    out['tick_over_kernels'] = out['tick_median_us'] / out['kernels_median_us']
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--duration', type=float, default=30.0)
@@ -105,7 +142,8 @@ def main() -> None:
               'real_time_factor': {'median': statistics.median(rtfs), 'best': max(rtfs),
                                    'worst': min(rtfs), 'all': rtfs},
               'vm_steal_fraction': steals,
-              'components': component_times(stack, min(args.duration, 10.0))}
+              'components': component_times(stack, min(args.duration, 10.0)),
+              'tick_against_kernels': tick_against_kernels(stack, min(args.duration, 10.0))}
     save(args.out, result)
     m = result['machine']
     print(f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}")
@@ -116,6 +154,11 @@ def main() -> None:
         c = result['components']
         print(f"  {name:13s} median {c[name + '_median_us']:7.1f} us   "
               f"p99 {c[name + '_p99_us']:7.1f} us")
+    k = result['tick_against_kernels']
+    print(f"tick (median) {k['tick_median_us']:.0f} us against its kernels "
+          f"{k['kernels_median_us']:.0f} us (MuJoCo {k['mujoco_step_median_us']:.0f}, WBOS "
+          f"{k['wbos_tick_median_us']:.0f}, estimator {k['estimator_update_median_us']:.0f}): "
+          f"{k['tick_over_kernels']:.2f}x")
     print(f'-> {args.out}')
 
 

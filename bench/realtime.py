@@ -1,10 +1,11 @@
 """Benchmark: the stack over DDS in wall-clock time and in lock-step, with the recorder.
 
 Runs ``biped walk --mode dds`` as a user would, every topic recorded:
-  - ``--runs`` realtime walks of ``--duration`` s at 1 kHz in each composition of
-    ``--compositions`` (the default ``auto``: the bridge and the controller in one process,
-    and ``none``: three processes): fall, missed deadlines, state-to-command latency
-    p50/p99, messages lost;
+  - ``--runs`` realtime walks of ``--duration`` s at 1 kHz in the first composition of
+    ``--compositions`` (``auto``: every node of the control path in one process), one in
+    each other (``none``: a process each): fall, missed deadlines, state-to-command latency
+    p50/p99, the plant's simulated time against the wall clock, messages lost, and the
+    control processes' CPU per tick against the kernels' medians of the same run;
   - the control-rate search: a realtime walk of ``--rate-duration`` s at each of ``--rates``
     Hz (``auto`` composition); the highest rate with no fall and at most 1 % missed;
   - lock-step walks of ``--lockstep-duration`` s in each composition: real-time factor and
@@ -29,12 +30,23 @@ MISSED_BAR = 0.01
 def figures(report: dict[str, Any]) -> dict[str, Any]:
     timing, rec = report['timing'], report.get('recorder') or {}
     latency = timing.get('command_latency_s') or {}
+    cost = timing.get('cost') or {}
+    phase = timing.get('wall_clock_phase') or {}
     return {'composed': report.get('composed'), 'sim_time_s': report['sim_time_s'],
             'fell': report['fell'], 'real_time_factor': timing['real_time_factor'],
             'missed_deadline_rate': timing['missed_deadline_rate'],
+            'kept_clock': timing.get('kept_clock'),
             'latency_p50_ms': latency.get('p50', float('nan')) * 1e3,
             'latency_p99_ms': latency.get('p99', float('nan')) * 1e3,
             'latency_max_ms': latency.get('max', float('nan')) * 1e3,
+            'wall_clock_phase_sim_s': phase.get('sim_s'),
+            'wall_clock_phase_wall_s': phase.get('wall_s'),
+            'headroom': (timing.get('headroom') or {}).get('margin'),
+            'control_cpu_per_tick_us': cost.get('control_cpu_per_tick_us_sum'),
+            'control_cpu_by_process_us': cost.get('control_cpu_per_tick_us'),
+            'kernel_median_us': cost.get('kernel_median_us'),
+            'kernel_median_us_sum': cost.get('kernel_median_us_sum'),
+            'cost_ratio': cost.get('ratio'),
             'received': rec.get('received'), 'lost': rec.get('lost'),
             'complete': rec.get('complete'),
             'start_failures': report.get('start_failures', [])}
@@ -61,8 +73,9 @@ def main() -> None:
                 r = runs[-1]
                 print(f"realtime {compose} run {i + 1}: fell={r['fell']} missed "
                       f"{r['missed_deadline_rate'] * 100:.2f} % latency p50/p99 "
-                      f"{r['latency_p50_ms']:.2f}/{r['latency_p99_ms']:.2f} ms lost {r['lost']}",
-                      flush=True)
+                      f"{r['latency_p50_ms']:.2f}/{r['latency_p99_ms']:.2f} ms lost {r['lost']}"
+                      f" cost {r['control_cpu_per_tick_us']:.0f} us/tick = "
+                      f"{r['cost_ratio']:.2f} x kernels", flush=True)
             result['realtime'][compose] = runs
         for rate in args.rates:
             out = Path(tmp) / f'rate_{rate:.0f}'

@@ -217,7 +217,7 @@ def test_a_run_without_the_realtime_privilege_still_walks(tmp_path):
                            '--timing', 'realtime', '--duration', '3.0', '--out', str(out),
                            '--no-figures'],
                           env=env(next(_domains)), capture_output=True, text=True, timeout=300)
-    assert proc.returncode in (0, 1), proc.stdout + proc.stderr       # 1: it fell
+    assert proc.returncode in (0, 1, 4), proc.stdout + proc.stderr   # 1 fell, 4 clock missed
     log = (out / 'container.log').read_text()
     assert 'real-time scheduling not permitted' in log and 'SCHED_OTHER' in log
     report = json.loads((out / 'report.json').read_text())

@@ -303,33 +303,32 @@ def test_runtime_parameter_changes_are_validated_and_applied_between_ticks(tmp_p
     assert not result['fell']
 
 
-def test_a_plan_that_never_comes_does_not_stall_the_lockstep_controller():
+@pytest.mark.parametrize('path', ['compiled', 'python'])
+def test_a_plan_that_never_comes_does_not_stall_the_lockstep_controller(path):
     """Lock-step: the controller node waits for the plan of the previous state, but once the
     planner has answered a later state that plan will never come (e.g. it was published
     before the subscription matched); the tick then goes through the guard without a plan
     (safe mode, reported) instead of waiting forever. The rule itself is StampSync's
-    (test_sync.py); this checks the node acts on it."""
-    from biped_core.planner import SwingReference
-    from biped_core.side import Side
-    from biped_ros.synced import Input, SyncedInputs
+    (test_sync.py, and test_native_paths.py for the compiled one); this checks the node
+    acts on it, on either message path."""
+    from biped_ros.cdr import read_joint_state
     from biped_ros.wbos_controller import WbosControllerNode
-    from rclpy.qos import QoSProfile
-    from trajectory_msgs.msg import MultiDOFJointTrajectory
-    import numpy as np
-    rclpy.init(domain_id=next(_domains))
+    from sample_messages import joints_bytes, odom_bytes, plan_bytes
+    rclpy.init(domain_id=next(_domains), args=['--ros-args', '-p', f'message_path:={path}'])
     try:
         node = WbosControllerNode()
-        ticks: list[tuple[int, object]] = []
-        inputs = SyncedInputs(node, node.inputs.sync, [],
-                              lambda frame: ticks.append((frame.stamp_ns, frame.partner)))
-        inputs.sync.put('joints', 0, object())
-        inputs.sync.put('odom', 0, object())
-        assert inputs.sync.next_frame() is None and ticks == []   # the plan may still come
-        later = SwingReference(1_000_000, Side.LEFT, np.zeros(3), np.zeros(3))
-        plan = Input(MultiDOFJointTrajectory, '/planner/swing_reference', 'plan',
-                     lambda _: later, QoSProfile(depth=1))
-        inputs.receive(plan, b'')
-        assert ticks == [(0, None)]                 # it will not: a safe tick, no stall
+        published: list[bytes] = []
+        node._command_pub.publish = published.append
+        names = node._model.joint_names
+        node.inputs.receive(0, joints_bytes(names, 1_000_000))
+        node.inputs.receive(1, odom_bytes(1_000_000))
+        assert published == []                       # the plan may still come
+        node.inputs.receive(2, plan_bytes(2_000_000))
+        assert len(published) == 1                   # it will not: a safe tick, no stall
+        command = read_joint_state(published[0])
+        assert command.stamp_ns == 1_000_000 and not command.effort.any()   # at rest: 0
+        assert node.loop_stats.faults == 1
+        assert 'no swing reference from the planner yet' in node.loop_stats.last_fault
         node.destroy_node()
     finally:
         rclpy.shutdown()
@@ -406,16 +405,23 @@ def test_lifecycle_transitions_and_the_emergency_stop_over_dds(tmp_path):
     assert log.count('active') >= 2
 
 
-def test_a_node_waiting_for_a_peer_names_the_topic(monkeypatch):
+@pytest.mark.parametrize('path', ['compiled', 'python'])
+def test_a_node_waiting_for_a_peer_names_the_topic(monkeypatch, path):
     """Lock-step, states without a plan: after a second the controller's inputs say they wait
-    for /planner/swing_reference (a WARN log and diagnostic), at most once a second."""
-    from types import SimpleNamespace
+    for /planner/swing_reference (a WARN log and diagnostic), at most once a second; the
+    same from the compiled message path as from the reference."""
     from biped_core.sync import StampSync, TimingPolicy
-    from biped_ros import synced
-    from biped_ros.synced import Input, SyncedInputs
+    from biped_cli.stack import load_stack_config
+    from biped_core.model import RobotModel
+    from biped_core.resources import default_urdf
+    from biped_ros import native_paths, synced
+    from biped_ros.cdr import read_joint_state, read_odometry
+    from biped_ros.synced import Input, NativeInputs, SyncedInputs
+    from biped_ros.wbos_controller import STATUS_NAMES
     from rclpy.qos import QoSProfile
     from trajectory_msgs.msg import MultiDOFJointTrajectory
     from nav_msgs.msg import Odometry
+    from sample_messages import joints_bytes, odom_bytes
     rclpy.init(domain_id=next(_domains))
     try:
         node = rclpy.create_node('waiting_test')
@@ -423,24 +429,31 @@ def test_a_node_waiting_for_a_peer_names_the_topic(monkeypatch):
         clock = [100.0]
         monkeypatch.setattr(synced.time, 'monotonic', lambda: clock[0])
         qos = QoSProfile(depth=1)
-        joints = Input(JointState, '/joint_states', 'joints',
-                       lambda d: SimpleNamespace(stamp_ns=int(d)), qos)
-        odom = Input(Odometry, '/odom', 'odom', lambda d: SimpleNamespace(stamp_ns=int(d)), qos)
-        plan = Input(MultiDOFJointTrajectory, '/planner/swing_reference', 'plan',
-                     lambda d: SimpleNamespace(stamp_ns=int(d)), qos)
-        inputs = SyncedInputs(node, StampSync(TimingPolicy.LOCKSTEP, ('joints', 'odom'),
-                                              partner='plan'),
-                              [joints, odom, plan], lambda frame: None, said.append)
-        inputs.receive(joints, b'0')
-        inputs.receive(odom, b'0')
+        inputs_spec = [Input(JointState, '/joint_states', 'joints', read_joint_state, qos),
+                       Input(Odometry, '/odom', 'odom', read_odometry, qos),
+                       Input(MultiDOFJointTrajectory, '/planner/swing_reference', 'plan',
+                             lambda d: None, qos)]
+        robot = RobotModel(default_urdf())
+        names = robot.joint_names
+        if path == 'compiled':
+            config = load_stack_config(default_config()).controller
+            inputs = NativeInputs(node, native_paths.controller_path(
+                robot, config, 'wbos_controller', 'lockstep', 10, STATUS_NAMES),
+                inputs_spec, lambda: False, said.append)
+        else:
+            inputs = SyncedInputs(node, StampSync(TimingPolicy.LOCKSTEP, ('joints', 'odom'),
+                                                  partner='plan'),
+                                  inputs_spec, lambda frame: None, said.append)
+        inputs.receive(0, joints_bytes(names, 0))
+        inputs.receive(1, odom_bytes(0))
         clock[0] += 0.5
-        inputs.receive(joints, b'1000000')
+        inputs.receive(0, joints_bytes(names, 1_000_000))
         assert said == []                              # not yet a second
         clock[0] += 0.7
-        inputs.receive(odom, b'1000000')
+        inputs.receive(1, odom_bytes(1_000_000))
         assert len(said) == 1 and 'waiting for /planner/swing_reference (stamp 0 ns)' in said[0]
         clock[0] += 0.2
-        inputs.receive(joints, b'2000000')
+        inputs.receive(0, joints_bytes(names, 2_000_000))
         assert len(said) == 1                          # throttled
         node.destroy_node()
     finally:

@@ -23,11 +23,11 @@ from biped_core.sync import StampSync, TimingPolicy
 pytest.importorskip('rclpy', reason='the CDR readers and templates live in biped_ros')
 
 from biped_ros import native_paths  # noqa: E402
-from biped_ros.cdr import (joint_state_template, odometry_template, read_imu,  # noqa: E402
-                           read_joint_state, read_multi_dof_trajectory, read_odometry,
-                           read_wrench_stamped, swing_reference_template)
+from biped_ros.cdr import (read_imu, read_joint_state, read_multi_dof_trajectory,  # noqa: E402
+                           read_odometry, read_wrench_stamped)
 from biped_ros.convert import CommandEncoder, StateDecoder, plan_message  # noqa: E402
 from biped_ros.wbos_controller import STATUS_NAMES  # noqa: E402
+from sample_messages import joints_bytes, odom_bytes, plan_bytes  # noqa: E402
 
 GOLDEN = Path(__file__).resolve().parent / 'golden' / 'flat_2s'
 m = native_paths.module()
@@ -156,33 +156,6 @@ def test_the_planner_path_and_the_planner_give_the_recorded_plans(robot, stack_c
 
 
 # --- bad input: the same causes as the reference -------------------------------------------
-def joints_bytes(robot, stamp_ns: int, position=None, velocity=None, names=None) -> bytes:
-    names = list(names or robot.joint_names)
-    t = joint_state_template('', names, len(names), len(names), len(names))
-    t.set('position', position if position is not None else [0.1] * len(names))
-    t.set('velocity', velocity if velocity is not None else [0.0] * len(names))
-    t.set('effort', [0.0] * len(names))
-    return t.serialize(stamp_ns)
-
-
-def odom_bytes(stamp_ns: int, pose=None, valid: bool = True) -> bytes:
-    t = odometry_template('odom', 'base_link')
-    t.set('pose', pose or [0.0, 0.0, 0.9, 0.0, 0.0, 0.0, 1.0])
-    t.set('twist', [0.0] * 6)
-    covariance = [0.0] * 36
-    covariance[0] = 1e-6 if valid else -1.0
-    t.set('pose_covariance', covariance)
-    return t.serialize(stamp_ns)
-
-
-def plan_bytes(stamp_ns: int, position=(0.0, 0.1, 0.0), joint='r_ankle') -> bytes:
-    t = swing_reference_template(joint)
-    t.set('transform', list(position) + [0.0, 0.0, 0.0, 1.0])
-    t.set('twist', [0.0] * 6)
-    t.set_duration('time_from_start', 0)
-    return t.serialize(stamp_ns)
-
-
 def reference_cause(robot, config, joints: bytes, odom: bytes, plan: bytes | None) -> str:
     guard = GuardedController(robot, config)
     decoder = StateDecoder(robot.joint_names)
@@ -212,7 +185,7 @@ def test_the_controller_path_refuses_what_the_reference_refuses_with_its_words(
         robot, stack_config, case):
     spec = CASES[case]
     stamp = 500_000_000
-    joints = joints_bytes(robot, stamp, **spec.get('joints', {}))
+    joints = joints_bytes(robot.joint_names, stamp, **spec.get('joints', {}))
     odom = odom_bytes(stamp, **spec.get('odom', {}))
     plan = plan_bytes(spec.get('plan_stamp', stamp), spec.get('plan_position', (0.0, 0.1, 0.0)))
     expected = reference_cause(robot, stack_config.controller, joints, odom,
@@ -241,7 +214,7 @@ def test_the_estimator_path_explains_a_frame_out_of_bounds_as_the_reference(
     imu.set('linear_acceleration', [0.0, 0.0, 500.0])           # beyond the range
     wrench = wrench_stamped_template('l_sole')
     wrench.set('wrench', [0.0, 0.0, 100.0, 0.0, 0.0, 0.0])
-    for index, data in enumerate([imu.serialize(stamp), joints_bytes(robot, stamp),
+    for index, data in enumerate([imu.serialize(stamp), joints_bytes(robot.joint_names, stamp),
                                   wrench.serialize(stamp), wrench.serialize(stamp)]):
         status = path.put(index, data)
     assert status == m.PUT_READY
@@ -265,7 +238,7 @@ def test_a_malformed_or_stale_message_is_refused_not_a_crash(robot, stack_config
     with pytest.raises(BipedError, match='a swing reference names one swing ankle'):
         plan_message(read_multi_dof_trajectory(plan_bytes(1000, joint='l_knee')))
     path.put(2, plan_bytes(2000))
-    path.put(0, joints_bytes(robot, 2000))
+    path.put(0, joints_bytes(robot.joint_names, 2000))
     assert path.put(1, odom_bytes(2000)) == m.PUT_READY
     assert path.tick(True, '') == m.TICK_DONE
-    assert path.put(0, joints_bytes(robot, 1000)) == m.PUT_STALE and path.stale == 1
+    assert path.put(0, joints_bytes(robot.joint_names, 1000)) == m.PUT_STALE and path.stale == 1

@@ -121,11 +121,13 @@ class McapFile:
 
     def write(self, index: int, log_time_ns: int, data: bytes,
               publish_time_ns: int | None = None, sequence: int = 0) -> None:
-        """One serialized message (CDR bytes with their 4-byte header)."""
+        """One serialized message (CDR bytes with their 4-byte header). Counted first: it is
+        in the chunk even when closing the full chunk then meets a full disk (the chunk is
+        written at close, into the reserve)."""
+        self.counts[index] += 1
         self._mcap.add_message(self._channel_ids[index], log_time_ns, data,
                                log_time_ns if publish_time_ns is None else publish_time_ns,
                                sequence & 0xFFFFFFFF)
-        self.counts[index] += 1
         if self._last_flush_ns is None:
             self._last_flush_ns = log_time_ns
         elif log_time_ns - self._last_flush_ns >= self._flush_interval_ns:

@@ -48,10 +48,12 @@ def yaws_of_xyzw(quats_xyzw: np.ndarray) -> np.ndarray:
     return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
-def times_exp(quat_xyzw: np.ndarray, rotation_vector_body: np.ndarray) -> np.ndarray:
+def times_exp(quat_xyzw: np.ndarray, rotation_vector_body) -> np.ndarray:
     """q exp(e), normalized: the attitude q (x, y, z, w) rotated by the body-frame rotation
-    vector e (Hamilton product in floats: the simulated IMU applies it at its rate)."""
-    ex, ey, ez = rotation_vector_body.tolist()
+    vector e (an array or 3 floats; Hamilton product in floats: the simulated IMU applies it
+    at its rate)."""
+    ex, ey, ez = (rotation_vector_body.tolist() if isinstance(rotation_vector_body, np.ndarray)
+                  else rotation_vector_body)
     theta = math.sqrt(ex * ex + ey * ey + ez * ez)
     k = 0.5 if theta < 1e-9 else math.sin(0.5 * theta) / theta
     bx, by, bz, bw = k * ex, k * ey, k * ez, math.cos(0.5 * theta)

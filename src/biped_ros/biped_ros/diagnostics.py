@@ -49,6 +49,11 @@ class LoopStats:
         self._last_fault = ''
 
     @property
+    def last_fault(self) -> str:
+        """The message of the last fault (or warning) published, '' after an OK one."""
+        return self._last_fault
+
+    @property
     def due(self) -> bool:
         """The next tick publishes (build its values only then)."""
         return len(self._times) + 1 >= self._every

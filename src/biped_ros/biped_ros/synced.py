@@ -65,15 +65,18 @@ class SyncedInputs:
         self._node = node
         self.sync = sync
         self._on_frame = on_frame
+        self._inputs = tuple(inputs)
         self._wait = _WaitReport(node, {i.stream: i.topic for i in inputs}, on_wait)
-        for item in inputs:
+        for index, item in enumerate(inputs):
             node.create_subscription(item.msg_type, item.topic,
-                                     lambda data, i=item: self.receive(i, data), item.qos,
+                                     lambda data, k=index: self.receive(k, data), item.qos,
                                      raw=True)
 
-    def receive(self, item: Input, data: bytes) -> None:
-        """Decode, add to the synchronizer, act on every frame now complete. A message that
-        cannot be decoded, or is older than the last frame, is rejected with an ERROR."""
+    def receive(self, index: int, data: bytes) -> None:
+        """Input ``index``'s message: decode, add to the synchronizer, act on every frame
+        now complete. A message that cannot be decoded, or is older than the last frame, is
+        rejected with an ERROR."""
+        item = self._inputs[index]
         log = self._node.get_logger()
         try:
             msg = item.decode(data)

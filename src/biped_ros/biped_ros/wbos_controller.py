@@ -125,8 +125,8 @@ class WbosControllerNode(ManagedStackNode):
         """The safe command at once, and on every tick until deactivated and activated."""
         self.estopped = 'emergency stop (service call): deactivate and activate to resume'
         self._estop_answered = False
-        self.get_logger().error(f'{self.estopped} (called after the state of stamp '
-                                f'{self._last_stamp_ns} ns)')
+        last = self._path.last_state_stamp_ns if self._path is not None else self._last_stamp_ns
+        self.get_logger().error(f'{self.estopped} (called after the state of stamp {last} ns)')
         if self._publishing:
             self._command_pub.publish(self._safe_command())
             self.loop_stats.fault(self.estopped)

@@ -28,6 +28,14 @@ IMU_STREAM = 1          # np.random.default_rng((seed, IMU_STREAM))
 
 
 class ImuModel:
+    """The IMU's errors, sample by sample. Computed on Python floats, not small numpy
+    arrays (a tenth of the cost per tick), with the random draws taken from the seed's
+    stream a block at a time: the same numbers, in the same order, as one draw of 12 and
+    one of 6 per sample (test_sensing.py holds it to the array formulation bit for bit)."""
+
+    DRAWS = 18                  # per sample: attitude, gyro bias, accel bias (+3 unused), noise
+    BLOCK = 256                 # samples drawn at once
+
     def __init__(self, config: ImuConfig, control_period_s: float, seed: int) -> None:
         ticks = 1.0 / (config.rate_hz * control_period_s)
         if abs(ticks - round(ticks)) > 1e-6 or round(ticks) < 1:
@@ -43,15 +51,41 @@ class ImuModel:
         self._gyro_walk = config.gyro_bias_walk_radps * math.sqrt(dt)
         self._accel_walk = config.accel_bias_walk_mps2 * math.sqrt(dt)
         self._decay = math.exp(-dt / config.attitude_error_time_s)
-        self._attitude_std = np.asarray(config.attitude_error_rad, dtype=float)
-        if self._attitude_std.shape != (3,):
+        attitude_std = np.asarray(config.attitude_error_rad, dtype=float)
+        if attitude_std.shape != (3,):
             raise ConfigError(f'imu.attitude_error_rad needs 3 values (x, y, z), got '
                               f'{list(config.attitude_error_rad)}')
-        self.attitude_error = self._attitude_std * self._rng.standard_normal(3)
-        self.gyro_bias = np.zeros(3)
-        self.accel_bias = np.zeros(3)
+        # the Gauss-Markov drive per axis: std sqrt(1 - decay^2), as (std * k) * draw
+        k = math.sqrt(1.0 - self._decay ** 2)
+        self._drive = [float(a) * k for a in attitude_std.tolist()]
+        self._attitude = (attitude_std * self._rng.standard_normal(3)).tolist()
+        self._gyro_bias = [0.0, 0.0, 0.0]
+        self._accel_bias = [0.0, 0.0, 0.0]
+        self._draws: list[float] = []
+        self._next = 0
         self._held: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._tick = 0
+
+    @property
+    def attitude_error(self) -> np.ndarray:
+        """The IMU's attitude error now (rotation vector, body frame) [rad]."""
+        return np.array(self._attitude)
+
+    @property
+    def gyro_bias(self) -> np.ndarray:
+        return np.array(self._gyro_bias)
+
+    @property
+    def accel_bias(self) -> np.ndarray:
+        return np.array(self._accel_bias)
+
+    def _sample_draws(self) -> int:
+        """The index of this sample's 18 draws in the block (refilled when used up)."""
+        if self._next + self.DRAWS > len(self._draws):
+            self._draws = self._rng.standard_normal(self.DRAWS * self.BLOCK).tolist()
+            self._next = 0
+        i, self._next = self._next, self._next + self.DRAWS
+        return i
 
     def read(self, quat_xyzw: np.ndarray, angular_velocity_body: np.ndarray,
              acceleration_body: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -62,20 +96,21 @@ class ImuModel:
         tick, self._tick = self._tick, self._tick + 1
         if self._held is not None and tick % self.hold_ticks:
             return self._held
-        cfg, rng = self._cfg, self._rng
-        draw = rng.standard_normal(12)
-        self.attitude_error = (self._decay * self.attitude_error + self._attitude_std
-                               * math.sqrt(1.0 - self._decay ** 2) * draw[0:3])
-        self.gyro_bias += self._gyro_walk * draw[3:6]
-        self.accel_bias += self._accel_walk * draw[6:9]
-        noise = rng.standard_normal(6)
-        orientation = times_exp(quat_xyzw, self.attitude_error)
-        g, r = cfg.gyro_range_radps, cfg.accel_range_mps2     # saturation (min/max: np.clip's
-        gyro = np.minimum(np.maximum(                         # wrapper costs more than both)
-            angular_velocity_body + self.gyro_bias + self._gyro_std * noise[0:3], -g), g)
-        accel = np.minimum(np.maximum(
-            acceleration_body + self.accel_bias + self._accel_std * noise[3:6], -r), r)
-        self._held = (orientation, gyro, accel)
+        i = self._sample_draws()
+        cfg, d = self._cfg, self._draws
+        decay, e, drive = self._decay, self._attitude, self._drive
+        gb, ab, gw, aw = self._gyro_bias, self._accel_bias, self._gyro_walk, self._accel_walk
+        gs, acs = self._gyro_std, self._accel_std
+        g, r = cfg.gyro_range_radps, cfg.accel_range_mps2
+        w, a = angular_velocity_body.tolist(), acceleration_body.tolist()
+        gyro, accel = [0.0] * 3, [0.0] * 3
+        for k in range(3):
+            e[k] = decay * e[k] + drive[k] * d[i + k]
+            gb[k] = gb[k] + gw * d[i + 3 + k]
+            ab[k] = ab[k] + aw * d[i + 6 + k]
+            gyro[k] = min(max(w[k] + gb[k] + gs * d[i + 12 + k], -g), g)      # saturation
+            accel[k] = min(max(a[k] + ab[k] + acs * d[i + 15 + k], -r), r)
+        self._held = (times_exp(quat_xyzw, e), np.array(gyro), np.array(accel))
         return self._held
 
 
