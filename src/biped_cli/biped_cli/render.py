@@ -14,6 +14,7 @@ video 12 to 13 s.
 from __future__ import annotations
 
 import importlib
+import multiprocessing
 import os
 import sys
 from pathlib import Path
@@ -171,19 +172,57 @@ def _open_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Ren
 
 
 def render_frames(urdf_path: Path, sim_config: SimConfig, obstacles: tuple[Box, ...],
-                  qpos_seq: np.ndarray, width: int = 640, height: int = 360
-                  ) -> list[np.ndarray]:
+                  qpos_seq: np.ndarray, width: int = 640, height: int = 360,
+                  workers: int | None = None) -> list[np.ndarray]:
     """One RGB image (height, width, 3) uint8 per row of ``qpos_seq`` (N, nq).
 
     Obstacles are drawn where given, for every frame: pass a terrain box at its raised
-    position (a box parked below the floor is hidden by it). Measured here: 300 frames of
-    640x360 in 9.1 to 9.5 s (about 31 ms each, Mesa software EGL) plus 0.35 s to open the
-    context.
+    position (a box parked below the floor is hidden by it). Software OpenGL renders on one
+    core: the frames are split between ``workers`` processes (default: one per CPU), each
+    with its own context. Measured here: 300 frames of 640x360 in 9.1 to 9.5 s on one core
+    (about 31 ms each, Mesa software EGL) plus 0.35 s to open the context.
     """
     model = render_model(urdf_path, sim_config, obstacles)
     qpos_seq = np.asarray(qpos_seq, dtype=float)
     if qpos_seq.ndim != 2 or qpos_seq.shape[1] != model.nq:
         raise BagError(f'qpos_seq must have shape (N, {model.nq}), got {qpos_seq.shape}')
+    workers = min(workers or len(os.sched_getaffinity(0)), max(1, len(qpos_seq) // 20))
+    if workers < 2 or 'fork' not in multiprocessing.get_all_start_methods():
+        return _render(model, qpos_seq, width, height)
+    # forked workers (the model and the states are theirs already) render into one shared
+    # buffer: nothing is pickled back
+    shape = (len(qpos_seq), height, width, 3)
+    shared = multiprocessing.get_context('fork').RawArray('B', int(np.prod(shape)))
+    bounds = np.linspace(0, len(qpos_seq), workers + 1).astype(int)
+    forked = multiprocessing.get_context('fork')
+    procs = [forked.Process(target=_render_into, args=(model, qpos_seq, width, height,
+                                                       shared, shape, lo, hi))
+             for lo, hi in zip(bounds[:-1], bounds[1:])]
+    for proc in procs:
+        proc.start()
+    for proc in procs:
+        proc.join()
+    failed = [proc.exitcode for proc in procs if proc.exitcode != 0]
+    if failed:
+        raise BagError(f'rendering failed in {len(failed)} of {workers} worker processes '
+                       f'(exit codes {failed}); MUJOCO_GL={os.environ.get("MUJOCO_GL")!r}')
+    frames = np.frombuffer(shared, dtype=np.uint8).reshape(shape)
+    return list(frames)
+
+
+def _render_into(model: mujoco.MjModel, qpos_seq: np.ndarray, width: int, height: int,
+                 shared, shape: tuple[int, ...], lo: int, hi: int) -> None:
+    """A worker: frames lo..hi into the shared buffer, with one rendering thread (the
+    workers are the parallelism: llvmpipe's own threads gain little per frame here)."""
+    os.environ['LP_NUM_THREADS'] = '1'
+    out = np.frombuffer(shared, dtype=np.uint8).reshape(shape)
+    for k, frame in enumerate(_render(model, qpos_seq[lo:hi], width, height)):
+        out[lo + k] = frame
+
+
+def _render(model: mujoco.MjModel, qpos_seq: np.ndarray, width: int,
+            height: int) -> list[np.ndarray]:
+    """The frames of ``qpos_seq`` in this process (one OpenGL context)."""
     data = mujoco.MjData(model)
     camera = mujoco.MjvCamera()
     renderer = _open_renderer(model, width, height)
