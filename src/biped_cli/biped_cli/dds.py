@@ -77,11 +77,12 @@ def placement(compose: str, pin: bool) -> dict[str, str]:
 def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
                 result_path: Path, bag: Path | None, cpus: dict[str, str] | None = None,
                 realtime: bool = True, token: str | None = None,
-                autostart: bool = True) -> dict[str, Any]:
+                autostart: bool = True, lockstep_streams: str = 'reliable') -> dict[str, Any]:
     """The params file of a run: one section per node (``ros2 run ... --params-file``).
     ``token``: the run's command token (the bridge obeys only the controller that carries
     it: another stack's or a spoofer's commands are rejected); None: a fresh one.
-    ``autostart`` false: the managed nodes wait for their lifecycle transitions."""
+    ``autostart`` false: the managed nodes wait for their lifecycle transitions.
+    ``lockstep_streams``: the streams' reliability in lock-step (topics.stream_qos)."""
     token = secrets.token_hex(8) if token is None else token
     stats = {name: {'stats_path': str(result_path.parent / f'{name}_stats.json'),
                     'realtime.enabled': realtime, 'realtime.cpus': (cpus or {}).get(name, '')}
@@ -94,6 +95,7 @@ def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
                 for k, v in flatten(scenario.model_error).items()}
     tree = {
         '/**': {'ros__parameters': {'timing_mode': timing_mode,
+                                    'lockstep_streams': lockstep_streams,
                                     **flatten(stack.message_path)}},
         'sim_bridge': {'ros__parameters': {
             **flatten(stack.sim), 'result_path': str(result_path), **stats['sim_bridge'],
@@ -155,8 +157,12 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
     # the container's own middleware threads stopped matching new subscribers) and meets
     # the kernel's RT throttling. Real time sleeps every tick (docs/realtime.md).
     scheduling = realtime and timing_mode == 'realtime'
+    # the whole control path in one process: its in-process delivery cannot lose a sample,
+    # so lock-step needs no reliability between the nodes (topics.stream_qos)
+    streams = 'best_effort' if compose == 'all' else 'reliable'
     tree = params_tree(stack, scenario, timing_mode, result_path, bag,
-                       placement(compose, pin_cpus), scheduling, autostart=False)
+                       placement(compose, pin_cpus), scheduling, autostart=False,
+                       lockstep_streams=streams)
     if keep_going:
         tree['sim_bridge']['ros__parameters']['stop_on_fall'] = False
     if record:                  # a full disk stops the recording with room for the trace

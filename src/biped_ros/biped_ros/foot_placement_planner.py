@@ -54,7 +54,8 @@ class FootPlacementPlannerNode(ManagedStackNode):
         self._decoder = StateDecoder(self._model.joint_names)
         mode = node_cfg.timing_mode
         self.loop_stats = LoopStats(self, 'foot_placement_planner')
-        sub_qos = topics.stream_subscription_qos(mode)
+        streams = node_cfg.lockstep_streams
+        sub_qos = topics.stream_subscription_qos(mode, streams)
         inputs = [Input(JointState, topics.JOINT_STATES, 'joints', read_joint_state, sub_qos),
                   Input(Odometry, topics.ODOM, 'odom', read_odometry, sub_qos),
                   *(Input(WrenchStamped, topics.FOOT_CONTACT[side], side.value,
@@ -90,7 +91,7 @@ class FootPlacementPlannerNode(ManagedStackNode):
             self.loop_stats.fault(f'rejected cmd_vel: {exc}')
 
     def create_publishers(self) -> None:
-        qos = topics.stream_qos(self.node_cfg.timing_mode)
+        qos = topics.stream_qos(self.node_cfg.timing_mode, self.node_cfg.lockstep_streams)
         self._target = point_stamped_template(topics.ODOM_FRAME)
         self._reference_pub = self.create_publisher(MultiDOFJointTrajectory,
                                                     topics.SWING_REFERENCE, qos)

@@ -58,6 +58,12 @@ class NodeConfig:
                                         'passive_foot_biped.urdf')
     stats_path: str = param('', "write the node's loop statistics (tick count, compute time "
                             'p50/p99, deadline misses) as JSON here at exit; empty = no')
+    lockstep_streams: str = param('reliable', 'lock-step: the 1 kHz streams\' reliability: '
+                                  'reliable (transient local: nodes in separate processes) or '
+                                  'best_effort (the whole control path in one process, whose '
+                                  'in-process delivery cannot lose a sample; biped walk sets '
+                                  'it then; docs/realtime.md)', choices=('reliable',
+                                                                         'best_effort'))
     realtime: RealtimeConfig = field(default_factory=RealtimeConfig)
 
 

@@ -60,6 +60,7 @@ class SimBridgeNode(StackNode):
         self.sim = ScenarioSim(urdf_path(node_cfg), sim_cfg, scenario)
         plant, mode = self.sim.plant, node_cfg.timing_mode
         self._mode, self._period_s = mode, sim_cfg.control_period_s
+        self._lockstep_streams = node_cfg.lockstep_streams
         self._actuated = plant.actuated_names
         self._actuated_index = np.array([plant.joint_names.index(n) for n in self._actuated])
         effort = np.array([plant.model.actuator(n).ctrlrange[1] for n in self._actuated])
@@ -82,7 +83,8 @@ class SimBridgeNode(StackNode):
         self.loop_stats = LoopStats(self, 'sim_bridge', deadline_s=self._period_s)
         self.sim.plant.step = timed(self.loop_stats.kernel, self.sim.plant.step)  # MuJoCo
         self.state_out = self.make_state_publisher(plant.joint_names, mode)
-        self.truth_out = SimTruthPublisher(self, scenario, mode, self._cfg.truth_every)
+        self.truth_out = SimTruthPublisher(self, scenario, topics.stream_qos(
+            mode, node_cfg.lockstep_streams), self._cfg.truth_every)
         self.operator = OperatorPublisher(self, scenario.command, self._period_s)
         self.subscribe_commands()
         self.create_subscription(TransformStamped, topics.TOUCHDOWN, self._on_touchdown,
@@ -90,7 +92,8 @@ class SimBridgeNode(StackNode):
 
     # --- what a stand-in for another driver interface replaces ------------------------------
     def make_state_publisher(self, joint_names: tuple[str, ...], mode: str) -> StatePublisher:
-        return StatePublisher(self, joint_names, mode, compiled=self._compiled)
+        return StatePublisher(self, joint_names, mode, qos=topics.stream_qos(
+            mode, self._lockstep_streams), compiled=self._compiled)
 
     def subscribe_commands(self) -> None:
         self.create_subscription(JointState, topics.JOINT_COMMANDS, self._on_command,

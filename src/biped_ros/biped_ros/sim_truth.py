@@ -29,11 +29,11 @@ from .convert import StateEncoder
 
 
 class SimTruthPublisher:
-    def __init__(self, node: Node, scenario: ScenarioConfig, timing_mode: str,
+    def __init__(self, node: Node, scenario: ScenarioConfig, qos: QoSProfile,
                  every: int = 1, base_every: int | None = None) -> None:
-        """``every``: publish /sim/com (and /sim/odom) on ticks whose stamp is a multiple of
-        it; ``base_every``: /sim/odom's own (1 for a ground-truth relay)."""
-        qos = topics.stream_qos(timing_mode)
+        """``qos``: the 1 kHz streams' (topics.stream_qos); ``every``: publish /sim/com
+        (and /sim/odom) on ticks whose stamp is a multiple of it; ``base_every``:
+        /sim/odom's own (1 for a ground-truth relay)."""
         self._every = every
         self.base_every = every if base_every is None else base_every
         self.odom = node.create_publisher(Odometry, topics.SIM_ODOM, qos)

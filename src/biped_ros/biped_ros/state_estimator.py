@@ -97,7 +97,7 @@ class StateEstimatorNode(ManagedStackNode):
         own = declare_config(self, EstimatorNodeConfig)
         mode = node_cfg.timing_mode
         self.loop_stats = LoopStats(self, topics.ESTIMATOR_NODE)
-        sub_qos = topics.stream_subscription_qos(mode)
+        sub_qos = topics.stream_subscription_qos(mode, node_cfg.lockstep_streams)
         self.ground_truth = own.sensing.ground_truth
         if self.ground_truth:
             self.get_logger().warning('sensing.ground_truth: /odom relays the simulator\'s '
@@ -130,7 +130,8 @@ class StateEstimatorNode(ManagedStackNode):
 
     def create_publishers(self) -> None:
         mode = self.node_cfg.timing_mode
-        self._odom_pub = self.create_publisher(Odometry, topics.ODOM, topics.stream_qos(mode))
+        self._odom_pub = self.create_publisher(
+            Odometry, topics.ODOM, topics.stream_qos(mode, self.node_cfg.lockstep_streams))
         self._description = self.create_publisher(String, topics.ROBOT_DESCRIPTION, QoSProfile(
             depth=1, reliability=ReliabilityPolicy.RELIABLE,
             durability=DurabilityPolicy.TRANSIENT_LOCAL))

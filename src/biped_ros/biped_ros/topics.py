@@ -41,37 +41,53 @@ RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
 RELIABLE_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                               reliability=ReliabilityPolicy.RELIABLE,
                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
+BEST_EFFORT_DEEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                              reliability=ReliabilityPolicy.BEST_EFFORT,
+                              durability=DurabilityPolicy.VOLATILE)
+LOCKSTEP_STREAMS = ('reliable', 'best_effort')
 
 
-def stream_qos(timing_mode: str) -> QoSProfile:
-    """QoS the 1 kHz streams are published with. Lock-step must lose nothing: reliable, a
-    deep queue, and transient local, so a transient-local subscription that matches a
-    moment late (the recorder, or the controller a moment after the planner's first plan:
-    discovery between two nodes can take seconds on a loaded machine and the bridge cannot
-    see it) still receives every sample from the first. Real time wants the newest sample
-    (sensor-data profile: best effort, keep last 5)."""
-    return RELIABLE_LATCHED if timing_mode == 'lockstep' else qos_profile_sensor_data
+def stream_qos(timing_mode: str, lockstep_streams: str = 'reliable') -> QoSProfile:
+    """QoS the 1 kHz streams are published with. Real time wants the newest sample
+    (sensor-data profile: best effort, keep last 5). Lock-step must lose nothing between the
+    nodes. Nodes in separate processes (``lockstep_streams: reliable``): reliable, a deep
+    queue, and transient local, so a transient-local subscription that matches a moment late
+    (the recorder, or the controller a moment after the planner's first plan: discovery
+    between two nodes can take seconds on a loaded machine and the bridge cannot see it)
+    still receives every sample from the first. The whole control path in one process
+    (``best_effort``, what biped walk sets then): the nodes' samples are delivered in-process,
+    synchronously, and cannot be lost; reliability would only be paid on every publish (the
+    recorder's acknowledgements: a quarter of the lock-step tick, docs/realtime.md), and what
+    the recorder might miss its sequence numbers count (the bag then says it is incomplete)."""
+    if timing_mode != 'lockstep':
+        return qos_profile_sensor_data
+    return BEST_EFFORT_DEEP if lockstep_streams == 'best_effort' else RELIABLE_LATCHED
 
 
-def stream_subscription_qos(timing_mode: str) -> QoSProfile:
+def stream_subscription_qos(timing_mode: str, lockstep_streams: str = 'reliable') -> QoSProfile:
     """QoS the nodes subscribe to the state streams with: volatile, so any driver's or
     player's publisher matches (a transient-local subscription rejects a volatile
     publisher). The bridge starts only when these subscriptions are matched."""
-    return RELIABLE if timing_mode == 'lockstep' else qos_profile_sensor_data
+    if timing_mode != 'lockstep':
+        return qos_profile_sensor_data
+    return BEST_EFFORT_DEEP if lockstep_streams == 'best_effort' else RELIABLE
 
 
-def plan_subscription_qos(timing_mode: str) -> QoSProfile:
-    """The controller's subscription to /planner/swing_reference: in lock-step transient
-    local, to receive the first plan even if it matched the planner late (the bridge cannot
-    see that match); its publisher is always the planner."""
-    return stream_qos(timing_mode)
+def plan_subscription_qos(timing_mode: str, lockstep_streams: str = 'reliable') -> QoSProfile:
+    """The controller's subscription to /planner/swing_reference: in lock-step with separate
+    processes transient local, to receive the first plan even if it matched the planner
+    late (the bridge cannot see that match); its publisher is always the planner."""
+    return stream_qos(timing_mode, lockstep_streams)
 
 
-def command_qos(timing_mode: str) -> QoSProfile:
+def command_qos(timing_mode: str, lockstep_streams: str = 'reliable') -> QoSProfile:
     """QoS /joint_commands are published with: always reliable (a lost command is a missed
-    tick); in lock-step also transient local, as the streams (the recorder gets the first
-    ones); in real time volatile (a restarted driver must not get old commands)."""
-    return RELIABLE_LATCHED if timing_mode == 'lockstep' else RELIABLE
+    tick); in lock-step with separate processes also transient local, as the streams (the
+    recorder gets the first ones); in real time volatile (a restarted driver must not get
+    old commands)."""
+    if timing_mode == 'lockstep' and lockstep_streams == 'reliable':
+        return RELIABLE_LATCHED
+    return RELIABLE
 
 
 # /cmd_vel as teleop and navigation publish it: reliable, volatile, keep last 10

@@ -76,12 +76,13 @@ class WbosControllerNode(ManagedStackNode):
         mode = node_cfg.timing_mode
         self._ticks = 0
         self.loop_stats = LoopStats(self, 'wbos_controller')
-        state_qos = topics.stream_subscription_qos(mode)
+        streams = node_cfg.lockstep_streams
+        state_qos = topics.stream_subscription_qos(mode, streams)
         inputs = [Input(JointState, topics.JOINT_STATES, 'joints', read_joint_state, state_qos),
                   Input(Odometry, topics.ODOM, 'odom', read_odometry, state_qos),
                   Input(MultiDOFJointTrajectory, topics.SWING_REFERENCE, 'plan',
                         lambda d: plan_message(read_multi_dof_trajectory(d)),
-                        topics.plan_subscription_qos(mode))]
+                        topics.plan_subscription_qos(mode, streams))]
         # the state of tick k with the plan of tick k - 1: biped_core.stack's rule; with the
         # compiled backend, the whole message path compiled (native_paths), else the reference
         self._path = None
@@ -108,10 +109,10 @@ class WbosControllerNode(ManagedStackNode):
             self._path.configure(gains(config))
 
     def create_publishers(self) -> None:
-        mode = self.node_cfg.timing_mode
-        qos = topics.stream_qos(mode)
+        mode, streams = self.node_cfg.timing_mode, self.node_cfg.lockstep_streams
+        qos = topics.stream_qos(mode, streams)
         self._command_pub = self.create_publisher(JointState, topics.JOINT_COMMANDS,
-                                                  topics.command_qos(mode))
+                                                  topics.command_qos(mode, streams))
         self._task_ref_pub = self.create_publisher(JointState, topics.TASK_REFERENCE, qos)
         self._task_pub = self.create_publisher(JointState, topics.TASK_STATE, qos)
         self._com_pub = self.create_publisher(Odometry, topics.COM, qos)
