@@ -15,10 +15,12 @@ from biped_sim.disturbance import PARKED_DEPTH_M, obstacles
 from biped_sim.plant_model import Box, build_spec
 from biped_sim.report import summarize
 
+from .background import Background
 from .bag_run import BagRun, load_bag_run
 from .stack import load_stack_config
 
 SNAPSHOTS = 6                    # frames in the snapshot strip
+VIDEO_FPS = 24                   # film's rate: software rendering is most of a report's time
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -72,7 +74,7 @@ def render_media_files(run: BagRun, out: Path) -> dict[str, Path]:
     times = run.base_time_s
     if times.size == 0 or run.joint_time_s.size == 0:
         return {}
-    fps = 30
+    fps = VIDEO_FPS
     keep = np.unique(np.searchsorted(times, np.arange(times[0], times[-1], 1.0 / fps)))
     joint_index = np.minimum(np.searchsorted(run.joint_time_s, times[keep]),
                              run.joint_time_s.size - 1)
@@ -98,8 +100,10 @@ def write_bag_report(bag_path: Path, out: Path, extra: dict[str, Any],
     out.mkdir(parents=True, exist_ok=True)
     report: dict[str, Any] = {**extra, **summarize(run.result), **(driver or {}),
                               'bag': str(bag_path), 'recorder': recorder_summary(bag)}
+    # the video renders in its own process while the figures are drawn here
+    media_job = Background(render_media_files, run, out) if render_media else None
     images = write_figures(run.result, out) if figures else []
-    media = render_media_files(run, out) if render_media else {}
+    media = media_job.result() if media_job is not None else {}
     images += [media['snapshots']] if 'snapshots' in media else []
     report['figures'] = [str(p) for p in images]
     report['video'] = str(media['video']) if 'video' in media else None
