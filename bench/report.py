@@ -308,12 +308,21 @@ def section_controller(qp: Json) -> str:
 def section_core(core: Json) -> str:
     rtf, c = core['real_time_factor'], core['components']
     names = [k[:-len('_median_us')] for k in c if k.endswith('_median_us')]
-    return '\n\n'.join([
+    parts = [
         '## Core runner (simulator + walking stack, one process)', source('core_rtf.json', core),
         f"Real-time factor over {core['repeats']} x {core['duration_s']:.0f} s: median "
         f"**{rtf['median']:.2f}x** (best {rtf['best']:.2f}x, worst {rtf['worst']:.2f}x).",
         table(['component', 'median [us]', 'p99 [us]'],
-              [[n, f"{c[n + '_median_us']:.1f}", f"{c[n + '_p99_us']:.1f}"] for n in names])])
+              [[n, f"{c[n + '_median_us']:.1f}", f"{c[n + '_p99_us']:.1f}"] for n in names])]
+    k = core.get('tick_against_kernels')
+    if k:
+        parts.append(f"The tick (one physics step to the next, median) "
+                     f"{k['tick_median_us']:.0f} us against its kernels "
+                     f"{k['kernels_median_us']:.0f} us (MuJoCo step "
+                     f"{k['mujoco_step_median_us']:.0f}, compiled WBOS "
+                     f"{k['wbos_tick_median_us']:.0f}, compiled estimator "
+                     f"{k['estimator_update_median_us']:.0f}): **{k['tick_over_kernels']:.2f}x**.")
+    return '\n\n'.join(parts)
 
 
 def section_dds(rt: Json | None, ping: Json | None, cpu: Json | None,
@@ -322,22 +331,40 @@ def section_dds(rt: Json | None, ping: Json | None, cpu: Json | None,
     if rt:
         parts.append(source('realtime.json', rt))
         rows = []
+
+        def cost(x: Json) -> str:
+            if not x.get('cost_ratio'):
+                return '-'
+            return (f"{x['control_cpu_per_tick_us']:.0f} us = {x['cost_ratio']:.2f} x "
+                    f"{x['kernel_median_us_sum']:.0f} us")
+
+        def clock(x: Json) -> str:
+            if x.get('wall_clock_phase_sim_s') is None:
+                return '-'
+            return (f"{x['wall_clock_phase_sim_s']:.1f} s in "
+                    f"{x['wall_clock_phase_wall_s']:.1f} s")
         for compose, runs in rt['realtime'].items():
             for i, x in enumerate(runs):
                 rows.append([f'realtime, {x["composed"]}', f'{i + 1}', f"{x['sim_time_s']:.0f} s",
                              'yes' if x['fell'] else 'no',
                              f"{x['missed_deadline_rate'] * 100:.2f} %",
                              f"{x['latency_p50_ms']:.2f} / {x['latency_p99_ms']:.2f} / "
-                             f"{x['latency_max_ms']:.1f}", str(x['lost'])])
+                             f"{x['latency_max_ms']:.1f}", clock(x), cost(x), str(x['lost'])])
         for compose, x in rt['lockstep'].items():
             rows.append([f'lock-step, {x["composed"]}', '1', f"{x['sim_time_s']:.0f} s",
                          'yes' if x['fell'] else 'no',
                          f"{x['real_time_factor']:.2f}x real time",
                          f"{x['latency_p50_ms']:.2f} / {x['latency_p99_ms']:.2f} / "
-                         f"{x['latency_max_ms']:.1f}", str(x['lost'])])
+                         f"{x['latency_max_ms']:.1f}", '-', cost(x), str(x['lost'])])
         parts.append(table(['mode, composition', 'run', 'simulated', 'fell',
                             'missed deadlines (or speed)',
-                            'state-to-command p50 / p99 / max [ms]', 'messages lost'], rows))
+                            'state-to-command p50 / p99 / max [ms]',
+                            'simulated in wall time (on the clock)',
+                            'control CPU per tick = x kernels', 'messages lost'], rows))
+        parts.append('The control CPU per tick is the control processes\' CPU time per '
+                     'simulated tick; the kernels, the sum of the medians of the MuJoCo step, '
+                     'the compiled estimator update, the compiled WBOS tick and the planner\'s '
+                     'update, measured in the same run (report.json `timing.cost`).')
         parts.append(table(['control rate', 'fell', 'missed deadlines', 'latency p99 [ms]'],
                            [[f"{x['rate_hz']:.0f} Hz", 'yes' if x['fell'] else 'no',
                              f"{x['missed_deadline_rate'] * 100:.2f} %",
@@ -359,6 +386,27 @@ def section_dds(rt: Json | None, ping: Json | None, cpu: Json | None,
                   f"{cost['publish_p50_us']:.1f} us; the subscriber's CPU per message received "
                   f"{cost['cpu_per_message_us']:.1f} us."]
     return '\n\n'.join(parts) if len(parts) > 1 else ''
+
+
+def section_middleware(mw: Json | None, make: Json | None) -> str:
+    parts = []
+    if mw:
+        local = mw['in_process']
+        remote = mw['per_message_cpu_us_to_another_process']
+        parts += ['## Middleware primitives (docs/realtime.md)', source('middleware_cost.json', mw),
+                  table(['primitive (one rclpy process)', 'us'],
+                        [[k.replace('_us', '').replace('_', ' '), f'{v:.2f}']
+                         for k, v in local.items()]),
+                  table(['publish to a reader in another process, '
+                         f"{mw['topics']} topics a 1 ms tick", 'CPU per message [us]'],
+                        [[k.replace('_', ' '), f'{v:.1f}'] for k, v in remote.items()]
+                        + [['(no reader)', f"{mw['per_message_cpu_us_with_no_reader']:.1f}"]])]
+    if make:
+        parts += ['## `make walk`', source('make_walk.json', make), table(
+            ['run', 'wall [s]', 'start-up [s]', 'walk [s]', 'report [s]', 'exit'],
+            [[str(i + 1), f"{r['wall_s']:.1f}", f"{r['startup_s']:.1f}", f"{r['walk_s']:.1f}",
+              f"{r['report_s']:.1f}", str(r['exit_code'])] for i, r in enumerate(make['runs'])])]
+    return '\n\n'.join(parts)
 
 
 def section_recorder(name: str, rec: Json) -> str:
@@ -489,6 +537,7 @@ def page() -> str:
             parts.append(make())
     parts.append(section_dds(load('realtime.json'), load('pingpong.json'),
                              load('cpu_per_node.json'), load('message_cost.json')))
+    parts.append(section_middleware(load('middleware_cost.json'), load('make_walk.json')))
     recorders = [n for n in ('recorder.json', 'recorder_60s.json') if load(n)]
     if recorders:
         parts.append('## What recording costs (docs/bags.md)')
