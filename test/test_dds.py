@@ -276,8 +276,8 @@ def test_report_of_a_bag_writes_figures_snapshots_video_and_html(tmp_path):
 
 
 def test_a_walk_refuses_a_domain_that_already_has_a_stack(tmp_path):
-    """Another stack's node in the asked ROS_DOMAIN_ID: the run is refused, naming the domain
-    and the node, before anything starts."""
+    """Another stack's node in the asked ROS_DOMAIN_ID (one a lock cannot keep out: started
+    by hand): the run is refused, naming the domain and the node, before the robot moves."""
     import rclpy
     from rclpy.context import Context
     domain = next(_domains)
@@ -294,7 +294,51 @@ def test_a_walk_refuses_a_domain_that_already_has_a_stack(tmp_path):
     assert proc.returncode == 2, proc.stdout + proc.stderr
     assert f'ROS_DOMAIN_ID={domain} already has a biped stack running' in proc.stderr
     assert 'wbos_controller' in proc.stderr
-    assert not (tmp_path / 'w' / 'bag').exists()
+    assert not (tmp_path / 'w' / 'bridge_result.json').exists()      # it never walked
+
+
+def start_walk(out: Path, domain: int | None, duration: float) -> subprocess.Popen:
+    environment = env(domain if domain is not None else 0)
+    if domain is None:
+        del environment['ROS_DOMAIN_ID']
+    return subprocess.Popen([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
+                             '--duration', str(duration), '--out', str(out), '--no-figures',
+                             '--no-progress', '--no-bag'], env=environment,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def test_a_second_walk_in_a_claimed_domain_is_refused_and_the_first_walks_on(tmp_path):
+    """Two `biped walk` one second apart in one ROS_DOMAIN_ID: the domain is claimed
+    atomically on this computer before anything starts, so the second is refused naming the
+    domain and the first run (its pid and command), and the first walks its 10 s."""
+    domain = next(_domains)
+    first = start_walk(tmp_path / 'first', domain, 10.0)
+    time.sleep(1.0)
+    second = start_walk(tmp_path / 'second', domain, 10.0)
+    _, err = second.communicate(timeout=120)
+    out, first_err = first.communicate(timeout=300)
+    assert second.returncode == 2, err
+    assert f'ROS_DOMAIN_ID={domain} is claimed by another biped run on this computer' in err
+    assert f'pid {first.pid}' in err and 'biped walk' in err
+    assert first.returncode == 0, out + first_err
+    report = json.loads((tmp_path / 'first' / 'report.json').read_text())
+    assert not report['fell'] and report['sim_time_s'] == pytest.approx(10.0)
+
+
+def test_ten_walks_at_once_one_domain_each_or_refused(tmp_path):
+    """Ten `biped walk` at once: in one asked domain exactly one runs and nine are refused;
+    with no domain asked, each takes a domain of its own and says which."""
+    domain = next(_domains)
+    asked = [start_walk(tmp_path / f'asked_{i}', domain, 2.0) for i in range(10)]
+    codes = [(p.wait(timeout=300), p.stderr.read()) for p in asked]
+    assert sorted(code for code, _ in codes) == [0] + [2] * 9, codes
+    assert all('is claimed by another biped run' in err for code, err in codes if code == 2)
+    free = [start_walk(tmp_path / f'free_{i}', None, 1.0) for i in range(4)]
+    done = [(p.wait(timeout=300), p.stderr.read()) for p in free]
+    assert [code for code, _ in done] == [0] * 4, done
+    taken = [re.search(r'this run uses ROS_DOMAIN_ID=(\d+)', err) for _, err in done]
+    domains = [m.group(1) for m in taken if m]
+    assert len(domains) >= 3 and len(set(domains)) == len(domains)    # one took domain 0
 
 
 def test_the_planner_follows_cmd_vel_over_dds_and_reports_a_clipped_command(tmp_path):

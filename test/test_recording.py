@@ -70,14 +70,17 @@ def test_a_run_whose_outputs_cannot_fit_is_refused_before_it_starts(tmp_path):
 
 
 @pytest.fixture()
-def small_disk(tmp_path):
-    """A 10 MB tmpfs (root only: CI is root here)."""
+def small_disk(tmp_path, request):
+    """A small tmpfs, 10 MB unless the test asks for another size (root only: CI is root
+    here)."""
     if os.geteuid() != 0 or shutil.which('mount') is None:
         pytest.skip('mounting a tmpfs needs root; the full disk is also met by '
                     'test_bag_split.py (the reserve, and ENOSPC cut back to a record)')
+    size = getattr(request, 'param', '10m')
     mnt = tmp_path / 'small'
     mnt.mkdir()
-    subprocess.run(['mount', '-t', 'tmpfs', '-o', 'size=10m', 'tmpfs', str(mnt)], check=True)
+    subprocess.run(['mount', '-t', 'tmpfs', '-o', f'size={size}', 'tmpfs', str(mnt)],
+                   check=True)
     try:
         yield mnt
     finally:
@@ -106,3 +109,38 @@ def test_a_full_disk_stops_the_recording_not_the_robot(small_disk):
     from rosbags.rosbag2 import Reader
     with Reader(bag) as reader:
         assert sum(1 for _ in reader.messages()) == sum(recorded.counts.values())
+
+
+@pytest.mark.parametrize('small_disk', ['64m'], indirect=True)
+def test_a_disk_another_process_fills_is_said_and_the_walk_goes_on(small_disk):
+    """Another process fills the output file system a few seconds into a DDS walk (the
+    estimate before the run passed): the recording stops, the node logs, the bridge's result
+    files and the report cannot be written, and yet no traceback, the walk walks to its end,
+    the summary line names what was lost, exit 3, and the bag recovers."""
+    import time
+    out = small_disk / 'w'
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(next(_domains)),
+           'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+    walk = subprocess.Popen([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
+                             '--duration', '8.0', '--out', str(out), '--no-figures',
+                             '--no-progress', '--set', 'min_free_bytes=0'], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log = out / 'container.log'
+    deadline = time.monotonic() + 120
+    while not (log.is_file() and 'biped-progress 2.000' in log.read_text()):
+        assert walk.poll() is None and time.monotonic() < deadline, walk.communicate()
+        time.sleep(0.1)
+    filler = subprocess.run(['dd', 'if=/dev/zero', f'of={small_disk / "filler"}', 'bs=1M'],
+                            capture_output=True, text=True)
+    assert 'No space left' in filler.stderr
+    stdout, stderr = walk.communicate(timeout=300)
+    assert walk.returncode == 3, stdout + stderr
+    assert 'Traceback' not in stdout + stderr
+    summary = next(line for line in stdout.splitlines() if ' -> ' in line)
+    assert 'no fall' in summary and 'No space left on device' in summary, summary
+    assert 'recording failed' in stderr and str(out / 'bag') in stderr
+    bag = out / 'bag'
+    if not (bag / 'metadata.yaml').is_file():
+        (small_disk / 'filler').unlink()                 # room for the index, then recover
+        reindex(bag)
+    assert sum(Bag(bag).counts.values()) > 10_000

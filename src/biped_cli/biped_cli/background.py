@@ -12,6 +12,8 @@ from biped_core.errors import BagError, BipedError
 def _run(call: Callable[..., Any], args: tuple, conn) -> None:
     try:
         conn.send(('ok', call(*args)))
+    except OSError as exc:                         # a full disk: the caller decides
+        conn.send(('oserror', (exc.errno, exc.strerror, exc.filename)))
     except BipedError as exc:                      # the project's own: its message as it is
         conn.send(('error', str(exc)))
     except Exception:                              # any other: reported by the parent
@@ -46,6 +48,8 @@ class Background:
         kind, value = self._value
         if kind == 'ok':
             return value
+        if kind == 'oserror':
+            raise OSError(*value)
         if kind == 'error':
             raise BagError(value)
         raise BagError(f'{self._name} failed in its process:\n{value}')

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from biped_bag.reader import Bag, describe
@@ -66,11 +67,18 @@ def run_play(args: argparse.Namespace) -> int:
                           topics=tuple(args.topics) if args.topics else None,
                           clock_hz=args.clock, start_delay_s=args.start_delay,
                           wait_for_subscribers=args.wait_for_subscribers)
-    rclpy.init()
+    import os
+    from .domain import claim_domain
+    # a bag replayed into a live stack would be a second robot in it (docs/safety.md)
+    claim = claim_domain(dict(os.environ), 'biped play ' + ' '.join(sys.argv[2:]))
+    if claim.note:
+        print(f'biped play: {claim.note}', file=sys.stderr, flush=True)
+    rclpy.init(args=['biped_play', '--ros-args', *claim.ros_args()], domain_id=claim.domain)
     node = None
     progress = Progress(bag.info.duration_ns / 1e9, enabled=not args.no_progress)
     try:
         node = PlayerNode(bag, options)
+        claim.confirm()
         node.wait_for_peers()
         counts = node.play(lambda t_ns: progress.update(t_ns / 1e9))
     except KeyboardInterrupt:
@@ -80,5 +88,6 @@ def run_play(args: argparse.Namespace) -> int:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        claim.release()
     print(json.dumps({'published': counts, 'total': sum(counts.values())}))
     return 0

@@ -45,9 +45,22 @@ def run(args: argparse.Namespace) -> int:
                        command_timeout_s=args.command_timeout,
                        damping_nm_per_radps=args.damping, rate_fraction=args.min_rate,
                        slack_s=None if args.slack_ms is None else args.slack_ms / 1e3)
+    # the driver under test is expected in the domain; another biped run is not
+    import os
+    import sys
+    from .domain import DomainLock, lock_domain
+    domain = int(os.environ.get('ROS_DOMAIN_ID', '0'))
+    lock = lock_domain(domain, 'biped conformance ' + ' '.join(sys.argv[2:]))
+    if not isinstance(lock, DomainLock):
+        raise ConfigError(f'ROS_DOMAIN_ID={domain} is claimed by another biped run on this '
+                          f'computer ({lock}): its nodes would answer the kit. Wait for it, '
+                          'stop it, or set another ROS_DOMAIN_ID')
     print(f'driver contract version {CONTRACT_VERSION} (docs/driver.md), {args.timing}; '
           f'probing for about {args.duration:.0f} s ...', flush=True)
-    verdicts = run_kit(config, str(default_urdf()))
+    try:
+        verdicts = run_kit(config, str(default_urdf()))
+    finally:
+        lock.release()
     for verdict in verdicts:
         print(verdict.line())
     failed = [v.clause for v in verdicts if v.result == FAIL]

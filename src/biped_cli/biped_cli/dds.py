@@ -31,11 +31,12 @@ import yaml
 from biped_core.errors import BipedError
 from biped_core.params import flatten
 from biped_ros.node_config import (FAILURE_PREFIX, HEADROOM_PREFIX, PROGRESS_PREFIX,
-                                   RECORDING_FAILED)
+                                   RECORDING_FAILED, RESULT_PREFIX)
 from biped_sim.scenario import ScenarioConfig
 
 from .cost import cost_figures
 from .lifecycle import MANAGED, drive
+from .run_logs import RunLogs
 from .space import recorder_reserve
 from .stack import StackConfig
 
@@ -172,24 +173,27 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
     params.write_text(yaml.safe_dump(tree, sort_keys=False))
     env = node_env()
     from .domain import claim_domain
-    domain, note = claim_domain(env)
-    if note:
-        print(f'biped walk: {note}', file=sys.stderr, flush=True)
+    claim = claim_domain(env, 'biped walk ' + ' '.join(sys.argv[2:]))
+    if claim.note:
+        print(f'biped walk: {claim.note}', file=sys.stderr, flush=True)
+    domain = claim.domain
     env['ROS_DOMAIN_ID'] = str(domain)
     commands = processes(compose, record)
     names = [c[0] for c in commands]
     driver = names[-1]
     procs: dict[str, subprocess.Popen] = {}
-    logs = {}
+    logs = RunLogs(out)
+    result: dict[str, Any] | None = None
     try:
         for name, *args in commands:
-            logs[name] = open(out / f'{name}.log', 'w', buffering=1)   # line by line
+            log = logs.open(name)
             prefix = (bridge_prefix or []) if name == 'sim_bridge' else []
             procs[name] = subprocess.Popen(
                 [*prefix, sys.executable, '-m', f'biped_ros.{name}', *args, '--ros-args',
-                 '--params-file', str(params)],
-                env=env, stdout=subprocess.PIPE if name == driver else logs[name],
+                 *claim.ros_args(), '--params-file', str(params)],
+                env=env, stdout=subprocess.PIPE if name == driver else log,
                 stderr=subprocess.STDOUT, text=True, preexec_fn=die_with_parent)
+        claim.confirm()           # the probe listened while they started: no other stack
         bridge = procs[driver]
         try:
             drive(domain, MANAGED, out, exited=lambda: next(
@@ -199,12 +203,15 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
             stack_dumps(procs)
             if bridge.poll() is not None and bridge.stdout is not None:
                 tail = bridge.stdout.read()          # the driver's output is piped: keep it
-                logs[driver].write(tail)
+                logs.write(driver, tail)
                 raise BipedError(f'{exc}\n{tail[-2000:]}') from None
             raise
         assert bridge.stdout is not None
         for line in bridge.stdout:
-            logs[driver].write(line)
+            if line.startswith(RESULT_PREFIX):          # its result, whatever the disk
+                result = json.loads(line[len(RESULT_PREFIX):])
+                continue
+            logs.write(driver, line)
             if line.startswith(PROGRESS_PREFIX):
                 on_progress(float(line.split()[1]))
             elif line.startswith(HEADROOM_PREFIX) and on_note is not None:
@@ -214,18 +221,19 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
                     raise BipedError(f'{name} exited with code {procs[name].returncode} '
                                      f'during the run; see {out / (name + ".log")}')
         code = bridge.wait()
-        if code != 0 or not result_path.is_file():
-            tail = (out / f'{driver}.log').read_text()[-2000:] if code else ''
-            raise BipedError(f'{driver} exited with code {code}; see '
-                             f'{out / (driver + ".log")}\n{tail}')
-        result = json.loads(result_path.read_text())
+        if code != 0 or result is None:
+            raise BipedError(f'{driver} exited with code {code} and '
+                             f'{"its result" if result is not None else "no result"}; see '
+                             f'{out / (driver + ".log")}\n{log_tail(out / (driver + ".log"))}')
     finally:
         recorder = procs.pop('recorder', None)
         stop_all(procs)
         if recorder is not None:           # last, so it has everything the others sent
             stop_all({'recorder': recorder}, grace_s=30.0)
-        for f in logs.values():
-            f.close()
+        logs.close()
+        claim.release()
+    if logs.unwritten:
+        result['unwritten'] = logs.unwritten
     result['timing']['nodes'] = node_stats(out)
     result['timing']['processes'] = names
     result['timing']['cost'] = cost_figures(result['timing']['nodes'], result['timing']['ticks'])
@@ -239,6 +247,13 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
         else:
             result['bag'] = str(bag)
     return result
+
+
+def log_tail(path: Path, chars: int = 2000) -> str:
+    try:
+        return path.read_text(errors='replace')[-chars:]
+    except OSError:
+        return ''
 
 
 def recording_failure(out: Path, bag: Path) -> str:
@@ -266,8 +281,10 @@ def node_stats(out: Path) -> dict[str, Any]:
     stats = {}
     for name in CONTROL_NODES:
         path = out / f'{name}_stats.json'
-        if path.is_file():
+        try:
             stats[name] = json.loads(path.read_text())
+        except (OSError, ValueError):      # not written, or cut short by a full disk
+            continue
     return stats
 
 

@@ -10,7 +10,8 @@ Exit codes of ``biped walk`` (the README's):
     0  walked (and, in real time, kept the clock; the recording, if any, is complete)
     1  fell, or the controller gave up (safe mode: for a passive-foot robot, a fall)
     2  an error: bad input (naming the key or value and what is allowed), a node that failed
-    3  walked, but the recording is incomplete: the disk filled, or messages were lost
+    3  walked, but the recording is incomplete (the disk filled, or messages were lost) or
+       an output could not be written (a full disk: ``report['unwritten']`` names them)
     4  walked, but did not keep real time: more than ``missed_limit`` of the deadlines missed
 A run that fell exits 1 whatever else happened; a missed clock outranks an incomplete bag.
 """
@@ -38,6 +39,11 @@ def clock_kept(report: dict[str, Any]) -> bool | None:
     return (report.get('timing') or {}).get('kept_clock')
 
 
+def written(report: dict[str, Any]) -> bool:
+    """Every output file of the run was written (no log, trace or report lost to the disk)."""
+    return not report.get('unwritten')
+
+
 def recording_complete(report: dict[str, Any]) -> bool | None:
     """Whether the bag holds everything that was published while it recorded (None: no
     bag, or no account of it)."""
@@ -52,7 +58,7 @@ def exit_code(report: dict[str, Any]) -> int:
         return FELL
     if clock_kept(report) is False:
         return CLOCK_MISSED
-    if recording_complete(report) is False:
+    if recording_complete(report) is False or not written(report):
         return RECORDING_INCOMPLETE
     return WALKED
 
@@ -91,4 +97,8 @@ def summary_line(report: dict[str, Any], path: Path) -> str:
                          f'{recorder.get("missed_before_start")} before it started')
     elif complete:
         parts.append(f'bag complete ({recorder["received"]} messages)')
+    if not written(report):
+        lost = report['unwritten']
+        why = sorted(set(lost.values()))
+        parts.append(f'NOT written ({"; ".join(why)}): {", ".join(sorted(lost))}')
     return '; '.join(parts) + f' -> {path}'

@@ -16,6 +16,7 @@ from biped_sim.plant_model import Box, build_spec
 from biped_sim.report import summarize
 
 from .background import Background
+from .outputs import Outputs
 from .bag_run import BagRun, load_bag_run
 from .stack import load_stack_config
 
@@ -93,21 +94,33 @@ def write_bag_report(bag_path: Path, out: Path, extra: dict[str, Any],
     the driver's own result (biped_cli.outcome), which override the bag's (a lossy
     recording must not decide whether the robot fell). Returns the report."""
     from .figures import write_figures
-    from .html_report import write_html
 
     bag = Bag(bag_path)
     run = load_bag_run(bag)
     out.mkdir(parents=True, exist_ok=True)
     report: dict[str, Any] = {**extra, **summarize(run.result), **(driver or {}),
                               'bag': str(bag_path), 'recorder': recorder_summary(bag)}
+    outputs = Outputs(report)
     # the video renders in its own process while the figures are drawn here
     media_job = Background(render_media_files, run, out) if render_media else None
-    images = write_figures(run.result, out) if figures else []
-    media = media_job.result() if media_job is not None else {}
+    images = outputs.attempt('figures', write_figures, run.result, out,
+                             default=[]) if figures else []
+    media = outputs.attempt('snapshots and video', media_job.result,
+                            default={}) if media_job is not None else {}
     images += [media['snapshots']] if 'snapshots' in media else []
     report['figures'] = [str(p) for p in images]
     report['video'] = str(media['video']) if 'video' in media else None
     report['html'] = str(out / 'report.html')
-    (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
-    write_html(out, report, images, media.get('video'))
+    write_report_files(outputs, out, images, media.get('video'))
     return report
+
+
+def write_report_files(outputs: Outputs, out: Path, images: list[Path],
+                       video: Path | None) -> None:
+    """report.json and report.html, each written if the disk lets it."""
+    from .html_report import write_html
+    report = outputs.report
+    outputs.attempt(str(out / 'report.json'), (out / 'report.json').write_text,
+                    json.dumps(report, indent=2) + '\n', default=0)
+    outputs.attempt(str(out / 'report.html'), write_html, out, report, images, video,
+                    default=None)

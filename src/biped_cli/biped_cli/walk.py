@@ -3,11 +3,11 @@ from __future__ import annotations
 
 import argparse
 import gc
-import json
 import shlex
 import shutil
 import sys
 import time
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +20,7 @@ from biped_sim.scenario import load_scenario, scenario_path, split_overrides
 from biped_sim.trace import RunResult, load_run
 
 from .outcome import driver_outcome, exit_code, summary_line
+from .outputs import Outputs
 from .overrides import parse_overrides
 from .space import check_space
 from .stack import load_stack_config
@@ -103,9 +104,9 @@ def run(args: argparse.Namespace) -> int:
     result = loop.run(on_progress=progress.update)
     wall = time.perf_counter() - wall_start
     progress.close()
-    result.save(out / 'trace.npz')
     report: dict[str, Any] = {'mode': args.mode, **summarize(result), 'wall_time_s': wall,
                               'real_time_factor': result.sim_time_s / wall if wall > 0 else None}
+    Outputs(report).attempt(str(out / 'trace.npz'), result.save, out / 'trace.npz', default=None)
     if result.fault is not None:
         print(f'biped walk: controller fault: {result.fault}', file=sys.stderr)
     return write_report(args, report, result, overrides, stack, out)
@@ -146,14 +147,15 @@ def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
         print(f'biped walk: recording failed: {failure}', file=sys.stderr)
         report['recording'] = {'failed': True, 'cause': failure}
     if bag is None:
-        result = load_run(out / 'bridge_result.npz', scenario, report['sim_time_s'],
-                          report['fell'], report['fall_time_s'])
         try:
-            return write_report(args, report, result, overrides, stack, out)
-        except OSError as exc:
-            print(f'biped walk: cannot write the report into {out}: {exc.strerror}',
-                  file=sys.stderr)
-            return exit_code(report)
+            result = load_run(out / 'bridge_result.npz', scenario, report['sim_time_s'],
+                              report['fell'], report['fall_time_s'])
+        except (OSError, EOFError, ValueError, zipfile.BadZipFile) as exc:
+            # not written, or cut short: a full disk (the bridge's log says which)
+            report.setdefault('unwritten', {})[str(out / 'bridge_result.npz')] = \
+                getattr(exc, 'strerror', None) or 'written incompletely (a full disk?)'
+            result = None
+        return write_report(args, report, result, overrides, stack, out)
     from .report_cmd import write_bag_report
     report = write_bag_report(Path(bag), out, {**report, **context(overrides, stack)},
                               render_media=not args.no_figures, figures=not args.no_figures,
@@ -190,18 +192,19 @@ def context(overrides: dict[str, Any], stack) -> dict[str, Any]:
 
 def write_report(args: argparse.Namespace, report: dict[str, Any], result: RunResult,
                  overrides: dict[str, Any], stack, out: Path) -> int:
-    """A report without a bag (core mode, or --no-bag): figures, report.json, report.html."""
-    from .html_report import write_html
+    """A report without a bag (core mode, or --no-bag): figures, report.json, report.html;
+    ``result`` None: the trace could not be written (a full disk): no figures."""
+    from .report_cmd import write_report_files
     report['bag'] = None
     report.update(context(overrides, stack))
+    outputs = Outputs(report)
     images = []
-    if not args.no_figures:
+    if not args.no_figures and result is not None:
         from .figures import write_figures
-        images = write_figures(result, out)
+        images = outputs.attempt('figures', write_figures, result, out, default=[])
     report['figures'] = [str(p) for p in images]
     report['html'] = str(out / 'report.html')
-    (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
-    write_html(out, report, images, None)
+    write_report_files(outputs, out, images, None)
     print(summary_line(report, out / 'report.json'))
     print(f'html: {report["html"]}')
     return exit_code(report)

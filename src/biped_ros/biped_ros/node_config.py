@@ -70,6 +70,7 @@ class NodeConfig:
 PROGRESS_PREFIX = 'biped-progress'   # sim_bridge stdout line `<prefix> <sim time>`, read by
 #                                      `biped walk --mode dds` for its progress bar
 HEADROOM_PREFIX = 'biped-headroom'   # sim_bridge stdout line after the real-time warm-up
+RESULT_PREFIX = 'biped-result'       # sim_bridge stdout line at the end: its result as JSON
 RECORDING_FAILED = 3          # the recorder's exit code: the recording stopped early (full disk)
 FAILURE_PREFIX = 'recorder: recording stopped: '     # and its one line on stdout then
 

@@ -40,11 +40,14 @@ class StackNode(Node):
             if self.loop_stats.realtime is None:
                 self.loop_stats.realtime = self.realtime_applied
             path = Path(self.stats_path)
-            path.parent.mkdir(parents=True, exist_ok=True)
             # what it subscribed, as run: no control node reads a /sim/ topic (tested)
             stats = {**self.loop_stats.summary(),
                      'subscriptions': sorted(s.topic_name for s in self.subscriptions)}
-            path.write_text(json.dumps(stats, indent=2) + '\n')
+            try:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_text(json.dumps(stats, indent=2) + '\n')
+            except OSError as exc:          # a full disk: the run goes on without them
+                self.get_logger().error(f'statistics not written to {path}: {exc.strerror}')
 
 
 def run_nodes(name: str, make: Callable[[], list[Node]],

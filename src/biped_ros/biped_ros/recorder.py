@@ -266,10 +266,13 @@ class RecorderNode(Node):
             return self.path
         verdict = totals(counts)
         usage = resource.getrusage(resource.RUSAGE_SELF)
-        print(f'recorder: CPU {usage.ru_utime + usage.ru_stime:.2f} s', flush=True)
-        print(f'recorder: bag {path} closed: {verdict["received"]} messages, lost '
-              f'{verdict["lost"]}, missed before start {verdict["missed_before_start"]}, '
-              f'unchecked topics {verdict["unchecked_topics"]}', flush=True)
+        try:                                      # the log may sit on a full disk
+            print(f'recorder: CPU {usage.ru_utime + usage.ru_stime:.2f} s', flush=True)
+            print(f'recorder: bag {path} closed: {verdict["received"]} messages, lost '
+                  f'{verdict["lost"]}, missed before start {verdict["missed_before_start"]}, '
+                  f'unchecked topics {verdict["unchecked_topics"]}', flush=True)
+        except OSError:
+            pass
         return path
 
 

@@ -13,6 +13,7 @@ it writes the run's result to ``result_path`` (JSON, and the trace as .npz).
 from __future__ import annotations
 
 import hashlib
+import json
 import time
 from pathlib import Path
 from typing import Any
@@ -36,8 +37,8 @@ from .bridge_timing import Headroom, LatencyBook, Lockstep, Realtime
 from .convert import stamp_to_ns
 from .diagnostics import LoopStats, timed
 from .driver_io import CommandIntake, StatePublisher
-from .node_config import (HEADROOM_PREFIX, PROGRESS_PREFIX, BridgeConfig, MessagePathConfig,
-                          NodeConfig)
+from .node_config import (HEADROOM_PREFIX, PROGRESS_PREFIX, RESULT_PREFIX, BridgeConfig,
+                          MessagePathConfig, NodeConfig)
 from .executor import TakeExecutor
 from .node_tools import StackNode, run_node, urdf_path
 from .params import declare_config
@@ -264,9 +265,17 @@ class SimBridgeNode(StackNode):
                             'safe_at_end': self._safety.supervisor.safe,
                             'rejected_commands': dict(authority.rejected),
                             'foreign_publishers': sorted(authority.foreign)}}
+        summary = {**summarize(result), **extra}
+        # the result first on stdout: whoever started the run has it even when the disk is
+        # full; then the files (the trace is what a report without a bag is drawn from)
+        print(f'{RESULT_PREFIX} {json.dumps(summary)}', flush=True)
         if self._cfg.result_path:
-            return write_run(Path(self._cfg.result_path), result, extra)
-        return {**summarize(result), **extra}
+            try:
+                return write_run(Path(self._cfg.result_path), result, extra)
+            except OSError as exc:
+                self.get_logger().error(f'the run\'s result not written to '
+                                        f'{self._cfg.result_path}: {exc.strerror}')
+        return summary
 
 
 def spin_bridge(nodes: list) -> None:
