@@ -458,3 +458,75 @@ def test_a_node_waiting_for_a_peer_names_the_topic(monkeypatch, path):
         node.destroy_node()
     finally:
         rclpy.shutdown()
+
+
+@pytest.mark.parametrize('topic', ['/joint_states', '/odom'])
+def test_a_second_source_of_a_state_stream_is_named_and_never_used(tmp_path, topic):
+    """Another robot's stream on a live state topic (every message republished with its
+    numbers changed, stamped like the live ones): the estimator, the controller and the
+    planner take each input from the endpoint that sent first, name the impostor once (an
+    ERROR), and never use its messages: the walk is the core runner's, bit for bit."""
+    import numpy as np
+    from conftest import core_walk
+    domain = next(_domains)
+    environment = {**os.environ, 'ROS_DOMAIN_ID': str(domain),
+                   'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+    out = tmp_path / 'w'
+    walk = subprocess.Popen([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
+                             '--duration', '10.0', '--out', str(out), '--no-figures',
+                             '--no-progress', '--no-bag'], env=environment,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log = out / 'container.log'
+    deadline = time.monotonic() + 120
+    while not (log.is_file() and 'biped-progress 1.000' in log.read_text()):
+        assert walk.poll() is None and time.monotonic() < deadline, walk.communicate()
+        time.sleep(0.05)
+    fixture = Path(__file__).resolve().parent / 'fixtures' / 'second_source.py'
+    impostor = subprocess.run([sys.executable, str(fixture), topic, '5.0'], env=environment,
+                              capture_output=True, text=True, timeout=60)
+    stdout, stderr = walk.communicate(timeout=300)
+    assert walk.returncode == 0, stdout + stderr
+    sent = int(impostor.stdout.split('sent ')[1].split()[0])
+    assert sent > 100, impostor.stdout + impostor.stderr       # it did publish, a lot
+    text = log.read_text()
+    assert f'a second publisher of {topic}: node /impostor' in text, text[-3000:]
+    assert text.count(f'a second publisher of {topic}: node /impostor') <= 3  # once per node
+    report = json.loads((out / 'report.json').read_text())
+    assert not report['fell']
+    dds = np.load(out / 'bridge_result.npz')
+    np.testing.assert_allclose(dds['torque_nm'], core_walk(10.0)['torque_nm'], atol=1e-9,
+                               rtol=0)
+
+
+def test_a_bag_played_into_a_live_domain_is_refused_or_moved_and_the_walk_walks_on(tmp_path):
+    """`biped play` of a walk's bag while a walk runs: into the walk's domain it is refused
+    (a replayed bag would be a second robot in the stack); with no domain asked it takes a
+    free one and says so; the walk does not fall."""
+    golden = Path(__file__).resolve().parent / 'golden' / 'flat_2s'
+    domain = next(_domains)
+    environment = {**os.environ, 'ROS_DOMAIN_ID': str(domain),
+                   'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+    out = tmp_path / 'w'
+    walk = subprocess.Popen([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
+                             '--duration', '6.0', '--out', str(out), '--no-figures',
+                             '--no-progress', '--no-bag'], env=environment,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log = out / 'container.log'
+    deadline = time.monotonic() + 120
+    while not (log.is_file() and 'biped-progress 1.000' in log.read_text()):
+        assert walk.poll() is None and time.monotonic() < deadline, walk.communicate()
+        time.sleep(0.05)
+    into = subprocess.run([sys.executable, '-m', 'biped_cli.main', 'play', str(golden),
+                           '--no-progress'], env=environment, capture_output=True, text=True,
+                          timeout=120)
+    free = {k: v for k, v in environment.items() if k != 'ROS_DOMAIN_ID'}
+    moved = subprocess.run([sys.executable, '-m', 'biped_cli.main', 'play', str(golden),
+                            '--no-progress', '--topics', '/joint_states'], env=free,
+                           capture_output=True, text=True, timeout=120)
+    stdout, stderr = walk.communicate(timeout=300)
+    assert into.returncode == 2, into.stdout + into.stderr
+    assert f'ROS_DOMAIN_ID={domain} is claimed by another biped run' in into.stderr
+    assert moved.returncode == 0, moved.stdout + moved.stderr
+    if domain == 0:                       # (the walk's domain is never 0 here)
+        assert 'this run uses ROS_DOMAIN_ID=' in moved.stderr
+    assert walk.returncode == 0 and not json.loads((out / 'report.json').read_text())['fell']

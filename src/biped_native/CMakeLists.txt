@@ -43,11 +43,34 @@ nanobind_add_module(_paths NB_STATIC src/paths_bindings.cpp src/messages.cpp
 target_link_libraries(_paths PRIVATE biped_kernels)
 target_compile_options(_paths PRIVATE -O2)
 
+# _rcl: a take that names the message's publisher (rclpy's does not), against the rcl of
+# the ROS 2 the Python in use runs: the venv's wheels, or a sourced install
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c
+    "import os, sys, pathlib; c = [sys.prefix] + os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep); print(next((p for p in c if p and pathlib.Path(p, 'include/rcl/rcl/subscription.h').is_file()), ''))"
+  OUTPUT_VARIABLE ROS_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE)
+set(NATIVE_TARGETS _wbos _paths)
+if(ROS_PREFIX)
+  find_library(RCL_LIBRARY rcl PATHS "${ROS_PREFIX}/lib" NO_DEFAULT_PATH REQUIRED)
+  find_library(RMW_LIBRARY rmw PATHS "${ROS_PREFIX}/lib" NO_DEFAULT_PATH REQUIRED)
+  find_library(RCUTILS_LIBRARY rcutils PATHS "${ROS_PREFIX}/lib" NO_DEFAULT_PATH REQUIRED)
+  file(GLOB ROS_INCLUDE_DIRS LIST_DIRECTORIES true "${ROS_PREFIX}/include/*")
+  nanobind_add_module(_rcl NB_STATIC src/rcl_take.cpp)
+  target_include_directories(_rcl PRIVATE ${ROS_INCLUDE_DIRS})
+  target_link_libraries(_rcl PRIVATE ${RCL_LIBRARY} ${RMW_LIBRARY} ${RCUTILS_LIBRARY})
+  set_target_properties(_rcl PROPERTIES INSTALL_RPATH "${ROS_PREFIX}/lib")
+  list(APPEND NATIVE_TARGETS _rcl)
+  message(STATUS "biped_native._rcl against the rcl of ${ROS_PREFIX}")
+else()
+  message(WARNING "no rcl headers found (sys.prefix, AMENT_PREFIX_PATH): biped_native._rcl "
+                  "is not built; the nodes then cannot tell two publishers of a stream apart")
+endif()
+
 if(SKBUILD)
-  install(TARGETS _wbos _paths LIBRARY DESTINATION biped_native)
+  install(TARGETS ${NATIVE_TARGETS} LIBRARY DESTINATION biped_native)
 else()
   set(SITE "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/site-packages")
-  install(TARGETS _wbos _paths LIBRARY DESTINATION "${SITE}/biped_native")
+  install(TARGETS ${NATIVE_TARGETS} LIBRARY DESTINATION "${SITE}/biped_native")
   install(FILES biped_native/__init__.py DESTINATION "${SITE}/biped_native")
   install(FILES package.xml DESTINATION share/biped_native)
   install(FILES resource/biped_native DESTINATION share/ament_index/resource_index/packages)

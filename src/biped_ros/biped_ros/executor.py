@@ -24,10 +24,20 @@ from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
+from rclpy.subscription import Subscription
 
 SERVICE_PERIOD_S = 0.01
 SERVICE_POLL_S = 0.0006     # spin_until polls the services when this much time is left ...
 SERVICE_OVERDUE_S = 0.1     # ... or, whatever is left, once they wait this long
+
+
+class _AllButSubscriptions(SingleThreadedExecutor):
+    """rclpy's executor for what is not a subscription (services, timers, guard conditions,
+    waitables): the subscriptions are TakeExecutor's alone (a state stream's message taken
+    here would bypass its source check, biped_ros.sources)."""
+
+    def can_execute(self, entity) -> bool:
+        return not isinstance(entity, Subscription) and super().can_execute(entity)
 
 
 class TakeExecutor:
@@ -38,9 +48,10 @@ class TakeExecutor:
         self._nodes: list[Node] = []
         self._subs: list = []
         self._wait_set = None
-        self._services = SingleThreadedExecutor(context=self._context)
+        self._services = _AllButSubscriptions(context=self._context)
         self._service_period_s = service_period_s
         self._next_service_poll = 0.0
+        self._taker = None              # biped_native._rcl's take, for state streams
 
     def add_node(self, node: Node) -> bool:
         self._nodes.append(node)
@@ -53,14 +64,29 @@ class TakeExecutor:
         subs = [s for node in self._nodes for s in node.subscriptions]
         if [id(s) for s in subs] != [id(s) for s in self._subs]:
             self._subs = subs
+            if self._taker is None and any(hasattr(s, 'biped_sources') for s in subs):
+                from .sources import taker
+                self._taker = taker()
             self._wait_set = _rclpy.WaitSet(len(subs), 0, 0, 0, 0, 0, self._context.handle) \
                 if subs else None
 
     def drain(self) -> int:
-        """Take every queued message of every subscription and run its callback."""
+        """Take every queued message of every subscription and run its callback. A state
+        stream's (biped_ros.sources) is taken with the publisher it came from, and only its
+        source's messages reach the callback."""
         taken = 0
         for sub in self._subs:
-            handle, msg_type, raw, callback = sub.handle, sub.msg_type, sub.raw, sub.callback
+            callback = sub.callback
+            streams = getattr(sub, 'biped_sources', None)
+            if streams is not None:
+                sources, topic = streams
+                take, pointer = self._taker.take, sub.handle.pointer
+                while (got := take(pointer)) is not None:
+                    if sources.accept(topic, got[1]):
+                        callback(got[0])
+                    taken += 1
+                continue
+            handle, msg_type, raw = sub.handle, sub.msg_type, sub.raw
             while (got := handle.take_message(msg_type, raw)) is not None:
                 callback(got[0])
                 taken += 1

@@ -66,12 +66,13 @@ class FootPlacementPlannerNode(ManagedStackNode):
         if declare_config(self, MessagePathConfig).message_path == 'compiled':
             self._path = native_paths.planner_path(self._model, mode)
             self.inputs = NativeInputs(self, self._path, inputs, self._tick_native,
-                                       on_wait=self.loop_stats.warn)
+                                       on_wait=self.loop_stats.warn,
+                                       on_foreign=self.loop_stats.fault)
         else:
             self.inputs = SyncedInputs(
                 self, StampSync(TimingPolicy(mode), ('joints', 'odom',
                                                      *(s.value for s in Side))),
-                inputs, self._tick, on_wait=self.loop_stats.warn)
+                inputs, self._tick, on_wait=self.loop_stats.warn, on_foreign=self.loop_stats.fault)
         self._reference = SwingReferenceEncoder()
         self._state_ns = 0                  # stamp of the last state: a command's clock
         self._warned_turn = False

@@ -105,16 +105,12 @@ def run_node(name: str, make: Callable[[], Node], spin: Callable[[list[Node]], N
 
 
 def make_executor(nodes: list[Node]):
-    """The executor of a process, with ``nodes`` added. One node: rclpy's EventsExecutor,
-    woken by the middleware as messages arrive from other processes. Several nodes composed
-    in one process: biped_ros.executor.TakeExecutor, which takes the messages Fast DDS has
-    delivered between them synchronously, with no wake-up. Each measured faster where it is
-    used (docs/realtime.md, "Executors")."""
-    if len(nodes) == 1:
-        from rclpy.experimental import EventsExecutor
-        executor = EventsExecutor()
-    else:
-        executor = TakeExecutor()
+    """The executor of a process, with ``nodes`` added: biped_ros.executor.TakeExecutor,
+    one node or several. It takes the messages Fast DDS delivers between nodes of one
+    process without a wake-up, and the state streams with the publisher each came from
+    (biped_ros.sources: rclpy's EventsExecutor and take cannot tell); measured in
+    docs/realtime.md, "Executors")."""
+    executor = TakeExecutor()
     for node in nodes:
         executor.add_node(node)
     return executor

@@ -122,11 +122,12 @@ class StateEstimatorNode(ManagedStackNode):
             self._native = native_paths.module()
             self._path = native_paths.estimator_path(model, self._estimator, mode)
             self.inputs = NativeInputs(self, self._path, inputs, self._tick_native,
-                                       on_wait=self.loop_stats.warn)
+                                       on_wait=self.loop_stats.warn,
+                                       on_foreign=self.loop_stats.fault)
         else:
             self.inputs = SyncedInputs(
                 self, StampSync(TimingPolicy(mode), ('imu', 'joints', *(s.value for s in Side))),
-                inputs, self._tick, on_wait=self.loop_stats.warn)
+                inputs, self._tick, on_wait=self.loop_stats.warn, on_foreign=self.loop_stats.fault)
 
     def create_publishers(self) -> None:
         mode = self.node_cfg.timing_mode

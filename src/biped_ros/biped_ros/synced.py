@@ -12,6 +12,8 @@ from rclpy.qos import QoSProfile
 from biped_core.errors import BipedError
 from biped_core.sync import Frame, StampSync
 
+from .sources import StreamSources, attach
+
 
 @dataclass(frozen=True)
 class Input:
@@ -23,6 +25,23 @@ class Input:
 
 
 WAIT_REPORT_S = 1.0     # inputs held this long without a frame: say what is missing
+
+
+def subscribe(node: Node, inputs: Sequence[Input], receive: Callable[[int, bytes], None],
+              on_foreign: Callable[[str], None] | None) -> StreamSources:
+    """The raw subscriptions of ``inputs``, each a stream of one source (biped_ros.sources):
+    ``receive(index, data)`` gets only its source's messages."""
+    def foreign(text: str) -> None:
+        node.get_logger().error(text)
+        if on_foreign is not None:
+            on_foreign(text)
+    sources = StreamSources(node, foreign)
+    for index, item in enumerate(inputs):
+        sub = node.create_subscription(item.msg_type, item.topic,
+                                       lambda data, k=index: receive(k, data), item.qos,
+                                       raw=True)
+        attach(sub, sources, item.topic)
+    return sources
 
 
 class _WaitReport:
@@ -59,18 +78,17 @@ class _WaitReport:
 class SyncedInputs:
     def __init__(self, node: Node, sync: StampSync, inputs: Sequence[Input],
                  on_frame: Callable[[Frame], None],
-                 on_wait: Callable[[str], None] | None = None) -> None:
+                 on_wait: Callable[[str], None] | None = None,
+                 on_foreign: Callable[[str], None] | None = None) -> None:
         """``on_wait(text)``: called (at most every WAIT_REPORT_S) while messages are held
-        for a topic that does not come: a node waiting for a peer says which."""
+        for a topic that does not come: a node waiting for a peer says which.
+        ``on_foreign(text)``: a second publisher of an input topic (biped_ros.sources)."""
         self._node = node
         self.sync = sync
         self._on_frame = on_frame
         self._inputs = tuple(inputs)
         self._wait = _WaitReport(node, {i.stream: i.topic for i in inputs}, on_wait)
-        for index, item in enumerate(inputs):
-            node.create_subscription(item.msg_type, item.topic,
-                                     lambda data, k=index: self.receive(k, data), item.qos,
-                                     raw=True)
+        self.sources = subscribe(node, inputs, self.receive, on_foreign)
 
     def receive(self, index: int, data: bytes) -> None:
         """Input ``index``'s message: decode, add to the synchronizer, act on every frame
@@ -101,7 +119,8 @@ class NativeInputs:
 
     def __init__(self, node: Node, path, inputs: Sequence[Input],
                  on_ready: Callable[[], bool],
-                 on_wait: Callable[[str], None] | None = None) -> None:
+                 on_wait: Callable[[str], None] | None = None,
+                 on_foreign: Callable[[str], None] | None = None) -> None:
         from .native_paths import module
         self._m = module()
         self._node = node
@@ -110,10 +129,7 @@ class NativeInputs:
         self._on_ready = on_ready
         self._streams = [i.stream for i in inputs]
         self._wait = _WaitReport(node, {i.stream: i.topic for i in inputs}, on_wait)
-        for index, item in enumerate(inputs):
-            node.create_subscription(item.msg_type, item.topic,
-                                     lambda data, k=index: self.receive(k, data), item.qos,
-                                     raw=True)
+        self.sources = subscribe(node, inputs, self.receive, on_foreign)
 
     def receive(self, index: int, data: bytes) -> None:
         status = self.path.put(index, data)

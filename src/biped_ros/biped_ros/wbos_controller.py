@@ -92,11 +92,12 @@ class WbosControllerNode(ManagedStackNode):
             self._path = native_paths.controller_path(model, config, commander, mode,
                                                       self._introspection_every, STATUS_NAMES)
             self.inputs = NativeInputs(self, self._path, inputs, self._tick_native,
-                                       on_wait=self.loop_stats.warn)
+                                       on_wait=self.loop_stats.warn,
+                                       on_foreign=self.loop_stats.fault)
         else:
             self.inputs = SyncedInputs(
                 self, StampSync(TimingPolicy(mode), ('joints', 'odom'), partner='plan'),
-                inputs, self._tick, on_wait=self.loop_stats.warn)
+                inputs, self._tick, on_wait=self.loop_stats.warn, on_foreign=self.loop_stats.fault)
         self._command = CommandEncoder(model.actuated_names, commander)
         self._internals = InternalsEncoder()
         self._last_velocity = None                  # of the last state (the safe command)
