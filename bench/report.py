@@ -332,7 +332,7 @@ def section_dds(rt: Json | None, ping: Json | None, cpu: Json | None,
         parts.append(source('realtime.json', rt))
         rows = []
 
-        def cost(x: Json) -> str:
+        def cost_cell(x: Json) -> str:
             if not x.get('cost_ratio'):
                 return '-'
             return (f"{x['control_cpu_per_tick_us']:.0f} us = {x['cost_ratio']:.2f} x "
@@ -349,13 +349,13 @@ def section_dds(rt: Json | None, ping: Json | None, cpu: Json | None,
                              'yes' if x['fell'] else 'no',
                              f"{x['missed_deadline_rate'] * 100:.2f} %",
                              f"{x['latency_p50_ms']:.2f} / {x['latency_p99_ms']:.2f} / "
-                             f"{x['latency_max_ms']:.1f}", clock(x), cost(x), str(x['lost'])])
+                             f"{x['latency_max_ms']:.1f}", clock(x), cost_cell(x), str(x['lost'])])
         for compose, x in rt['lockstep'].items():
             rows.append([f'lock-step, {x["composed"]}', '1', f"{x['sim_time_s']:.0f} s",
                          'yes' if x['fell'] else 'no',
                          f"{x['real_time_factor']:.2f}x real time",
                          f"{x['latency_p50_ms']:.2f} / {x['latency_p99_ms']:.2f} / "
-                         f"{x['latency_max_ms']:.1f}", '-', cost(x), str(x['lost'])])
+                         f"{x['latency_max_ms']:.1f}", '-', cost_cell(x), str(x['lost'])])
         parts.append(table(['mode, composition', 'run', 'simulated', 'fell',
                             'missed deadlines (or speed)',
                             'state-to-command p50 / p99 / max [ms]',

@@ -472,29 +472,32 @@ def test_a_second_source_of_a_state_stream_is_named_and_never_used(tmp_path, top
     environment = {**os.environ, 'ROS_DOMAIN_ID': str(domain),
                    'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
     out = tmp_path / 'w'
-    walk = subprocess.Popen([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
-                             '--duration', '10.0', '--out', str(out), '--no-figures',
-                             '--no-progress', '--no-bag'], env=environment,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    log = out / 'container.log'
-    deadline = time.monotonic() + 120
-    while not (log.is_file() and 'biped-progress 1.000' in log.read_text()):
-        assert walk.poll() is None and time.monotonic() < deadline, walk.communicate()
-        time.sleep(0.05)
+    # the impostor first: it only republishes what the live stream sends, so the live
+    # driver's message is always the first on the topic, and a loaded machine's slow start
+    # of a second process cannot make it miss the walk
     fixture = Path(__file__).resolve().parent / 'fixtures' / 'second_source.py'
-    impostor = subprocess.run([sys.executable, str(fixture), topic, '5.0'], env=environment,
-                              capture_output=True, text=True, timeout=60)
-    stdout, stderr = walk.communicate(timeout=300)
-    assert walk.returncode == 0, stdout + stderr
-    sent = int(impostor.stdout.split('sent ')[1].split()[0])
-    assert sent > 100, impostor.stdout + impostor.stderr       # it did publish, a lot
+    impostor = subprocess.Popen([sys.executable, str(fixture), topic, '120.0'], env=environment,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert impostor.stdout.readline().strip() == 'ready', impostor.communicate()
+        walk = subprocess.run([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
+                               '--duration', '20.0', '--out', str(out), '--no-figures',
+                               '--no-progress', '--no-bag'], env=environment,
+                              capture_output=True, text=True, timeout=300)
+        impostor_out, impostor_err = impostor.communicate(timeout=60)
+    finally:
+        impostor.kill()
+    assert walk.returncode == 0, walk.stdout + walk.stderr
+    log = out / 'container.log'
+    sent = int(impostor_out.split('sent ')[1].split()[0])
+    assert sent > 100, impostor_out + impostor_err             # it did publish, a lot
     text = log.read_text()
     assert f'a second publisher of {topic}: node /impostor' in text, text[-3000:]
     assert text.count(f'a second publisher of {topic}: node /impostor') <= 3  # once per node
     report = json.loads((out / 'report.json').read_text())
     assert not report['fell']
     dds = np.load(out / 'bridge_result.npz')
-    np.testing.assert_allclose(dds['torque_nm'], core_walk(10.0)['torque_nm'], atol=1e-9,
+    np.testing.assert_allclose(dds['torque_nm'], core_walk(20.0)['torque_nm'], atol=1e-9,
                                rtol=0)
 
 
