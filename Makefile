@@ -17,7 +17,7 @@ setup: $(STAMP)
 
 NATIVE := src/biped_native/CMakeLists.txt src/biped_native/pyproject.toml $(wildcard src/biped_native/src/*)
 
-$(STAMP): requirements.txt requirements-ros.txt src/*/setup.py $(NATIVE)
+$(STAMP): requirements.txt requirements-ros.txt src/*/setup.py $(NATIVE) msgs/build.sh $(wildcard msgs/tf2_msgs/* msgs/tf2_msgs/msg/*)
 	@test -x $(PY) || $(PYTHON) -m venv $(if $(ROS_SOURCED),--system-site-packages,) $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -r requirements.txt
@@ -26,6 +26,7 @@ $(STAMP): requirements.txt requirements-ros.txt src/*/setup.py $(NATIVE)
 	else \
 	  $(PY) -m pip install --quiet -r requirements-ros.txt; \
 	fi
+	msgs/build.sh $(VENV)
 	$(PY) -m pip install --quiet --no-deps -e src/biped_core -e src/biped_sim -e src/biped_bag -e src/biped_cli -e src/biped_ros
 	@echo "building biped_native (the compiled WBOS tick, about a minute) ..."
 	$(PY) -m pip install --quiet --no-build-isolation --no-deps --force-reinstall src/biped_native

@@ -123,6 +123,12 @@ foot_placement_planner:
     introspection:
       publish_every: 10              # /planner/foot_target every 10 ticks
 
+robot_tf:
+  ros__parameters:
+    rate_hz: 100.0                   # /tf per second of state time (docs/viewing.md)
+    truth_prefix: sim/               # the simulator's true robot as sim/base_link ...
+    marker_rate_hz: 20.0             # /viz/markers: foot target, CoM, support polygon
+
 recorder:
   ros__parameters:
     bag_path: ''                     # empty = bags/rosbag2_<date>-<time>
@@ -130,7 +136,8 @@ recorder:
              '/sim/odom', '/foot_contact/right', '/joint_commands', '/planner/swing_reference',
              '/planner/foot_target', '/planner/touchdown', '/cmd_vel', '/wbos/task_reference',
              '/wbos/task_state', '/wbos/com', '/wbos/grf', '/wbos/status', '/sim/com',
-             '/sim/push', '/sim/scenario', '/diagnostics', '/rosout']
+             '/sim/push', '/sim/scenario', '/diagnostics', '/rosout', '/tf', '/tf_static',
+             '/robot_description', '/viz/markers']
     compression: zstd
     chunk_size_bytes: 1048576
     flush_interval_s: 1.0            # what a SIGKILL can lose at most

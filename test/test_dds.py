@@ -52,8 +52,9 @@ def test_separate_processes_walk_20_s_on_the_estimate_in_lockstep_as_the_core_ru
     """The estimator is a node of its own: the controller and planner read its /odom, and
     the run equals the core runner's (which runs the same filter in-process)."""
     report = dds_walk(tmp_path / 'dds', 20.0, '--compose', 'none')
-    assert report['timing']['processes'] == ['recorder', 'state_estimator', 'wbos_controller',
-                                             'foot_placement_planner', 'sim_bridge']
+    assert report['timing']['processes'] == ['recorder', 'robot_tf', 'state_estimator',
+                                             'wbos_controller', 'foot_placement_planner',
+                                             'sim_bridge']
     assert not report['fell'] and report['fault'] is None and report['steps'] >= 80
     assert report['timing']['ticks'] == 20_000
     nodes = report['timing']['nodes']

@@ -18,7 +18,7 @@ def test_launch_file_starts_the_installed_executables():
                    for kw in node.keywords if kw.arg == 'executable'}
     setup = (ROOT / 'src' / 'biped_ros' / 'setup.py').read_text()
     assert executables == {'sim_bridge', 'state_estimator', 'wbos_controller',
-                           'foot_placement_planner', 'recorder'}
+                           'foot_placement_planner', 'recorder', 'robot_tf'}
     for exe in executables:
         assert f"'{exe} = biped_ros.{exe}:main'" in setup
 

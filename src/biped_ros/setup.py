@@ -25,6 +25,7 @@ setup(
         'wbos_controller = biped_ros.wbos_controller:main',
         'foot_placement_planner = biped_ros.foot_placement_planner:main',
         'recorder = biped_ros.recorder:main',
+        'robot_tf = biped_ros.robot_tf:main',
         'container = biped_ros.container:main',
         'driver_template = biped_ros.driver_template:main',
         'ros2_control_adapter = biped_ros.ros2_control_adapter:main',

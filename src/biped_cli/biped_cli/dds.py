@@ -40,8 +40,8 @@ from .run_logs import RunLogs
 from .space import recorder_reserve
 from .stack import StackConfig
 
-NODES = ('recorder', 'state_estimator', 'wbos_controller', 'foot_placement_planner',
-         'sim_bridge')
+NODES = ('recorder', 'robot_tf', 'state_estimator', 'wbos_controller',
+         'foot_placement_planner', 'sim_bridge')
 CONTROL_NODES = ('sim_bridge', 'state_estimator', 'wbos_controller', 'foot_placement_planner')
 BAG_DIR = 'bag'
 PR_SET_PDEATHSIG = 1                     # prctl(2)
@@ -51,11 +51,13 @@ COMPOSITIONS = {'none': (), 'control': ('state_estimator', 'wbos_controller', 's
                         'sim_bridge')}
 
 
-def processes(compose: str, record: bool) -> list[list[str]]:
+def processes(compose: str, record: bool, tf: bool = True) -> list[list[str]]:
     """The processes of a run as ``biped_ros`` module arguments, started in this order (the
-    recorder first; the bridge, alone or in the container, last: it waits for the others)."""
+    recorder first, then robot_tf unless ``tf`` is false; the bridge, alone or in the
+    container, last: it waits for the others)."""
     together = COMPOSITIONS[compose]
-    alone = [[n] for n in NODES if n not in together and (record or n != 'recorder')]
+    skip = {*(() if record else ('recorder',)), *(() if tf else ('robot_tf',))}
+    alone = [[n] for n in NODES if n not in together and n not in skip]
     return alone + ([['container', '--nodes', *together]] if together else [])
 
 
@@ -70,7 +72,8 @@ def placement(compose: str, pin: bool) -> dict[str, str]:
     own, rest = str(cpus[-1]), ','.join(str(c) for c in cpus[:-1])
     if compose == 'none':
         return {'state_estimator': own, 'wbos_controller': own,
-                'foot_placement_planner': rest, 'sim_bridge': rest, 'recorder': rest}
+                'foot_placement_planner': rest, 'sim_bridge': rest, 'recorder': rest,
+                'robot_tf': rest}
     return {**{n: own for n in COMPOSITIONS[compose]},
             **{n: rest for n in NODES if n not in COMPOSITIONS[compose]}}
 
@@ -118,6 +121,10 @@ def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
                                                        **model_error(),
                                                        **stats['foot_placement_planner']}},
     }
+    # the viewers' transforms: normal scheduling, beside the recorder (docs/viewing.md)
+    tree['robot_tf'] = {'ros__parameters': {
+        **flatten(stack.robot_tf), 'realtime.enabled': False,
+        'realtime.cpus': (cpus or {}).get('robot_tf', '')}}
     if bag is not None:
         tree['recorder'] = {'ros__parameters': {
             **flatten(stack.recorder), 'bag_path': str(bag), 'use_sim_time': True,
@@ -139,12 +146,13 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
             on_progress, pin_cpus: bool = True, record: bool = True, compose: str = 'none',
             realtime: bool = True, keep_going: bool = False,
             bridge_prefix: list[str] | None = None,
-            on_note: Callable[[str], None] | None = None) -> dict[str, Any]:
+            on_note: Callable[[str], None] | None = None, tf: bool = True) -> dict[str, Any]:
     """Run the scenario over DDS; returns the bridge's result (report fields + timing) and,
     when recording, ``bag``: the bag directory. ``bridge_prefix``: the command the bridge's
     process is started under (another host: e.g. ``ip netns exec robot``, docs/hosts.md);
     it must run the same Python with this workspace and see ``out``. ``on_note(text)``:
-    what the driver says the user must hear during the run (the real-time headroom)."""
+    what the driver says the user must hear during the run (the real-time headroom).
+    ``tf`` false: no robot_tf (no /tf, /tf_static, /viz/markers)."""
     result_path = out / 'bridge_result.json'
     result_path.unlink(missing_ok=True)
     for old in out.glob('*_stats.json'):
@@ -178,7 +186,7 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
         print(f'biped walk: {claim.note}', file=sys.stderr, flush=True)
     domain = claim.domain
     env['ROS_DOMAIN_ID'] = str(domain)
-    commands = processes(compose, record)
+    commands = processes(compose, record, tf)
     names = [c[0] for c in commands]
     driver = names[-1]
     procs: dict[str, subprocess.Popen] = {}

@@ -35,7 +35,7 @@ from biped_core.errors import BipedError
 
 STACK_NODES = frozenset({'sim_bridge', 'state_estimator', 'wbos_controller',
                          'foot_placement_planner', 'recorder', 'container', 'driver_template',
-                         'conformance_kit', 'ros2_control_adapter', 'player'})
+                         'conformance_kit', 'ros2_control_adapter', 'player', 'robot_tf'})
 LISTEN_S = 2.5                 # discovery on this host: 0.1-2 s (a loaded machine)
 POLL_S = 0.1
 DOMAINS = range(1, 102)        # the domain ids whose ports do not collide (docs/ros.md)

@@ -8,7 +8,8 @@ from typing import Any, Mapping
 
 from biped_core.config import ControllerConfig, EstimatorConfig, PlannerConfig, WalkingConfig
 from biped_ros.node_config import (ControllerNodeConfig, EstimatorNodeConfig,
-                                   MessagePathConfig, PlannerNodeConfig, RecorderConfig)
+                                   MessagePathConfig, PlannerNodeConfig, RecorderConfig,
+                                   RobotTfConfig)
 from biped_sim.config import SimConfig
 from biped_sim.params_file import load_sections, section_names
 
@@ -18,6 +19,7 @@ NODE_SECTIONS: dict[str, tuple[type, ...]] = {
     'wbos_controller': (ControllerConfig, ControllerNodeConfig, MessagePathConfig),
     'foot_placement_planner': (PlannerConfig, PlannerNodeConfig, MessagePathConfig),
     'recorder': (RecorderConfig,),
+    'robot_tf': (RobotTfConfig,),
 }
 
 
@@ -30,6 +32,7 @@ class StackConfig:
     controller_node: ControllerNodeConfig = field(default_factory=ControllerNodeConfig)
     planner_node: PlannerNodeConfig = field(default_factory=PlannerNodeConfig)
     recorder: RecorderConfig = field(default_factory=RecorderConfig)
+    robot_tf: RobotTfConfig = field(default_factory=RobotTfConfig)
     message_path: MessagePathConfig = field(default_factory=MessagePathConfig)
 
     @property
@@ -62,6 +65,7 @@ def load_stack_config(path: Path, overrides: Mapping[str, Any] | None = None) ->
         controller_node=controller[ControllerNodeConfig],
         planner_node=nodes['foot_placement_planner'][PlannerNodeConfig],
         recorder=nodes['recorder'][RecorderConfig],
+        robot_tf=nodes['robot_tf'][RobotTfConfig],
         message_path=controller[MessagePathConfig])
 
 

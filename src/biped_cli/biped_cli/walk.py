@@ -62,6 +62,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
     parser.add_argument('--no-bag', action='store_true',
                         help='dds mode: do not start the recorder (no bag)')
+    parser.add_argument('--no-tf', action='store_true',
+                        help='dds mode: do not start robot_tf (no /tf, /tf_static, '
+                        '/viz/markers; docs/viewing.md)')
     parser.add_argument('--bridge-prefix', default=None, metavar='COMMAND',
                         help='dds mode, --compose none: start the simulator bridge under this '
                         'command, e.g. "ip netns exec robot" for a bridge on another host '
@@ -92,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
                              pin_cpus=not args.no_pinning, record=not args.no_bag,
                              compose=composition(args.compose, args.timing),
                              realtime=not args.no_realtime, keep_going=args.keep_going,
-                             bridge_prefix=prefix,
+                             bridge_prefix=prefix, tf=not args.no_tf,
                              on_note=lambda text: progress.note(f'biped walk: {text}'))
         finally:
             progress.close()

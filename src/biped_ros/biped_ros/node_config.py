@@ -116,7 +116,21 @@ RECORDED_TOPICS = (
     '/clock', '/joint_states', '/imu', '/odom', '/sim/odom', '/foot_contact/left',
     '/foot_contact/right', '/joint_commands', '/planner/swing_reference', '/planner/foot_target',
     '/planner/touchdown', '/wbos/task_reference', '/wbos/task_state', '/wbos/com', '/wbos/grf',
-    '/wbos/status',    '/sim/com', '/sim/push', '/sim/scenario', '/diagnostics', '/rosout')
+    '/wbos/status', '/sim/com', '/sim/push', '/sim/scenario', '/diagnostics', '/rosout',
+    '/tf', '/tf_static', '/robot_description', '/viz/markers')
+
+
+@dataclass(frozen=True)
+class RobotTfConfig:
+    """robot_tf node: the transform tree and the viewers' markers (docs/viewing.md)."""
+
+    rate_hz: float = param(100.0, '/tf per second of state time (odom -> base_link and every '
+                           'moving joint, from /odom and /joint_states)', 1.0, 1000.0)
+    truth_prefix: str = param('sim/', 'frame prefix of the simulator\'s true robot (odom -> '
+                              '<prefix>base_link ..., from /sim/odom); empty = no truth tree')
+    marker_rate_hz: float = param(20.0, '/viz/markers per second of state time (foot target, '
+                                  'CoM and its ground point, support polygon); 0 = none',
+                                  0.0, 1000.0)
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,8 @@
 """ros2 launch biped_ros walk.launch.py [duration_s:=300.0] [timing_mode:=lockstep]
                                          [bag_path:=bags/walk]
 
-The four nodes of the stack (simulator bridge, state estimator, controller, planner) and
-the recorder with config/biped.yaml (installed to
+The four nodes of the stack (simulator bridge, state estimator, controller, planner), the
+recorder and robot_tf (/tf for RViz and Foxglove) with config/biped.yaml (installed to
 share/biped_core/config), as `biped walk --mode dds` starts them. Needs a full ROS 2
 install (launch, launch_ros).
 """
@@ -36,6 +36,8 @@ def generate_launch_description():
         Node(package='biped_ros', executable='recorder', name='recorder', output='screen',
              parameters=[params, {'bag_path': LaunchConfiguration('bag_path'),
                                   'use_sim_time': True}]),
+        Node(package='biped_ros', executable='robot_tf', name='robot_tf', output='screen',
+             parameters=[params, common]),
         Node(package='biped_ros', executable='state_estimator', name='state_estimator',
              output='screen', parameters=[params, common]),
         Node(package='biped_ros', executable='wbos_controller', name='wbos_controller',

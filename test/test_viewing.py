@@ -1,0 +1,158 @@
+"""Seeing the robot (docs/viewing.md): robot_tf's /tf and /tf_static during a DDS walk, with
+the standard tf2_msgs type, in every bag, and biped view's scene."""
+from __future__ import annotations
+
+import itertools
+import os
+import subprocess
+import sys
+import threading
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+pytest.importorskip('rclpy', reason='the ROS 2 wheels are not installed (make setup)')
+tf2_msgs = pytest.importorskip('tf2_msgs.msg', reason='tf2_msgs is not built (make setup)')
+
+_domains = itertools.count(50 + os.getpid() % 8)   # 0-101: see docs/ros.md, Discovery
+FEET = ('l_sole', 'r_sole')
+
+
+def listen(domain: int, stop: threading.Event, heard: dict) -> None:
+    """An independent ROS 2 subscriber of /tf and /tf_static (the tf2_ros QoS)."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = rclpy.create_node('tf_listener', context=context)
+    static = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    node.create_subscription(tf2_msgs.TFMessage, '/tf',
+                             lambda m: heard['tf'].append(m), 100)
+    node.create_subscription(tf2_msgs.TFMessage, '/tf_static',
+                             lambda m: heard['static'].append(m), static)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    heard['ready'].set()
+    while not stop.is_set():
+        executor.spin_once(timeout_sec=0.05)
+    node.destroy_node()
+    rclpy.shutdown(context=context)
+
+
+def stamp_ns(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def frame_pose(edges: dict[str, tuple], frame: str, root: str = 'odom'):
+    """Compose the received transforms from ``root`` down to ``frame``."""
+    chain = []
+    while frame != root:
+        assert frame in edges, f'no transform to {frame} (have {sorted(edges)})'
+        parent, placement = edges[frame]
+        chain.append(placement)
+        frame = parent
+    pose = pin.SE3.Identity()
+    for placement in reversed(chain):
+        pose = pose * placement
+    return pose
+
+
+def se3(transform) -> pin.SE3:
+    t, r = transform.translation, transform.rotation
+    return pin.SE3(pin.Quaternion(r.w, r.x, r.y, r.z).toRotationMatrix(),
+                   np.array([t.x, t.y, t.z]))
+
+
+@pytest.fixture(scope='module')
+def walk_with_tf(tmp_path_factory):
+    """A 4 s lock-step DDS walk, recorded, with an independent /tf listener."""
+    domain = next(_domains)
+    out = tmp_path_factory.mktemp('tf') / 'w'
+    heard = {'tf': [], 'static': [], 'ready': threading.Event()}
+    stop = threading.Event()
+    listener = threading.Thread(target=listen, args=(domain, stop, heard), daemon=True)
+    listener.start()
+    assert heard['ready'].wait(30)
+    environment = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
+    try:
+        walk = subprocess.run([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
+                               '--duration', '4.0', '--out', str(out), '--no-figures',
+                               '--no-progress'], env=environment, capture_output=True,
+                              text=True, timeout=300)
+    finally:
+        stop.set()
+        listener.join(10)
+    assert walk.returncode == 0, walk.stdout + walk.stderr
+    return out, heard
+
+
+def test_tf_puts_the_feet_where_the_recorded_state_puts_them(walk_with_tf, urdf_path):
+    from biped_bag.reader import Bag
+    from biped_ros.cdr import read_joint_state, read_odometry
+    out, heard = walk_with_tf
+    assert heard['static'], 'no /tf_static received'
+    static = {t.child_frame_id: (t.header.frame_id, se3(t.transform))
+              for m in heard['static'] for t in m.transforms}
+    assert set(FEET) <= set(static) and {'sim/l_sole', 'sim/r_sole'} <= set(static)
+    estimate = {}                  # stamp -> the tree of that moment (no sim/ frames)
+    truth = {}
+    for m in heard['tf']:
+        for t in m.transforms:
+            tree = truth if t.child_frame_id.startswith('sim/') else estimate
+            tree.setdefault(stamp_ns(t.header.stamp), {})[t.child_frame_id] = \
+                (t.header.frame_id, se3(t.transform))
+    assert len(estimate) > 200 and len(truth) > 200       # 100 Hz of 4 s, each tree
+    bag = Bag(out / 'bag')
+
+    def decoded(topic: str, read) -> dict:
+        return {d.stamp_ns: d for d in (read(m.data) for m in bag.messages([topic]))}
+    odom = decoded('/odom', read_odometry)
+    joints = decoded('/joint_states', read_joint_state)
+    true = decoded('/sim/odom', read_odometry)
+    model = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelFreeFlyer())
+    data = model.createData()
+    names = [model.names[i] for i in range(2, model.njoints)]
+
+    def feet(base, joint_state) -> dict[str, np.ndarray]:
+        positions = dict(zip(joint_state.name, joint_state.position))
+        q = np.concatenate([base.position, base.orientation_xyzw,
+                            [positions[n] for n in names]])
+        pin.framesForwardKinematics(model, data, q)
+        return {f: data.oMf[model.getFrameId(f)].translation.copy() for f in FEET}
+
+    checked = 0
+    for tree, state, prefix in ((estimate, odom, ''), (truth, true, 'sim/')):
+        stamps = sorted(s for s in tree if s in state and s in joints)
+        assert len(stamps) > 200, (len(stamps), len(tree))
+        for stamp in stamps[::10]:
+            edges = {**static, **tree[stamp]}
+            expected = feet(state[stamp], joints[stamp])
+            for foot in FEET:
+                got = frame_pose(edges, prefix + foot).translation
+                assert np.linalg.norm(got - expected[foot]) < 1e-3, (stamp, foot, got)
+                checked += 1
+    assert checked > 80
+
+
+def test_a_walk_bag_has_the_tree_and_an_independent_reader_decodes_it(walk_with_tf):
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    out, _ = walk_with_tf
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    seen: dict[str, list] = {}
+    with AnyReader([out / 'bag'], default_typestore=typestore) as reader:
+        wanted = [c for c in reader.connections
+                  if c.topic in ('/tf', '/tf_static', '/robot_description', '/viz/markers')]
+        for connection, _, raw in reader.messages(connections=wanted):
+            seen.setdefault(connection.topic, []).append(
+                reader.deserialize(raw, connection.msgtype))
+    assert set(seen) == {'/tf', '/tf_static', '/robot_description', '/viz/markers'}
+    assert '<robot' in seen['/robot_description'][0].data
+    frames = {t.child_frame_id for m in seen['/tf'] for t in m.transforms}
+    assert {'base_link', 'l_shank', 'r_foot', 'sim/base_link', 'sim/l_shank'} <= frames
+    assert {t.child_frame_id for t in seen['/tf_static'][0].transforms} >= set(FEET)
+    spaces = {mk.ns for m in seen['/viz/markers'] for mk in m.markers}
+    assert spaces == {'foot_target', 'com', 'support_polygon'}
