@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 import threading
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -156,3 +157,119 @@ def test_a_walk_bag_has_the_tree_and_an_independent_reader_decodes_it(walk_with_
     assert {t.child_frame_id for t in seen['/tf_static'][0].transforms} >= set(FEET)
     spaces = {mk.ns for m in seen['/viz/markers'] for mk in m.markers}
     assert spaces == {'foot_target', 'com', 'support_polygon'}
+
+
+def free_port() -> int:
+    import socket
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+def test_the_view_of_a_bag_places_every_link_where_its_transforms_do(walk_with_tf):
+    """biped view's scene without a browser: each link's frame in the scene is where the
+    bag's /tf and /tf_static put it, for the estimate and the truth, at any moment."""
+    import viser
+    from biped_cli.view_scene import RobotScene
+    from biped_cli.view_sources import BagTimeline
+    from biped_core.urdf_tree import UrdfTree
+    out, _ = walk_with_tf
+    timeline = BagTimeline(out / 'bag')
+    assert timeline.end_ns - timeline.start_ns > 3.5e9
+    tree = UrdfTree(timeline.urdf)
+    server = viser.ViserServer(host='127.0.0.1', port=free_port(), verbose=False)
+    try:
+        robot = RobotScene(server, tree, 'estimate')
+        truth = RobotScene(server, tree, 'truth', 'sim/', rgb=(0, 200, 0), opacity=0.3)
+        before = None
+        for t_s in (0.5, 2.0, 3.5):
+            estimate, true, marks = timeline.at(timeline.start_ns + round(t_s * 1e9))
+            robot.show(estimate)
+            truth.show(true)
+            assert robot.placed == truth.placed == len(tree.links)
+            for scene, tree_, prefix in ((robot, estimate, ''), (truth, true, 'sim/')):
+                edges = {child: (parent, pin.SE3(pin.Quaternion(q[3], *q[:3])
+                                                 .toRotationMatrix(), np.array(t)))
+                         for child, (parent, t, q) in tree_.items()}
+                for link in ('l_sole', 'r_sole', 'base_link', 'r_thigh'):
+                    want = frame_pose(edges, prefix + link)
+                    frame = scene.frames[link]
+                    np.testing.assert_allclose(frame.position, want.translation, atol=1e-6)
+                    w, x, y, z = frame.wxyz
+                    np.testing.assert_allclose(
+                        pin.Quaternion(w, x, y, z).toRotationMatrix(), want.rotation, atol=1e-6)
+            assert {m.ns for m in marks} == {'foot_target', 'com', 'support_polygon'}
+            now = robot.frames['l_sole'].position.copy()
+            assert before is None or np.linalg.norm(now - before) > 1e-3   # it walks
+            before = now
+    finally:
+        server.stop()
+
+
+def test_a_bag_without_tf_is_refused_naming_what_it_has(tmp_path):
+    golden = Path(__file__).resolve().parent / 'golden' / 'flat_2s'
+    proc = subprocess.run([sys.executable, '-m', 'biped_cli.main', 'view', str(golden),
+                           '--port', str(free_port())], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 2
+    assert 'has no /tf (recorded with --no-tf, or without robot_tf)' in proc.stderr
+    assert "'/joint_states'" in proc.stderr
+
+
+CHROMIUM = next((b for b in ('chromium', 'chromium-browser', 'google-chrome')
+                 if __import__('shutil').which(b)), None)
+needs_chromium = pytest.mark.skipif(
+    CHROMIUM is None, reason='no Chromium on this machine (.ci/run installs Debian\'s '
+    'chromium); the scene it would draw is tested without a browser above')
+
+
+def robot_pixels(png: Path) -> tuple[int, int, np.ndarray]:
+    """Pixels of the left leg's red and the right leg's blue in the 3-D view (the control
+    panel on the right, the notice top left and the axes bottom left left out)."""
+    import imageio.v3 as iio
+    image = iio.imread(png)[160:640, 60:660, :3].astype(int)
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    red = (r - b > 60) & (r - g > 60)
+    blue = (b - r > 60) & (b - g > 20)
+    return int(red.sum()), int(blue.sum()), image
+
+
+def view_screenshot(png: Path, *args: str, env=None, timeout: float = 180) -> None:
+    proc = subprocess.run([sys.executable, '-m', 'biped_cli.main', 'view', *args,
+                           '--port', str(free_port()), '--screenshot', str(png)],
+                          capture_output=True, text=True, timeout=timeout, env=env)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert png.is_file()
+
+
+@needs_chromium
+def test_biped_view_draws_a_bag_in_a_browser_and_its_moments_differ(walk_with_tf, tmp_path):
+    out, _ = walk_with_tf
+    shots = [tmp_path / f'bag_{t}.png' for t in ('0.5', '3.0')]
+    for shot, t in zip(shots, ('0.5', '3.0')):
+        view_screenshot(shot, str(out / 'bag'), '--time', t)
+    (red0, blue0, a), (red1, blue1, b) = robot_pixels(shots[0]), robot_pixels(shots[1])
+    assert min(red0, blue0, red1, blue1) > 300, (red0, blue0, red1, blue1)  # both legs drawn
+    changed = np.abs(a - b).sum(axis=2) > 60
+    assert changed.sum() > 200, changed.sum()                # the robot moved between them
+
+
+@needs_chromium
+def test_biped_view_draws_a_live_walk(tmp_path):
+    domain = next(_domains)
+    environment = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
+    walk = subprocess.Popen([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
+                             '--duration', '200.0', '--out', str(tmp_path / 'w'),
+                             '--no-figures', '--no-progress', '--no-bag'], env=environment,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        shots = [tmp_path / 'live_0.png', tmp_path / 'live_1.png']
+        for shot in shots:
+            view_screenshot(shot, env=environment)
+            assert walk.poll() is None, walk.communicate()[0]
+    finally:
+        walk.send_signal(__import__('signal').SIGINT)
+        walk.communicate(timeout=60)
+    (red0, blue0, a), (red1, blue1, b) = robot_pixels(shots[0]), robot_pixels(shots[1])
+    assert min(red0, blue0, red1, blue1) > 300, (red0, blue0, red1, blue1)
+    assert (np.abs(a - b).sum(axis=2) > 60).sum() > 200      # two moments of the walk

@@ -9,7 +9,8 @@ import sys
 
 from biped_core.errors import BipedError
 
-from . import bag_cmd, conformance_cmd, params_cmd, report_cmd, sweep_cmd, topic, walk
+from . import (bag_cmd, conformance_cmd, params_cmd, report_cmd, sweep_cmd, topic, view_cmd,
+               walk)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -26,6 +27,8 @@ def build_parser() -> argparse.ArgumentParser:
                                            'unknown-terrain success, sim-to-real margins'))
     conformance_cmd.add_arguments(sub.add_parser(
         'conformance', help='check a running robot driver against the driver contract'))
+    view_cmd.add_arguments(sub.add_parser(
+        'view', help='the robot in a browser, live or from a bag (docs/viewing.md)'))
     return parser
 
 
@@ -42,7 +45,8 @@ def main(argv: list[str] | None = None) -> int:
         pass        # stderr is not a file (biped called in-process, e.g. by pytest)
     commands = {'walk': walk.run, 'params': params_cmd.run, 'topic': topic.run,
                 'bag': bag_cmd.run_bag, 'play': bag_cmd.run_play, 'report': report_cmd.run,
-                'sweep': sweep_cmd.run, 'conformance': conformance_cmd.run}
+                'sweep': sweep_cmd.run, 'conformance': conformance_cmd.run,
+                'view': view_cmd.run}
     try:
         return commands[args.command](args)
     except BipedError as exc:

@@ -33,6 +33,19 @@ class Edge:
 
 
 @dataclass(frozen=True)
+class Visual:
+    """One ``<visual>`` of a link: a primitive in the link's frame (what a viewer draws)."""
+
+    link: str
+    shape: str                               # box, cylinder, sphere or mesh
+    size_m: tuple[float, ...]                # box (x, y, z); cylinder (radius, length);
+    #                                          sphere (radius,); mesh: its scale
+    xyz_m: tuple[float, float, float]
+    xyzw: tuple[float, float, float, float]
+    mesh: str = ''                           # mesh filename, as the URDF gives it
+
+
+@dataclass(frozen=True)
 class UrdfJoint:
     name: str
     kind: str
@@ -88,6 +101,9 @@ class UrdfTree:
         self.moving = tuple(j for j in joints if j.kind in MOVING)
         self.fixed = tuple(j for j in joints if j.kind == 'fixed')
         self.parent_of = {j.child: j for j in joints}
+        self.links = (self.root, *(j.child for j in joints))
+        self.visuals = tuple(v for link in root.findall('link')
+                             for v in _visuals(link, source))
 
     @classmethod
     def from_file(cls, path: Path) -> 'UrdfTree':
@@ -128,6 +144,30 @@ def compose(edges: list[Edge]) -> tuple[np.ndarray, np.ndarray]:
         translation = translation + _rotate(rotation, np.array(edge.translation_m))
         rotation = _multiply(rotation, np.array(edge.rotation_xyzw))
     return translation, rotation
+
+
+def _visuals(link, source: str) -> list[Visual]:
+    out = []
+    for visual in link.findall('visual'):
+        name = link.get('name', '?')
+        origin = visual.find('origin')
+        xyz = _floats(origin, 'xyz', source, name)
+        xyzw = _rpy_xyzw(_floats(origin, 'rpy', source, name))
+        geometry = visual.find('geometry')
+        for shape in (() if geometry is None else list(geometry)):
+            if shape.tag == 'box':
+                size = tuple(float(v) for v in shape.get('size', '0 0 0').split())
+            elif shape.tag == 'cylinder':
+                size = (float(shape.get('radius', 0)), float(shape.get('length', 0)))
+            elif shape.tag == 'sphere':
+                size = (float(shape.get('radius', 0)),)
+            elif shape.tag == 'mesh':
+                size = tuple(float(v) for v in shape.get('scale', '1 1 1').split())
+            else:
+                continue
+            out.append(Visual(name, shape.tag, size, tuple(xyz.tolist()), tuple(xyzw.tolist()),
+                              shape.get('filename', '')))
+    return out
 
 
 def _floats(element, key: str, source: str, joint: str) -> np.ndarray:
