@@ -21,13 +21,18 @@ from pathlib import Path
 
 from benchlib import save
 
-NODES = ('sim_bridge', 'wbos_controller', 'foot_placement_planner', 'recorder', 'container')
+NODES = ('sim_bridge', 'wbos_controller', 'foot_placement_planner', 'recorder', 'robot_tf',
+         'container')
 PERIOD_S = 0.001
 
 
 def cpu_seconds(pid: str) -> float:
     fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def parent_of(pid: str) -> int:
+    return int(Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[1])
 
 
 def node_of(pid: str) -> str | None:
@@ -49,8 +54,8 @@ def walk_cpu(duration_s: float, no_bag: bool, domain: int,
         while walk.poll() is None:
             for pid in filter(str.isdigit, os.listdir('/proc')):
                 try:
-                    name = node_of(pid)
-                    if name is not None:
+                    name = node_of(pid)            # this walk's nodes, none of another
+                    if name is not None and parent_of(pid) == walk.pid:
                         cpu[name] = cpu_seconds(pid)
                 except OSError:
                     pass                                  # the process just ended

@@ -286,3 +286,27 @@ def test_transform_stamped_and_string(stamp, frame, child, values, text):
     assert (got.frame_id, got.child_frame_id) == (frame, child)
     assert got.translation == tuple(values[:3]) and got.rotation_xyzw == tuple(values[3:])
     assert read_string(serialize_message(String(data=text))) == text
+
+
+def test_the_tf_template_serializes_as_rclpy_does():
+    tf2 = pytest.importorskip('tf2_msgs.msg', reason='tf2_msgs is not built (make setup)')
+    from geometry_msgs.msg import TransformStamped
+    from rclpy.serialization import deserialize_message
+    from biped_ros.cdr import TfTemplate
+    frames = [('odom', 'base_link'), ('base_link', 'l_hip'), ('sim/l_foot', 'sim/l_sole_x')]
+    template = TfTemplate(frames)
+    rng = np.random.default_rng(1)
+    for stamp in (0, 1_234_567_891, 59_999_999_999):
+        poses = [(tuple(rng.normal(size=3)), tuple(rng.normal(size=4))) for _ in frames]
+        msg = tf2.TFMessage()
+        for (parent, child), (t, q) in zip(frames, poses):
+            ts = TransformStamped()
+            ts.header.stamp.sec, ts.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+            ts.header.frame_id, ts.child_frame_id = parent, child
+            tr, ro = ts.transform.translation, ts.transform.rotation
+            tr.x, tr.y, tr.z = t
+            ro.x, ro.y, ro.z, ro.w = q
+            msg.transforms.append(ts)
+        data = template.serialize(stamp, poses)
+        assert len(data) == len(serialize_message(msg))       # rclpy's padding bytes vary
+        assert deserialize_message(data, tf2.TFMessage) == msg

@@ -433,3 +433,32 @@ def point_stamped_template(frame_id: str) -> Template:
     stamp = w.stamp()
     w.string(frame_id)
     return Template(w, stamp, {'point': (w.float64s(3, with_length=False), 3)})
+
+
+class TfTemplate:
+    """tf2_msgs/TFMessage of a fixed list of (parent, child) frames, every transform with
+    the same stamp: pack the stamp and each (translation, rotation xyzw), get bytes (robot_tf:
+    a fraction of the CPU of building the message in Python)."""
+
+    __slots__ = ('_buf', '_stamps', '_poses')
+    _POSE = struct.Struct('<7d')
+
+    def __init__(self, frames: list[tuple[str, str]]) -> None:
+        writer = CdrWriter()
+        writer.u32(len(frames))
+        self._stamps, self._poses = [], []
+        for parent, child in frames:
+            self._stamps.append(writer.stamp())
+            writer.string(parent)
+            writer.string(child)
+            self._poses.append(writer.float64s(7, with_length=False))
+        self._buf = writer.buf
+
+    def serialize(self, stamp_ns: int, poses) -> bytes:
+        """``poses``: per frame, (translation [m], rotation xyzw), in the frames' order."""
+        sec, nanosec = stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000
+        for offset in self._stamps:
+            _I32_U32.pack_into(self._buf, offset, sec, nanosec)
+        for offset, (translation, rotation) in zip(self._poses, poses):
+            self._POSE.pack_into(self._buf, offset, *translation, *rotation)
+        return bytes(self._buf)

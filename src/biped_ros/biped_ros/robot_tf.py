@@ -11,11 +11,14 @@ target, the CoM and its ground point, the support polygon (the stance sole after
 touchdown; both soles before the first).
 
 Off the control path: a process of its own, normal scheduling, best-effort subscriptions
-that keep only the newest samples (a slow viewer's node never holds a driver back); the
-1 kHz messages are kept as bytes and decoded only when a transform is due.
+that keep only the newest samples (a slow viewer's node never holds a driver back). It
+wakes ``POLLS_PER_PERIOD`` times a /tf period, not for every message (a wake-up per 1 kHz
+message cost a quarter of a CPU: bench/viewing_cost.py), takes what has queued, keeps the
+1 kHz messages as bytes and decodes only what a transform due needs.
 """
 from __future__ import annotations
 
+import time
 from collections import OrderedDict
 
 from geometry_msgs.msg import Point, PointStamped, TransformStamped
@@ -30,10 +33,11 @@ from biped_core.errors import BipedError, ConfigError
 from biped_core.urdf_tree import Edge, UrdfTree
 
 from . import topics
-from .cdr import CdrReader, read_joint_state, read_odometry, read_transform_stamped
+from .cdr import (CdrReader, TfTemplate, read_joint_state, read_odometry,
+                  read_transform_stamped)
 from .convert import set_stamp
 from .node_config import NodeConfig, RobotTfConfig
-from .node_tools import run_node, spin_events, urdf_path
+from .node_tools import make_executor, run_node, urdf_path
 from .params import declare_config
 
 try:
@@ -43,7 +47,8 @@ except ImportError as exc:       # a ROS 2 from PyPI without `make setup`'s tf2_
                       'builds it (msgs/build.sh .venv); with a ROS 2 install, '
                       'apt install ros-jazzy-tf2-msgs') from exc
 
-LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
+POLLS_PER_PERIOD = 4      # wake-ups per /tf period (lock-step runs faster than the clock)
+LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=32,  # what queues between polls
                     reliability=ReliabilityPolicy.BEST_EFFORT,
                     durability=DurabilityPolicy.VOLATILE)
 TF_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,       # as tf2_ros publishes
@@ -56,6 +61,7 @@ COLOURS = {'target': (1.0, 0.55, 0.0), 'com': (0.1, 0.4, 1.0), 'support': (0.1, 
 
 
 def transform(edge: Edge, stamp_ns: int) -> TransformStamped:
+    """One transform as a message (/tf_static: once; /tf goes through cdr.TfTemplate)."""
     msg = TransformStamped()
     set_stamp(msg, stamp_ns)
     msg.header.frame_id, msg.child_frame_id = edge.parent, edge.child
@@ -81,7 +87,10 @@ class RobotTf(Node):
         self.marker_period_ns = round(1e9 / self.cfg.marker_rate_hz) \
             if self.cfg.marker_rate_hz else 0
         self._joints: OrderedDict[int, bytes] = OrderedDict()
-        self._next_ns = {'': 0, self.cfg.truth_prefix: 0}     # next /tf due, per tree
+        prefixes = ['', *([self.cfg.truth_prefix] if self.cfg.truth_prefix else [])]
+        self._templates = {p: TfTemplate([(topics.ODOM_FRAME, p + self.tree.root)] + [
+            (e.parent, e.child) for e in self.tree.moving_edges({}, p)]) for p in prefixes}
+        self._next_ns = {p: 0 for p in prefixes}               # next /tf due, per tree
         self._next_marker_ns = 0
         self._waiting: dict[str, tuple[int, bytes]] = {}     # base poses before their joints
         self._target = self._com = None
@@ -141,18 +150,26 @@ class RobotTf(Node):
 
     def _publish(self, prefix: str, stamp: int, data: bytes) -> None:
         self._next_ns[prefix] = stamp - stamp % self.period_ns + self.period_ns
+        base = self._base_edge(read_odometry(data), prefix)
+        if base is None:
+            return
         joints = read_joint_state(self._joints[stamp])
         positions = dict(zip(joints.name, joints.position.tolist()))
-        base = self._base_edge(read_odometry(data), prefix)
         edges = [base, *self.tree.moving_edges(positions, prefix)]
-        self._tf.publish(TFMessage(transforms=[transform(e, stamp) for e in edges]))
+        self._tf.publish(self._templates[prefix].serialize(
+            stamp, [(e.translation_m, e.rotation_xyzw) for e in edges]))
         if not prefix and self.marker_period_ns and stamp >= self._next_marker_ns:
             self._next_marker_ns = stamp - stamp % self.marker_period_ns + self.marker_period_ns
             self._publish_markers(stamp, base, positions)
 
-    def _base_edge(self, odom, prefix: str) -> Edge:
-        return Edge(odom.frame_id or topics.ODOM_FRAME, prefix + self.tree.root,
-                    odom.position, odom.orientation_xyzw)
+    def _base_edge(self, odom, prefix: str) -> Edge | None:
+        if odom.frame_id not in ('', topics.ODOM_FRAME):
+            self.get_logger().error(
+                f'a base pose in frame {odom.frame_id!r} is not used: robot_tf places the '
+                f'robot in {topics.ODOM_FRAME!r}', throttle_duration_sec=5.0)
+            return None
+        return Edge(topics.ODOM_FRAME, prefix + self.tree.root, odom.position,
+                    odom.orientation_xyzw)
 
     def _on_touchdown(self, data: bytes) -> None:
         landed = read_transform_stamped(data).child_frame_id
@@ -194,13 +211,23 @@ def _marker(ns: str, ident: int, kind: int, stamp: int, size: float, rgb, points
     return m
 
 
+def spin_polling(nodes: list[RobotTf]) -> None:
+    """Take what has queued ``POLLS_PER_PERIOD`` times a /tf period of the wall clock."""
+    import rclpy
+    executor = make_executor(nodes)
+    period_s = 1.0 / (nodes[0].cfg.rate_hz * POLLS_PER_PERIOD)
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=0.0)
+        time.sleep(period_s)
+
+
 def main(args=None) -> int:
     def make() -> RobotTf:
         try:
             return RobotTf()
         except ValueError as exc:           # a malformed URDF
             raise BipedError(str(exc)) from exc
-    return run_node('robot_tf', make, spin_events, args)
+    return run_node('robot_tf', make, spin_polling, args)
 
 
 if __name__ == '__main__':

@@ -1,0 +1,135 @@
+"""Benchmark: what seeing the robot costs the control path (docs/viewing.md).
+
+Lock-step walks without a bag, in three variants, interleaved ``--repeats`` times: without
+robot_tf (``biped walk --no-tf``), with it (the default: /tf, /tf_static, /viz/markers),
+and with it and a live ``biped view`` attached (its browser is the operator's, elsewhere:
+not on the robot computer, not counted). Every process of the walk (and the viewer) is
+sampled for its CPU time (/proc) when the walk's log says 2 s and ``--duration`` - 1 s of
+simulated time have passed: CPU per 1 ms tick over that window, no start-up in it. Writes
+``bench/results/viewing_cost.json``. Asserts nothing.
+
+    .venv/bin/python bench/viewing_cost.py [--duration 15] [--repeats 2]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from benchlib import save
+from cpu_per_node import PERIOD_S, cpu_seconds, node_of, parent_of
+
+VARIANTS = {'without_tf': ('--no-tf',), 'with_tf': (), 'with_tf_and_viewer': ()}
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+def start_viewer(domain: int) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, '-m', 'biped_cli.main', 'view', '--port',
+                             str(free_port())], env={**os.environ,
+                                                     'ROS_DOMAIN_ID': str(domain)},
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+def progress_s(log: Path) -> float:
+    """The newest ``biped-progress`` of the driver's log [s of simulated time]."""
+    try:
+        with open(log, 'rb') as f:
+            f.seek(max(0, log.stat().st_size - 400))
+            lines = [ln for ln in f.read().decode(errors='replace').splitlines()
+                     if ln.startswith('biped-progress ')]
+    except OSError:
+        return 0.0
+    return float(lines[-1].split()[1]) if lines else 0.0
+
+
+def cpu_now(walk: subprocess.Popen, viewer: subprocess.Popen | None) -> dict[str, float]:
+    cpu = {}
+    for pid in filter(str.isdigit, os.listdir('/proc')):
+        try:
+            name = node_of(pid)
+            if name is not None and parent_of(pid) == walk.pid:
+                cpu[name] = cpu_seconds(pid)
+        except OSError:
+            pass                                      # the process just ended
+    if viewer is not None:
+        cpu['biped_view'] = cpu_seconds(str(viewer.pid))
+    return cpu
+
+
+def one(variant: str, duration_s: float, domain: int) -> dict[str, float]:
+    """CPU per tick of each process of one walk, over [2 s, duration - 1 s] of it."""
+    viewer = start_viewer(domain) if variant == 'with_tf_and_viewer' else None
+    marks = (2.0, duration_s - 1.0)
+    samples: list[tuple[float, dict[str, float]]] = []
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            walk = subprocess.Popen(
+                [sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds', '--duration',
+                 str(duration_s), '--out', tmp, '--no-figures', '--no-progress', '--no-bag',
+                 '--compose', 'all', *VARIANTS[variant]],
+                env={**os.environ, 'ROS_DOMAIN_ID': str(domain)},
+                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            log = Path(tmp) / 'container.log'
+            while walk.poll() is None:
+                if len(samples) < 2 and (now := progress_s(log)) >= marks[len(samples)]:
+                    samples.append((now, cpu_now(walk, viewer)))
+                time.sleep(0.005)
+            if walk.returncode != 0 or len(samples) < 2:
+                raise SystemExit(f'biped walk exited with {walk.returncode} '
+                                 f'({len(samples)} samples):\n{walk.stderr.read()[-3000:]}')
+        if viewer is not None and viewer.poll() is not None:
+            raise SystemExit(f'biped view exited ({viewer.returncode}): '
+                             f'{viewer.stderr.read()[-2000:]}')
+    finally:
+        if viewer is not None:
+            viewer.terminate()
+            viewer.wait(20)
+    (t0, c0), (t1, c1) = samples
+    ticks = (t1 - t0) / PERIOD_S
+    return {n: (c1[n] - c0.get(n, 0.0)) / ticks * 1e3 for n in c1}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--duration', type=float, default=15.0)
+    parser.add_argument('--repeats', type=int, default=2)
+    parser.add_argument('--domain', type=int, default=93)
+    parser.add_argument('--out', type=Path, default=Path('bench/results/viewing_cost.json'))
+    args = parser.parse_args()
+    if args.duration <= 2.0:
+        raise SystemExit(f'--duration {args.duration:g}: must be more than 2 s (the start-up '
+                         'run is 1 s)')
+    if args.repeats < 1:
+        raise SystemExit(f'--repeats {args.repeats}: must be at least 1')
+    runs: dict[str, list[dict[str, float]]] = {v: [] for v in VARIANTS}
+    for rep in range(args.repeats):
+        for variant in VARIANTS:
+            start = time.perf_counter()
+            runs[variant].append(one(variant, args.duration, args.domain))
+            print(f'[{rep + 1}/{args.repeats}] {variant}: ' + ', '.join(
+                f'{n} {v:.3f}' for n, v in runs[variant][-1].items()) +
+                f' ms per tick ({time.perf_counter() - start:.0f} s)', flush=True)
+    median = {v: {n: statistics.median(r[n] for r in rs if n in r)
+                  for n in sorted({k for r in rs for k in r})} for v, rs in runs.items()}
+    control = {v: m.get('container', 0.0) for v, m in median.items()}
+    print('control path (the container) CPU per 1 ms tick, median: ' + ', '.join(
+        f'{v} {c:.3f} ms' for v, c in control.items()))
+    save(args.out, {'duration_s': args.duration, 'repeats': args.repeats,
+                    'runs': runs, 'median_ms_per_tick': median,
+                    'control_ms_per_tick': control})
+    print(f'-> {args.out}')
+
+
+if __name__ == '__main__':
+    main()
