@@ -409,6 +409,27 @@ def section_middleware(mw: Json | None, make: Json | None) -> str:
     return '\n\n'.join(parts)
 
 
+def section_viewing(view: Json | None) -> str:
+    if not view:
+        return ''
+    median = view['median_ms_per_tick']
+    names = {'without_tf': 'without robot_tf (`--no-tf`)', 'with_tf': 'with robot_tf',
+             'with_tf_and_viewer': 'with robot_tf and a live `biped view`'}
+    processes = ['container', 'robot_tf', 'biped_view']
+    rows = [[names[v], *(f"{m[p]:.3f} ms" if p in m else '-' for p in processes)]
+            for v, m in median.items()]
+    base = view['control_ms_per_tick']['without_tf']
+    change = ', '.join(f"{names[v]} {(c / base - 1) * 100:+.0f} %"
+                       for v, c in view['control_ms_per_tick'].items() if v != 'without_tf')
+    return '\n\n'.join([
+        '## Seeing the robot (docs/viewing.md)', source('viewing_cost.json', view),
+        f"CPU per 1 ms tick of a lock-step walk (no bag, the control path composed), median "
+        f"of {view['repeats']} interleaved runs, over {view['duration_s'] - 3:.0f} s of each "
+        f"walk; the control path is the container (bridge, estimator, controller, planner):",
+        table(['run', 'control path', 'robot_tf', 'biped view'], rows),
+        f"The control path's CPU per tick against the run without robot_tf: {change}."])
+
+
 def section_recorder(name: str, rec: Json) -> str:
     med = rec['median']
     lo, hi = rec['controller_tick_change_pair_median_90pct']
@@ -538,6 +559,7 @@ def page() -> str:
     parts.append(section_dds(load('realtime.json'), load('pingpong.json'),
                              load('cpu_per_node.json'), load('message_cost.json')))
     parts.append(section_middleware(load('middleware_cost.json'), load('make_walk.json')))
+    parts.append(section_viewing(load('viewing_cost.json')))
     recorders = [n for n in ('recorder.json', 'recorder_60s.json') if load(n)]
     if recorders:
         parts.append('## What recording costs (docs/bags.md)')
