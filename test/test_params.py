@@ -138,7 +138,7 @@ def test_parameter_page_is_current():
 
 
 def test_code_passes_flake8_at_100_columns():
-    """ROS 2 Python style (STYLE.md): PEP 8, 100 columns."""
+    """ROS 2 Python style: PEP 8, 100 columns."""
     import subprocess
     import sys
     root = Path(__file__).resolve().parents[1]

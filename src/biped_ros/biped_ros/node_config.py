@@ -85,7 +85,7 @@ class BridgeConfig:
                                   'and for the first command (their discovery of each other)',
                                   0.1, 600.0)
     discovery_settle_s: float = param(1.0, 'extra wait after peers matched, so no early '
-                                      'sample is lost (see CONVENTIONS.md)', 0.0, 10.0)
+                                      'sample is lost (docs/ros.md, Discovery)', 0.0, 10.0)
     result_path: str = param('', 'write the run result (JSON) here at the end; empty = no')
     state_subscribers: int = param(3, 'subscribers of /joint_states to wait for before the '
                                    'first tick (estimator, controller and planner; 4 with a '

@@ -178,14 +178,6 @@ class PushCaseRun:
                               tuple(self._trials))
 
 
-def run_push_case(plant: Plant, config: PushSweepConfig, case: PushCase,
-                  reference: PushReference) -> PushCaseResult:
-    run = PushCaseRun(case, reference, config)
-    while (impulse := run.next_impulse()) is not None:
-        run.record(run_push_trial(plant, config, case, reference, impulse))
-    return run.result()
-
-
 @dataclass(frozen=True)
 class DirectionEnvelope:
     direction_deg: float
