@@ -41,7 +41,7 @@ STEPS = [
     ('realtime', ['realtime.py']),
     ('make_walk', ['make_walk.py', '--repeats', '2']),
     ('cpu_per_node', ['cpu_per_node.py', '--duration', '15', '--compose', 'auto']),
-    ('viewing_cost', ['viewing_cost.py', '--duration', '15', '--repeats', '3']),
+    ('viewing_cost', ['viewing_cost.py', '--duration', '15', '--repeats', '5']),
     ('recorder', ['recorder.py', '--duration', '20', '--repeats', '4']),
     ('kill_controller', ['kill_controller.py', '--trials', '4']),
     ('two_hosts', ['two_hosts.py', '--duration', '20', '--repeats', '2']),

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import sys
 from pathlib import Path
 from typing import Any, Callable
@@ -412,22 +413,33 @@ def section_middleware(mw: Json | None, make: Json | None) -> str:
 def section_viewing(view: Json | None) -> str:
     if not view:
         return ''
-    median = view['median_ms_per_tick']
     names = {'without_tf': 'without robot_tf (`--no-tf`)', 'with_tf': 'with robot_tf',
-             'with_tf_and_viewer': 'with robot_tf and a live `biped view`'}
+             'with_tf_and_viewer': 'with robot_tf and a live `biped view`, a browser connected',
+             'with_tf_and_a_busy_loop': 'with robot_tf and a busy loop on the other CPU '
+                                        '(reference)'}
     processes = ['container', 'robot_tf', 'biped_view']
-    rows = [[names[v], *(f"{m[p]:.3f} ms" if p in m else '-' for p in processes)]
-            for v, m in median.items()]
-    base = view['control_ms_per_tick']['without_tf']
+
+    def cell(runs: list, process: str) -> str:
+        values = sorted(r[process] for r in runs if process in r)
+        if not values:
+            return '-'
+        return f"{statistics.median(values):.3f} ms ({values[0]:.3f}-{values[-1]:.3f})"
+    rows = [[names[v], *(cell(runs, p) for p in processes)] for v, runs in view['runs'].items()]
+    control = view['control_ms_per_tick']
+    base = control['without_tf']
     change = ', '.join(f"{names[v]} {(c / base - 1) * 100:+.0f} %"
-                       for v, c in view['control_ms_per_tick'].items() if v != 'without_tf')
+                       for v, c in control.items() if v != 'without_tf')
+    spread = [r['container'] for r in view['runs']['without_tf']]
     return '\n\n'.join([
         '## Seeing the robot (docs/viewing.md)', source('viewing_cost.json', view),
-        f"CPU per 1 ms tick of a lock-step walk (no bag, the control path composed), median "
-        f"of {view['repeats']} interleaved runs, over {view['duration_s'] - 3:.0f} s of each "
-        f"walk; the control path is the container (bridge, estimator, controller, planner):",
-        table(['run', 'control path', 'robot_tf', 'biped view'], rows),
-        f"The control path's CPU per tick against the run without robot_tf: {change}."])
+        f"CPU per 1 ms tick of a lock-step walk (no bag, the control path composed): median "
+        f"(lowest-highest) of {view['repeats']} interleaved runs, each over "
+        f"{view['duration_s'] - 3:.0f} s of its walk. The control path is the container "
+        f"(bridge, estimator, controller, planner); robot_tf and biped view run on the "
+        f"other CPU.", table(['run', 'control path', 'robot_tf', 'biped view'], rows),
+        f"The control path's median against the runs without robot_tf: {change}; the runs "
+        f"without it alone spread by {(max(spread) / min(spread) - 1) * 100:.0f} % (this "
+        f"machine's speed varies from run to run)."])
 
 
 def section_recorder(name: str, rec: Json) -> str:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -23,6 +24,7 @@ from biped_core.urdf_tree import UrdfTree
 from .view_scene import TRUTH_COLOUR, MarkScene, RobotScene, setup
 
 FRAME_RATE_HZ = 30.0
+SCREENSHOT_LIMIT_S = 120.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -49,8 +51,35 @@ def _port(value: int) -> int:
     return value
 
 
+NICE = 10          # below the stack's nodes where both share a computer (docs/viewing.md)
+
+
+ALL_CPUS = frozenset(os.sched_getaffinity(0))
+
+
+def keep_off_the_control_cpu() -> None:
+    """Where the viewer shares the robot's computer: a lower priority (nice), and the CPUs
+    biped walk leaves to the recorder and robot_tf (all but the last, which the control path
+    has: biped_cli.dds.placement)."""
+    os.nice(NICE)
+    cpus = sorted(ALL_CPUS)
+    if len(cpus) > 1:
+        os.sched_setaffinity(0, cpus[:-1])
+
+
+def _as_launched() -> None:
+    """In the screenshot's browser, before it starts: the CPUs and priority biped view was
+    started with (Chromium confined to one CPU at nice 10 stalled its page's virtual time)."""
+    os.sched_setaffinity(0, ALL_CPUS)
+    try:
+        os.nice(-NICE)
+    except PermissionError:
+        pass
+
+
 def run(args: argparse.Namespace) -> int:
     port = _port(args.port)
+    keep_off_the_control_cpu()
     if args.seconds is not None and args.seconds <= 0:
         raise ConfigError(f'--seconds {args.seconds:g}: must be > 0')
     if args.bag is not None:
@@ -106,25 +135,41 @@ def _serve(server, tree: UrdfTree, source, args) -> int:
           flush=True)
     end = None if args.seconds is None else time.monotonic() + args.seconds
     period = 1.0 / FRAME_RATE_HZ
-    camera = None
-    while end is None or time.monotonic() < end:
-        if camera is not None and camera.poll() is not None:
-            return finish_screenshot(camera, args.screenshot)
-        if args.screenshot is not None and camera is None and \
-                robot.placed == len(tree.links):         # live: once the robot is there
-            camera = screenshot(url, args.screenshot)
-        tick = time.monotonic()
-        if bag:
-            if playing.value:
-                slider.value = round((slider.value + period) % (slider.max + period), 2)
-            estimate, true, markers = source.at(source.start_ns + round(slider.value * 1e9))
-        else:
-            estimate, true, markers = source.now()
-        robot.show(estimate)
-        if truth is not None:
-            truth.show(true)
-        marks.show(markers)
-        time.sleep(max(0.0, period - (time.monotonic() - tick)))
+    camera, camera_deadline = None, None
+    try:
+        while end is None or time.monotonic() < end:
+            if camera is not None and camera.poll() is not None:
+                return finish_screenshot(camera, args.screenshot)
+            if camera is not None and time.monotonic() > camera_deadline:
+                raise BipedError(f'Chromium did not write {args.screenshot} within '
+                                 f'{SCREENSHOT_LIMIT_S:.0f} s')
+            if args.screenshot is not None and camera is None and \
+                    robot.placed == len(tree.links):     # live: once the robot is there
+                camera = screenshot(url, args.screenshot)
+                camera_deadline = time.monotonic() + SCREENSHOT_LIMIT_S
+            tick = time.monotonic()
+            if not server.get_clients() and robot.placed == len(tree.links):
+                time.sleep(period)          # nobody looks: the scene waits for a browser
+                continue
+            if bag:
+                if playing.value:
+                    slider.value = round((slider.value + period) % (slider.max + period), 2)
+                estimate, true, markers = source.at(source.start_ns
+                                                    + round(slider.value * 1e9))
+            else:
+                estimate, true, markers = source.now()
+            robot.show(estimate)
+            if truth is not None:
+                truth.show(true)
+            marks.show(markers)
+            time.sleep(max(0.0, period - (time.monotonic() - tick)))
+    finally:
+        if camera is not None:           # interrupted, or done: none of its processes stays
+            try:
+                os.killpg(camera.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            camera.wait()
     print('biped view: stopped', file=sys.stderr)
     return 0
 
@@ -136,7 +181,7 @@ CHROMIUM_FLAGS = ('--headless', '--no-sandbox', '--disable-gpu', '--disable-quic
 
 
 def screenshot(url: str, png: Path, size: str = '1000,700'):
-    """Headless Chromium taking a picture of ``url`` (its WebGL in software) after 8 s of
+    """Headless Chromium taking a picture of ``url`` (its WebGL in software) after 15 s of
     the page's time; returns its process."""
     import shutil
     import subprocess
@@ -150,8 +195,9 @@ def screenshot(url: str, png: Path, size: str = '1000,700'):
     png.unlink(missing_ok=True)
     profile = tempfile.mkdtemp(prefix='biped-view-chromium-')
     return subprocess.Popen([browser, *CHROMIUM_FLAGS, f'--user-data-dir={profile}',
-                             f'--window-size={size}', '--virtual-time-budget=8000',
-                             f'--screenshot={png}', url],
+                             f'--window-size={size}', '--virtual-time-budget=15000',
+                             f'--screenshot={png}', url], preexec_fn=_as_launched,
+                            start_new_session=True,        # its helpers go with it
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 

@@ -69,6 +69,7 @@ class RobotScene:
             scene.add_icosphere(f'/{name}/{link}/foot', radius=SOLE_RADIUS_M,
                                 color=rgb or colour(link), opacity=opacity)
         self.placed = 0                # links placed by the last show()
+        self._shown: Tree | None = None
 
     def poses(self, edges: Tree) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Every link's pose in the odom frame that ``edges`` reach."""
@@ -84,6 +85,10 @@ class RobotScene:
         return out
 
     def show(self, edges: Tree) -> None:
+        """Place the links; nothing is sent when the tree has not changed."""
+        if edges == self._shown:
+            return
+        self._shown = edges
         poses = self.poses(edges)
         with self.server.atomic():
             for link, handle in self.frames.items():
@@ -101,15 +106,29 @@ class MarkScene:
     def __init__(self, server) -> None:
         self.server = server
         self.handles: dict[str, object] = {}
+        self._shown: list[Mark] | None = None
+        self._spheres: dict[str, Mark] = {}
 
     def show(self, marks: list[Mark]) -> None:
+        """Draw ``marks``; nothing is sent when they have not changed, and a sphere that
+        only moved is moved, not drawn again."""
+        if marks == self._shown:
+            return
+        self._shown = marks
         scene, handles = self.server.scene, {}
         with self.server.atomic():
             for i, m in enumerate(marks):
                 name = f'/markers/{m.ns}{i}'
                 if m.kind == 'sphere':
-                    handles[name] = scene.add_icosphere(name, radius=m.size_m, color=m.rgb,
-                                                        position=m.points[0])
+                    old = self._spheres.get(name)
+                    if name in self.handles and old is not None and \
+                            (old.rgb, old.size_m) == (m.rgb, m.size_m):
+                        self.handles[name].position = m.points[0]
+                        handles[name] = self.handles[name]
+                    else:
+                        handles[name] = scene.add_icosphere(name, radius=m.size_m,
+                                                            color=m.rgb, position=m.points[0])
+                    self._spheres[name] = m
                 elif len(m.points) > 1:
                     points = np.array(m.points, dtype=np.float32)
                     segments = np.stack([points[:-1], points[1:]], axis=1)
@@ -117,6 +136,7 @@ class MarkScene:
                                                             thickness=max(m.size_m, 0.004))
             for name in self.handles.keys() - handles.keys():
                 self.handles[name].remove()
+                self._spheres.pop(name, None)
         self.handles = handles
 
 

@@ -14,6 +14,7 @@ from .view_scene import Mark, Tree
 TOPICS = ('/tf', '/tf_static', '/robot_description', '/viz/markers')
 TRUTH_PREFIX = 'sim/'
 SPHERE, LINE_STRIP, LINE_LIST = 2, 4, 5          # visualization_msgs/Marker types
+RAW_KEPT = 8            # live: /tf messages kept between two frames (both trees among them)
 
 
 def stamp_ns(stamp) -> int:
@@ -136,8 +137,10 @@ class LiveGraph:
         self.marks: list[Mark] = []
         self.urdf = ''
         self.stamp_ns = 0
+        self._raw: list[bytes] = []       # the newest /tf messages, decoded only when shown
+        self._tf_type = TFMessage
         sub = self.node.create_subscription
-        sub(TFMessage, '/tf', self._on_tf, 100)
+        sub(TFMessage, '/tf', self._on_tf, 100, raw=True)
         sub(TFMessage, '/tf_static', self._on_static, latched)
         sub(String, '/robot_description', self._on_urdf, latched)
         sub(MarkerArray, '/viz/markers', self._on_markers, 10)
@@ -151,16 +154,29 @@ class LiveGraph:
         while not self._stop.is_set() and self.context.ok():
             self.executor.spin_once(timeout_sec=0.05)
 
-    def _on_tf(self, msg) -> None:
-        if not msg.transforms:
-            return
-        edges = edges_of(msg.transforms)
+    def _on_tf(self, data: bytes) -> None:
         with self.lock:
-            if is_truth(edges):
-                self.truth = edges
-            else:
-                self.estimate = edges
-                self.stamp_ns = stamp_ns(msg.transforms[0].header.stamp)
+            self._raw.append(data)
+            del self._raw[:-RAW_KEPT]
+
+    def _decode(self) -> None:
+        """The newest estimate and truth among the /tf messages kept (with the lock)."""
+        from rclpy.serialization import deserialize_message
+        found = {}
+        for data in reversed(self._raw):
+            msg = deserialize_message(data, self._tf_type)
+            if msg.transforms:
+                edges = edges_of(msg.transforms)
+                kind = 'truth' if is_truth(edges) else 'estimate'
+                if kind not in found:
+                    found[kind] = (edges, stamp_ns(msg.transforms[0].header.stamp))
+            if len(found) == 2:
+                break
+        self._raw.clear()
+        if 'truth' in found:
+            self.truth = found['truth'][0]
+        if 'estimate' in found:
+            self.estimate, self.stamp_ns = found['estimate']
 
     def _on_static(self, msg) -> None:
         with self.lock:
@@ -177,6 +193,8 @@ class LiveGraph:
 
     def now(self) -> tuple[Tree, Tree, list[Mark]]:
         with self.lock:
+            if self._raw:
+                self._decode()
             return ({**self.static, **self.estimate}, {**self.static, **self.truth},
                     list(self.marks))
 

@@ -37,7 +37,7 @@ from .cdr import (CdrReader, TfTemplate, read_joint_state, read_odometry,
                   read_transform_stamped)
 from .convert import set_stamp
 from .node_config import NodeConfig, RobotTfConfig
-from .node_tools import make_executor, run_node, urdf_path
+from .node_tools import run_node, urdf_path
 from .params import declare_config
 
 try:
@@ -211,10 +211,16 @@ def _marker(ns: str, ident: int, kind: int, stamp: int, size: float, rgb, points
     return m
 
 
+SERVICE_PERIOD_S = 0.1    # its parameter services answer within this (a poll costs ~0.5 ms)
+
+
 def spin_polling(nodes: list[RobotTf]) -> None:
     """Take what has queued ``POLLS_PER_PERIOD`` times a /tf period of the wall clock."""
     import rclpy
-    executor = make_executor(nodes)
+    from .executor import TakeExecutor
+    executor = TakeExecutor(service_period_s=SERVICE_PERIOD_S)
+    for node in nodes:
+        executor.add_node(node)
     period_s = 1.0 / (nodes[0].cfg.rate_hz * POLLS_PER_PERIOD)
     while rclpy.ok():
         executor.spin_once(timeout_sec=0.0)
