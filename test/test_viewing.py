@@ -269,7 +269,11 @@ def test_biped_view_draws_a_live_walk(tmp_path):
             assert walk.poll() is None, walk.communicate()[0]
     finally:
         walk.send_signal(__import__('signal').SIGINT)
-        walk.communicate(timeout=60)
+        try:
+            walk.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            walk.kill()
+            walk.communicate()
     (red0, blue0, a), (red1, blue1, b) = robot_pixels(shots[0]), robot_pixels(shots[1])
     assert min(red0, blue0, red1, blue1) > 300, (red0, blue0, red1, blue1)
     assert (np.abs(a - b).sum(axis=2) > 60).sum() > 200      # two moments of the walk
