@@ -166,9 +166,10 @@ class SimBridgeNode(StackNode):
                        'estimator/controller/planner')
 
     def _truth_read_live(self) -> bool:
-        """/sim/odom read as a state (a ground-truth relay, sensing.ground_truth), not only
-        recorded: then every tick."""
-        return any(i.node_name != topics.RECORDER_NODE
+        """/sim/odom read as a state (the state estimator as a ground-truth relay,
+        sensing.ground_truth): then every tick. Its other readers (the recorder, robot_tf,
+        a viewer) take it every ``truth_every`` ticks: off the control path."""
+        return any(i.node_name == topics.ESTIMATOR_NODE
                    for i in self.get_subscriptions_info_by_topic(topics.SIM_ODOM))
 
     def _estimator_subscribed(self) -> int:
