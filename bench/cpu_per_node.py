@@ -40,6 +40,20 @@ def node_of(pid: str) -> str | None:
     return next((n for n in NODES if f'biped_ros.{n}' in cmdline), None)
 
 
+def nodes_cpu(walk_pid: int) -> dict[str, float]:
+    """CPU seconds so far of each node process the `biped walk` ``walk_pid`` started (none
+    of another walk's)."""
+    cpu = {}
+    for pid in filter(str.isdigit, os.listdir('/proc')):
+        try:
+            name = node_of(pid)
+            if name is not None and parent_of(pid) == walk_pid:
+                cpu[name] = cpu_seconds(pid)
+        except OSError:
+            pass                                          # the process just ended
+    return cpu
+
+
 def walk_cpu(duration_s: float, no_bag: bool, domain: int,
              extra: tuple[str, ...] = ()) -> dict[str, float]:
     """Each node's CPU seconds over one walk (its last sample before it exited)."""
@@ -52,13 +66,7 @@ def walk_cpu(duration_s: float, no_bag: bool, domain: int,
                                 env={**os.environ, 'ROS_DOMAIN_ID': str(domain)},
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         while walk.poll() is None:
-            for pid in filter(str.isdigit, os.listdir('/proc')):
-                try:
-                    name = node_of(pid)            # this walk's nodes, none of another
-                    if name is not None and parent_of(pid) == walk.pid:
-                        cpu[name] = cpu_seconds(pid)
-                except OSError:
-                    pass                                  # the process just ended
+            cpu.update(nodes_cpu(walk.pid))
             time.sleep(0.1)
         if walk.returncode not in (0, 1):
             raise SystemExit(f'biped walk failed ({walk.returncode}):\n{walk.stderr}')

@@ -28,7 +28,8 @@ import time
 from pathlib import Path
 
 from benchlib import save
-from cpu_per_node import PERIOD_S, cpu_seconds, node_of, parent_of
+from biped_ros.node_config import PROGRESS_PREFIX
+from cpu_per_node import PERIOD_S, cpu_seconds, nodes_cpu
 
 VARIANTS = {'without_tf': ('--no-tf',), 'with_tf': (), 'with_tf_and_viewer': (),
             'with_tf_and_a_busy_loop': ()}
@@ -83,21 +84,14 @@ def progress_s(log: Path) -> float:
         with open(log, 'rb') as f:
             f.seek(max(0, log.stat().st_size - 400))
             lines = [ln for ln in f.read().decode(errors='replace').splitlines()
-                     if ln.startswith('biped-progress ')]
+                     if ln.startswith(PROGRESS_PREFIX + ' ')]
     except OSError:
         return 0.0
     return float(lines[-1].split()[1]) if lines else 0.0
 
 
 def cpu_now(walk: subprocess.Popen, viewer: subprocess.Popen | None) -> dict[str, float]:
-    cpu = {}
-    for pid in filter(str.isdigit, os.listdir('/proc')):
-        try:
-            name = node_of(pid)
-            if name is not None and parent_of(pid) == walk.pid:
-                cpu[name] = cpu_seconds(pid)
-        except OSError:
-            pass                                      # the process just ended
+    cpu = nodes_cpu(walk.pid)
     if viewer is not None:
         cpu['biped_view'] = cpu_seconds(str(viewer.pid))
     return cpu

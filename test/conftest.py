@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
@@ -79,3 +81,15 @@ def core_walk(duration: float, ground_truth: bool = False, **scenario) -> dict:
     result = CoreLoop(default_urdf(), stack.sim, stack.walking, scen,
                       estimator=None if ground_truth else stack.estimator).run()
     return result.trace.arrays()
+
+
+def wait_for_progress(walk: subprocess.Popen, out: Path, sim_s: float,
+                      timeout_s: float = 120.0) -> None:
+    """Until the `biped walk` process ``walk`` (outputs in ``out``, the control path composed:
+    its driver's log is container.log) has simulated ``sim_s``; fails if it exits first."""
+    from biped_ros.node_config import PROGRESS_PREFIX
+    log, line = out / 'container.log', f'{PROGRESS_PREFIX} {sim_s:.3f}'
+    deadline = time.monotonic() + timeout_s
+    while not (log.is_file() and line in log.read_text()):
+        assert walk.poll() is None and time.monotonic() < deadline, walk.communicate()
+        time.sleep(0.05)

@@ -21,7 +21,7 @@ import pytest
 pytest.importorskip('rclpy', reason='ROS 2 Python (rclpy) is not installed')
 
 from biped_core.resources import default_config  # noqa: E402
-from conftest import core_walk  # noqa: E402
+from conftest import core_walk, wait_for_progress  # noqa: E402
 
 _domains = itertools.count(10 + os.getpid() % 20)   # 0-101: see docs/ros.md, Discovery
 CONTRACT = ('/clock', '/joint_states', '/imu', '/odom', '/sim/odom', '/foot_contact/left',
@@ -234,10 +234,7 @@ def test_topic_list_and_echo_see_a_running_walk(tmp_path):
                              '--no-progress'], env=env(domain), stdout=subprocess.DEVNULL,
                             stderr=open(tmp_path / 'walk.err', 'w'))
     try:
-        log, deadline = tmp_path / 'container.log', time.monotonic() + 90   # --compose all
-        while not (log.is_file() and 'biped-progress 1.000' in log.read_text()):
-            assert time.monotonic() < deadline and walk.poll() is None, 'the walk did not start'
-            time.sleep(0.1)
+        wait_for_progress(walk, tmp_path, 1.0, timeout_s=90)
         listing = biped('topic', 'list', domain=domain, timeout=60)
         assert listing.returncode == 0, listing.stderr
         for topic in CONTRACT:

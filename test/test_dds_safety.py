@@ -28,6 +28,7 @@ from biped_cli.stack import load_stack_config  # noqa: E402
 from biped_core.params import build  # noqa: E402
 from biped_core.resources import default_config  # noqa: E402
 from biped_sim.scenario import ScenarioConfig  # noqa: E402
+from conftest import wait_for_progress  # noqa: E402
 
 _domains = itertools.count(40 + os.getpid() % 15)   # 0-101: see docs/ros.md, Discovery
 
@@ -514,11 +515,7 @@ def test_a_bag_played_into_a_live_domain_is_refused_or_moved_and_the_walk_walks_
                              '--duration', '6.0', '--out', str(out), '--no-figures',
                              '--no-progress', '--no-bag'], env=environment,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    log = out / 'container.log'
-    deadline = time.monotonic() + 120
-    while not (log.is_file() and 'biped-progress 1.000' in log.read_text()):
-        assert walk.poll() is None and time.monotonic() < deadline, walk.communicate()
-        time.sleep(0.05)
+    wait_for_progress(walk, out, 1.0)
     into = subprocess.run([sys.executable, '-m', 'biped_cli.main', 'play', str(golden),
                            '--no-progress'], env=environment, capture_output=True, text=True,
                           timeout=120)

@@ -18,6 +18,7 @@ from biped_bag.metadata import read_metadata  # noqa: E402
 from biped_bag.reader import Bag  # noqa: E402
 from biped_bag.reindex import reindex  # noqa: E402
 from biped_cli.space import BAG_BYTES_PER_S  # noqa: E402
+from conftest import wait_for_progress  # noqa: E402
 
 _domains = itertools.count(60 + os.getpid() % 15)   # 0-101: see docs/ros.md, Discovery
 
@@ -117,7 +118,6 @@ def test_a_disk_another_process_fills_is_said_and_the_walk_goes_on(small_disk):
     estimate before the run passed): the recording stops, the node logs, the bridge's result
     files and the report cannot be written, and yet no traceback, the walk walks to its end,
     the summary line names what was lost, exit 3, and the bag recovers."""
-    import time
     out = small_disk / 'w'
     env = {**os.environ, 'ROS_DOMAIN_ID': str(next(_domains)),
            'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
@@ -125,11 +125,7 @@ def test_a_disk_another_process_fills_is_said_and_the_walk_goes_on(small_disk):
                              '--duration', '8.0', '--out', str(out), '--no-figures',
                              '--no-progress', '--set', 'min_free_bytes=0'], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    log = out / 'container.log'
-    deadline = time.monotonic() + 120
-    while not (log.is_file() and 'biped-progress 2.000' in log.read_text()):
-        assert walk.poll() is None and time.monotonic() < deadline, walk.communicate()
-        time.sleep(0.1)
+    wait_for_progress(walk, out, 2.0)
     filler = subprocess.run(['dd', 'if=/dev/zero', f'of={small_disk / "filler"}', 'bs=1M'],
                             capture_output=True, text=True)
     assert 'No space left' in filler.stderr

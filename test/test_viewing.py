@@ -16,6 +16,9 @@ import pytest
 pytest.importorskip('rclpy', reason='the ROS 2 wheels are not installed (make setup)')
 tf2_msgs = pytest.importorskip('tf2_msgs.msg', reason='tf2_msgs is not built (make setup)')
 
+from biped_cli import view_cmd  # noqa: E402
+from biped_cli.view_sources import stamp_ns  # noqa: E402
+
 _domains = itertools.count(50 + os.getpid() % 8)   # 0-101: see docs/ros.md, Discovery
 FEET = ('l_sole', 'r_sole')
 
@@ -41,10 +44,6 @@ def listen(domain: int, stop: threading.Event, heard: dict) -> None:
         executor.spin_once(timeout_sec=0.05)
     node.destroy_node()
     rclpy.shutdown(context=context)
-
-
-def stamp_ns(stamp) -> int:
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def frame_pose(edges: dict[str, tuple], frame: str, root: str = 'odom'):
@@ -216,8 +215,7 @@ def test_a_bag_without_tf_is_refused_naming_what_it_has(tmp_path):
     assert "'/joint_states'" in proc.stderr
 
 
-CHROMIUM = next((b for b in ('chromium', 'chromium-browser', 'google-chrome')
-                 if __import__('shutil').which(b)), None)
+CHROMIUM = next((b for b in view_cmd.CHROMIUM if __import__('shutil').which(b)), None)
 needs_chromium = pytest.mark.skipif(
     CHROMIUM is None, reason='no Chromium on this machine (.ci/run installs Debian\'s '
     'chromium); the scene it would draw is tested without a browser above')

@@ -101,21 +101,24 @@ def echo(node, args: argparse.Namespace) -> int:
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     deadline = time.monotonic() + args.timeout
     types: list[str] = []
+    publishers: list = []
     told = False
-    while not types:
+    # a publisher, not only the name: a topic seen first through a subscriber has no
+    # publisher's QoS yet, and a reliable guess never matches a best-effort stream
+    while not (types and publishers):
         known = dict(node.get_topic_names_and_types())
         types = known.get(args.topic, [])
-        if types:
+        publishers = node.get_publishers_info_by_topic(args.topic) if types else []
+        if types and publishers:
             break
         if time.monotonic() > deadline:
-            raise BipedError(f'topic {args.topic!r} not found within {args.timeout} s; known '
+            raise BipedError(f'no publisher of {args.topic!r} within {args.timeout} s; known '
                              f'topics: {sorted(known)}')
         if not told:
-            print(f'waiting for {args.topic} to be discovered (up to {args.timeout:.0f} s, '
+            print(f'waiting for a publisher of {args.topic} (up to {args.timeout:.0f} s, '
                   f'{len(known)} topics known so far) ...', file=sys.stderr, flush=True)
             told = True
         rclpy.spin_once(node, timeout_sec=0.1)
-    publishers = node.get_publishers_info_by_topic(args.topic)
     reliable = all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in publishers)
     qos = QoSProfile(depth=10, reliability=(ReliabilityPolicy.RELIABLE if reliable
                                             else ReliabilityPolicy.BEST_EFFORT))

@@ -60,17 +60,6 @@ JOINT_HISTORY = 64        # joint states kept to pair with a base pose of the sa
 COLOURS = {'target': (1.0, 0.55, 0.0), 'com': (0.1, 0.4, 1.0), 'support': (0.1, 0.75, 0.2)}
 
 
-def transform(edge: Edge, stamp_ns: int) -> TransformStamped:
-    """One transform as a message (/tf_static: once; /tf goes through cdr.TfTemplate)."""
-    msg = TransformStamped()
-    set_stamp(msg, stamp_ns)
-    msg.header.frame_id, msg.child_frame_id = edge.parent, edge.child
-    t, q = msg.transform.translation, msg.transform.rotation
-    t.x, t.y, t.z = edge.translation_m
-    q.x, q.y, q.z, q.w = edge.rotation_xyzw
-    return msg
-
-
 class RobotTf(Node):
     def __init__(self) -> None:
         super().__init__('robot_tf')
@@ -101,7 +90,8 @@ class RobotTf(Node):
         static = self.tree.static_edges()
         if self.cfg.truth_prefix:
             static += self.tree.static_edges(self.cfg.truth_prefix)
-        self._static.publish(TFMessage(transforms=[transform(e, 0) for e in static]))
+        self._static.publish(TfTemplate([(e.parent, e.child) for e in static]).serialize(
+            0, [(e.translation_m, e.rotation_xyzw) for e in static]))
         sub = self.create_subscription
         sub(JointState, topics.JOINT_STATES, self._on_joints, LATEST, raw=True)
         sub(Odometry, topics.ODOM, self._on_odom, LATEST, raw=True)
