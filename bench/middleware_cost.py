@@ -3,7 +3,8 @@
 In one rclpy process, with subscriptions as the composed container has them: a take from
 an empty queue, a serialized publish to one in-process reader (and with the take), a wait
 set rebuilt and waited on with nothing to wait for, one poll of rclpy's executor over
-four nodes' entities, and a sleep of 200 us (each wake-up of a thread costs CPU on a VM).
+four nodes' entities against one poll of the same nodes' services alone (the take
+executor's, biped_ros.waitset.ServiceWait), and a sleep of 200 us (each wake-up of a thread costs CPU on a VM).
 Then, against a reader in another process that drains like the recorder, the publisher's
 CPU per message at 1 kHz, 8 topics a tick, per QoS. Writes
 ``bench/results/middleware_cost.json``. Asserts nothing.
@@ -91,6 +92,9 @@ def in_process(count: int) -> dict[str, float]:
     executor = SingleThreadedExecutor()
     for n in nodes:
         executor.add_node(n)
+    from biped_ros.waitset import ServiceWait
+    services = [s for n in nodes for s in n.services]
+    service_wait = ServiceWait(nodes[0].context)
     cpu0 = time.process_time()
     for _ in range(count // 10):
         wait_zero()
@@ -108,6 +112,8 @@ def in_process(count: int) -> dict[str, float]:
            f'wait_set_{len(subs)}_subscriptions_wait_0_cpu_us': wait_cpu,
            'executor_poll_4_nodes_us': per_call_us(lambda: executor.spin_once(timeout_sec=0.0),
                                                    max(count // 20, 50)),
+           f'service_poll_4_nodes_{len(services)}_services_us':
+               per_call_us(lambda: service_wait.ready(services), max(count // 20, 50)),
            'sleep_200us_wall_us': per_call_us(lambda: time.sleep(0.0002), 200),
            'sleep_200us_cpu_us': sleep_cpu}
     rclpy.shutdown()

@@ -76,3 +76,43 @@ def test_a_shut_down_context_ends_the_spin():
     rclpy.shutdown(context=context)
     with pytest.raises(ExternalShutdownException):
         executor.spin_once(0.01)
+
+
+def test_services_are_answered_through_their_own_wait_set():
+    """The services are served at every service poll, apart from rclpy's executor (set
+    here never to poll): every pending request is answered, by the callback, in one poll."""
+    from rclpy.executors import SingleThreadedExecutor
+    from std_srvs.srv import Trigger
+    domain = next(_domains)
+    server_ctx, client_ctx = Context(), Context()
+    rclpy.init(context=server_ctx, domain_id=domain)
+    rclpy.init(context=client_ctx, domain_id=domain)
+    try:
+        server = rclpy.create_node('server', context=server_ctx, enable_rosout=False)
+        calls: list[int] = []
+
+        def answer(_request, response):
+            calls.append(len(calls))
+            response.success, response.message = True, f'call {len(calls)}'
+            return response
+        server.create_service(Trigger, '/poke', answer)
+        executor = TakeExecutor(server_ctx, service_period_s=0.0, others_period_s=1e9)
+        executor.add_node(server)
+        executor._next_others_poll = float('inf')      # rclpy's executor never polls
+        client_node = rclpy.create_node('client', context=client_ctx, enable_rosout=False)
+        client = client_node.create_client(Trigger, '/poke')
+        client_side = SingleThreadedExecutor(context=client_ctx)
+        client_side.add_node(client_node)
+        assert client.wait_for_service(timeout_sec=10.0)
+        futures = [client.call_async(Trigger.Request()) for _ in range(3)]
+        deadline = time.monotonic() + 10.0
+        while not all(f.done() for f in futures) and time.monotonic() < deadline:
+            executor.spin_once(0.005)
+            client_side.spin_once(timeout_sec=0.005)
+        assert sorted(f.result().message for f in futures) == ['call 1', 'call 2', 'call 3']
+        assert calls == [0, 1, 2]
+        server.destroy_node()
+        client_node.destroy_node()
+    finally:
+        rclpy.shutdown(context=server_ctx)
+        rclpy.shutdown(context=client_ctx)

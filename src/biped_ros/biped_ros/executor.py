@@ -5,10 +5,15 @@ delivered through rclpy's EventsExecutor, and between two nodes of one process F
 delivers synchronously (`bench/message_cost.py`, `bench/middleware_cost.py`; the figures in
 docs/benchmarks.md). So :class:`TakeExecutor` drains each subscription's queue
 of its nodes, calling the subscription's callback with the (raw) message, and waits on one
-wait set of them when nothing has come; services, timers and guard conditions (parameter
-and lifecycle services, above all) are served by an inner rclpy executor, polled every
-``service_period_s``. One thread, no locks: a callback always runs to its end before the
-next one starts.
+wait set of them when nothing has come. The services (parameters, lifecycle, the emergency
+stop) are polled every ``service_period_s`` through a wait set of their own
+(biped_ros.waitset.ServiceWait); what is left (the publishers' and subscriptions' QoS event
+handlers, timers, guard conditions) is served by an inner rclpy executor every
+``others_period_s``: one poll of rclpy's executor builds a wait set of every entity of every
+node and costs 0.5-0.9 ms of CPU for the container's four nodes here (AMD EPYC VM), and ran
+one callback per poll; the services' own poll costs about a fifth of it
+(`bench/middleware_cost.py`). One thread, no locks: a callback always runs to its end before
+the next one starts.
 
 A wait costs CPU even when something is ready, every sleep and wake-up of a thread costs
 more, and one poll of the services costs most (rclpy walks every entity of every node;
@@ -23,45 +28,55 @@ import time
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.service import Service
 from rclpy.subscription import Subscription
 
-from .waitset import SubscriptionWait
+from .waitset import ServiceWait, SubscriptionWait, serve
 
 SERVICE_PERIOD_S = 0.01
+OTHERS_PERIOD_S = 1.0       # QoS events (incompatible QoS, type), timers, guard conditions
 SERVICE_POLL_S = 0.0006     # spin_until polls the services when this much time is left ...
 SERVICE_OVERDUE_S = 0.1     # ... or, whatever is left, once they wait this long
 
 
-class _AllButSubscriptions(SingleThreadedExecutor):
-    """rclpy's executor for what is not a subscription (services, timers, guard conditions,
-    waitables): the subscriptions are TakeExecutor's alone (a state stream's message taken
-    here would bypass its source check, biped_ros.sources)."""
+class _Others(SingleThreadedExecutor):
+    """rclpy's executor for what is neither a subscription nor a service (timers, guard
+    conditions, waitables): the subscriptions are TakeExecutor's alone (a state stream's
+    message taken here would bypass its source check, biped_ros.sources), and so are the
+    services (their own wait set)."""
 
     def can_execute(self, entity) -> bool:
-        return not isinstance(entity, Subscription) and super().can_execute(entity)
+        return not isinstance(entity, (Subscription, Service)) and super().can_execute(entity)
 
 
 class TakeExecutor:
     def __init__(self, context: Context | None = None,
-                 service_period_s: float = SERVICE_PERIOD_S) -> None:
+                 service_period_s: float = SERVICE_PERIOD_S,
+                 others_period_s: float = OTHERS_PERIOD_S) -> None:
         from rclpy.utilities import get_default_context
         self._context = context or get_default_context()
         self._nodes: list[Node] = []
         self._subs: list = []
         self._wait = SubscriptionWait(self._context)
-        self._services = _AllButSubscriptions(context=self._context)
+        self._service_list: list[Service] = []
+        self._service_wait = ServiceWait(self._context)
+        self._others = _Others(context=self._context)
         self._service_period_s = service_period_s
+        self._others_period_s = others_period_s
         self._next_service_poll = 0.0
+        self._next_others_poll = 0.0
         self._taker = None              # biped_native._rcl's take, for state streams
 
     def add_node(self, node: Node) -> bool:
         self._nodes.append(node)
-        self._services.add_node(node)
+        self._others.add_node(node)
         self._refresh()
         return True
 
     def _refresh(self) -> None:
-        """Every subscription of the nodes (the recorder and others add them as they go)."""
+        """Every subscription and service of the nodes (the recorder and others add them as
+        they go)."""
+        self._service_list = [s for node in self._nodes for s in node.services]
         subs = [s for node in self._nodes for s in node.subscriptions]
         if [id(s) for s in subs] != [id(s) for s in self._subs]:
             self._subs = subs
@@ -98,9 +113,7 @@ class TakeExecutor:
             raise ExternalShutdownException()
         now = time.monotonic()
         if now >= self._next_service_poll:
-            self._refresh()
-            self._services.spin_once(timeout_sec=0.0)
-            self._next_service_poll = now + self._service_period_s
+            self._serve(now)
         if self.drain() or not self._subs:
             if not self._subs and timeout_sec:
                 time.sleep(min(timeout_sec, self._service_period_s))
@@ -121,14 +134,24 @@ class TakeExecutor:
         due = now - self._next_service_poll
         if due >= 0.0 and (deadline_s - time.perf_counter() > SERVICE_POLL_S
                            or due > SERVICE_OVERDUE_S):
-            self._refresh()
-            self._services.spin_once(timeout_sec=0.0)
-            self._next_service_poll = now + self._service_period_s
+            self._serve(now)
             self.drain()
         left = deadline_s - time.perf_counter()
         if left > 0.0:
             time.sleep(left)
         self.drain()
 
+    def _serve(self, now: float) -> None:
+        """Answer every pending service request; every ``others_period_s`` one callback of
+        the rest (rclpy's executor: one per poll, as before)."""
+        self._refresh()
+        for service in self._service_wait.ready(self._service_list):
+            while serve(service):
+                pass
+        self._next_service_poll = now + self._service_period_s
+        if now >= self._next_others_poll:
+            self._others.spin_once(timeout_sec=0.0)
+            self._next_others_poll = now + self._others_period_s
+
     def shutdown(self) -> None:
-        self._services.shutdown()
+        self._others.shutdown()

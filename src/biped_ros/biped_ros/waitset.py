@@ -1,12 +1,15 @@
-"""One rcl wait set over a node's subscriptions, for the loops that take messages themselves
-(biped_ros.executor, the recorder). rclpy's public wait is its executors'; a wait set of
-subscriptions alone is rclpy's private ``rclpy.impl`` API, used here and nowhere else."""
+"""rcl wait sets over one kind of entity, for the loops that serve them themselves
+(biped_ros.executor, the recorder): a node's subscriptions, its services. rclpy's public
+wait is its executors'; a wait set of one kind alone is rclpy's private ``rclpy.impl`` API,
+used here and nowhere else."""
 from __future__ import annotations
 
 from typing import Sequence
 
 from rclpy.context import Context
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.exceptions import InvalidHandle
+from rclpy.service import Service
 from rclpy.subscription import Subscription
 
 
@@ -29,3 +32,49 @@ class SubscriptionWait:
         for subscription in subscriptions:
             wait_set.add_subscription(subscription.handle)
         wait_set.wait(round(timeout_s * 1e9))
+
+
+class ServiceWait:
+    """Which of ``services`` have a request, without waiting: one rcl wait set over them
+    alone. rclpy's executor builds a wait set of every entity of every node (the QoS event
+    handlers of each publisher and subscription among them) for each poll and runs one
+    callback per poll: 0.5-0.9 ms of CPU here (AMD EPYC VM) for the four nodes of the
+    container, this about a fifth of it for their 44 services (``bench/middleware_cost.py``
+    measures both)."""
+
+    def __init__(self, context: Context) -> None:
+        self._context = context
+        self._wait_set = None
+        self._size = -1
+
+    def ready(self, services: Sequence[Service]) -> list[Service]:
+        if not services:
+            return []
+        if len(services) != self._size:
+            self._wait_set = _rclpy.WaitSet(0, 0, 0, 0, len(services), 0,
+                                            self._context.handle)
+            self._size = len(services)
+        wait_set = self._wait_set
+        wait_set.clear_entities()
+        for service in services:
+            wait_set.add_service(service.handle)
+        wait_set.wait(0)
+        pointers = wait_set.get_ready_entities('service')
+        if not pointers:
+            return []
+        return [s for s in services if s.handle.pointer in pointers]
+
+
+def serve(service: Service) -> bool:
+    """Answer one request of ``service`` (as rclpy's executor does, for a callback that
+    returns the response); False when it had none (or was destroyed meanwhile)."""
+    try:
+        with service.handle:
+            request, header = service.handle.service_take_request(service.srv_type.Request)
+    except InvalidHandle:
+        return False
+    if header is None:
+        return False
+    response = service.callback(request, service.srv_type.Response())
+    service.send_response(response, header)
+    return True
