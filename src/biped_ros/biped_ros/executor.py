@@ -7,12 +7,13 @@ docs/benchmarks.md). So :class:`TakeExecutor` drains each subscription's queue
 of its nodes, calling the subscription's callback with the (raw) message, and waits on one
 wait set of them when nothing has come. The services (parameters, lifecycle, the emergency
 stop) are polled every ``service_period_s`` through a wait set of their own
-(biped_ros.waitset.ServiceWait); what is left (the publishers' and subscriptions' QoS event
-handlers, timers, guard conditions) is served by an inner rclpy executor every
-``others_period_s``: one poll of rclpy's executor builds a wait set of every entity of every
-node and costs 0.5-0.9 ms of CPU for the container's four nodes here (AMD EPYC VM), and ran
-one callback per poll; the services' own poll costs about a fifth of it
-(`bench/middleware_cost.py`). One thread, no locks: a callback always runs to its end before
+(biped_ros.waitset.ServiceWait), the publishers' and subscriptions' QoS event handlers every
+``others_period_s`` through another (EventWait); an inner rclpy executor serves what is left
+(timers, guard conditions, clients, other waitables), at that period too, where a node has
+any (the stack's nodes have none): one poll of rclpy's executor builds a wait set of every
+entity of every node and costs 0.5-0.9 ms of CPU for the container's four nodes here (AMD
+EPYC VM, up to 7 ms), and ran one callback per poll; the services' own poll costs about a
+fifth of it (`bench/middleware_cost.py`). One thread, no locks: a callback always runs to its end before
 the next one starts.
 
 A wait costs CPU even when something is ready, every sleep and wake-up of a thread costs
@@ -31,22 +32,25 @@ from rclpy.node import Node
 from rclpy.service import Service
 from rclpy.subscription import Subscription
 
-from .waitset import ServiceWait, SubscriptionWait, serve
+from rclpy.event_handler import EventHandler
+
+from .waitset import EventWait, ServiceWait, SubscriptionWait, serve
 
 SERVICE_PERIOD_S = 0.01
-OTHERS_PERIOD_S = 1.0       # QoS events (incompatible QoS, type), timers, guard conditions
+OTHERS_PERIOD_S = 1.0       # QoS events (incompatible QoS, type); timers, guard conditions
 SERVICE_POLL_S = 0.0006     # spin_until polls the services when this much time is left ...
 SERVICE_OVERDUE_S = 0.1     # ... or, whatever is left, once they wait this long
 
 
 class _Others(SingleThreadedExecutor):
-    """rclpy's executor for what is neither a subscription nor a service (timers, guard
-    conditions, waitables): the subscriptions are TakeExecutor's alone (a state stream's
-    message taken here would bypass its source check, biped_ros.sources), and so are the
-    services (their own wait set)."""
+    """rclpy's executor for what is neither a subscription, a service nor a QoS event
+    (timers, guard conditions, clients, other waitables): the subscriptions are
+    TakeExecutor's alone (a state stream's message taken here would bypass its source check,
+    biped_ros.sources), and so are the services and the events (their own wait sets)."""
 
     def can_execute(self, entity) -> bool:
-        return not isinstance(entity, (Subscription, Service)) and super().can_execute(entity)
+        return not isinstance(entity, (Subscription, Service, EventHandler)) and \
+            super().can_execute(entity)
 
 
 class TakeExecutor:
@@ -60,6 +64,9 @@ class TakeExecutor:
         self._wait = SubscriptionWait(self._context)
         self._service_list: list[Service] = []
         self._service_wait = ServiceWait(self._context)
+        self._event_list: list[EventHandler] = []
+        self._event_wait = EventWait(self._context)
+        self._rclpy_needed = False      # timers, guard conditions, clients, other waitables
         self._others = _Others(context=self._context)
         self._service_period_s = service_period_s
         self._others_period_s = others_period_s
@@ -77,6 +84,11 @@ class TakeExecutor:
         """Every subscription and service of the nodes (the recorder and others add them as
         they go)."""
         self._service_list = [s for node in self._nodes for s in node.services]
+        waitables = [w for node in self._nodes for w in node.waitables]
+        self._event_list = [w for w in waitables if isinstance(w, EventHandler)]
+        self._rclpy_needed = len(self._event_list) < len(waitables) or any(
+            any(True for _ in node.timers) or any(True for _ in node.guards)
+            or any(True for _ in node.clients) for node in self._nodes)
         subs = [s for node in self._nodes for s in node.subscriptions]
         if [id(s) for s in subs] != [id(s) for s in self._subs]:
             self._subs = subs
@@ -142,15 +154,17 @@ class TakeExecutor:
         self.drain()
 
     def _serve(self, now: float) -> None:
-        """Answer every pending service request; every ``others_period_s`` one callback of
-        the rest (rclpy's executor: one per poll, as before)."""
+        """Answer every pending service request; every ``others_period_s`` the QoS events,
+        and one callback of the rest where there is a rest (rclpy's executor: one a poll)."""
         self._refresh()
         for service in self._service_wait.ready(self._service_list):
             while serve(service):
                 pass
         self._next_service_poll = now + self._service_period_s
         if now >= self._next_others_poll:
-            self._others.spin_once(timeout_sec=0.0)
+            self._event_wait.serve(self._event_list)
+            if self._rclpy_needed:
+                self._others.spin_once(timeout_sec=0.0)
             self._next_others_poll = now + self._others_period_s
 
     def shutdown(self) -> None:

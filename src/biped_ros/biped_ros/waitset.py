@@ -1,5 +1,5 @@
 """rcl wait sets over one kind of entity, for the loops that serve them themselves
-(biped_ros.executor, the recorder): a node's subscriptions, its services. rclpy's public
+(biped_ros.executor, the recorder): a node's subscriptions, its services, its QoS events. rclpy's public
 wait is its executors'; a wait set of one kind alone is rclpy's private ``rclpy.impl`` API,
 used here and nowhere else."""
 from __future__ import annotations
@@ -7,6 +7,7 @@ from __future__ import annotations
 from typing import Sequence
 
 from rclpy.context import Context
+from rclpy.event_handler import EventHandler
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.exceptions import InvalidHandle
 from rclpy.service import Service
@@ -78,3 +79,45 @@ def serve(service: Service) -> bool:
     response = service.callback(request, service.srv_type.Response())
     service.send_response(response, header)
     return True
+
+
+class EventWait:
+    """The QoS event handlers of publishers and subscriptions (incompatible QoS, a type
+    mismatch, ...: rclpy.event_handler.EventHandler) served through one rcl wait set of
+    their events, without rclpy's executor: each ready event taken and its callback run."""
+
+    def __init__(self, context: Context) -> None:
+        self._context = context
+        self._wait_set = None
+        self._size = -1
+
+    def serve(self, handlers: Sequence[EventHandler]) -> int:
+        if not handlers:
+            return 0
+        if len(handlers) != self._size:
+            self._wait_set = _rclpy.WaitSet(0, 0, 0, 0, 0, len(handlers), self._context.handle)
+            self._size = len(handlers)
+        wait_set = self._wait_set
+        wait_set.clear_entities()
+        for handler in handlers:
+            handler.add_to_wait_set(wait_set)
+        wait_set.wait(0)
+        served = 0
+        for handler in handlers:
+            if handler.is_ready(wait_set):
+                data = handler.take_data()
+                if data:
+                    run_to_end(handler.execute(data))
+                    served += 1
+        return served
+
+
+def run_to_end(coroutine) -> None:
+    """Run a coroutine that awaits nothing that is not done at once (an event handler's
+    ``execute`` around a plain callback) to its end."""
+    try:
+        coroutine.send(None)
+    except StopIteration:
+        return
+    coroutine.close()
+    raise RuntimeError('an event callback awaited; the take executor runs plain callbacks')
