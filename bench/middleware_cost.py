@@ -4,7 +4,8 @@ In one rclpy process, with subscriptions as the composed container has them: a t
 an empty queue, a serialized publish to one in-process reader (and with the take), a wait
 set rebuilt and waited on with nothing to wait for, one poll of rclpy's executor over
 four nodes' entities against one poll of the same nodes' services alone (the take
-executor's, biped_ros.waitset.ServiceWait), and a sleep of 200 us (each wake-up of a thread costs CPU on a VM).
+executor's, biped_ros.waitset.ServiceWait), and a sleep of 200 us (each wake-up of a
+thread costs CPU on a VM).
 Then, against a reader in another process that drains like the recorder, the publisher's
 CPU per message at 1 kHz, 8 topics a tick, per QoS. Writes
 ``bench/results/middleware_cost.json``. Asserts nothing.

@@ -116,3 +116,31 @@ def test_services_are_answered_through_their_own_wait_set():
     finally:
         rclpy.shutdown(context=server_ctx)
         rclpy.shutdown(context=client_ctx)
+
+
+def test_a_qos_event_reaches_its_callback_without_rclpy_s_executor():
+    """An incompatible QoS pair (a reliable reader, a best-effort writer): the subscription's
+    event callback runs from the take executor's own wait set of events."""
+    from rclpy.event_handler import SubscriptionEventCallbacks
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    context = Context()
+    rclpy.init(context=context, domain_id=next(_domains))
+    try:
+        node = rclpy.create_node('events', context=context, enable_rosout=False)
+        seen: list = []
+        node.create_subscription(
+            String, '/mismatch', lambda _: None,
+            QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE),
+            event_callbacks=SubscriptionEventCallbacks(incompatible_qos=seen.append))
+        node.create_publisher(String, '/mismatch',
+                              QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+        executor = TakeExecutor(context, service_period_s=0.0, others_period_s=0.0)
+        executor.add_node(node)
+        deadline = time.monotonic() + 10.0
+        while not seen and time.monotonic() < deadline:
+            executor.spin_once(0.01)
+        assert seen and seen[0].total_count >= 1
+        assert not executor._rclpy_needed            # the events alone: rclpy's never polls
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)

@@ -13,8 +13,8 @@ stop) are polled every ``service_period_s`` through a wait set of their own
 any (the stack's nodes have none): one poll of rclpy's executor builds a wait set of every
 entity of every node and costs 0.5-0.9 ms of CPU for the container's four nodes here (AMD
 EPYC VM, up to 7 ms), and ran one callback per poll; the services' own poll costs about a
-fifth of it (`bench/middleware_cost.py`). One thread, no locks: a callback always runs to its end before
-the next one starts.
+fifth of it (`bench/middleware_cost.py`). One thread, no locks: a callback always runs to
+its end before the next one starts.
 
 A wait costs CPU even when something is ready, every sleep and wake-up of a thread costs
 more, and one poll of the services costs most (rclpy walks every entity of every node;

@@ -1,7 +1,7 @@
 """rcl wait sets over one kind of entity, for the loops that serve them themselves
-(biped_ros.executor, the recorder): a node's subscriptions, its services, its QoS events. rclpy's public
-wait is its executors'; a wait set of one kind alone is rclpy's private ``rclpy.impl`` API,
-used here and nowhere else."""
+(biped_ros.executor, the recorder): a node's subscriptions, its services, its QoS events.
+rclpy's public wait is its executors'; a wait set of one kind alone is rclpy's private
+``rclpy.impl`` API, used here and nowhere else."""
 from __future__ import annotations
 
 from typing import Sequence
