@@ -36,7 +36,7 @@ def test_a_robot_that_cannot_be_a_biped_of_this_kind_is_refused_saying_why(chang
 
 
 def test_an_unknown_robot_names_the_robots_there_are(tmp_path):
-    with pytest.raises(ConfigError, match=r"unknown robot 'atlas'; valid: passive_foot_biped, "
+    with pytest.raises(ConfigError, match=r"unknown robot 'atlas'; valid: bolt, passive_foot_biped, "
                                           r"or the path of a robot file \(.yaml\)"):
         load_robot('atlas')
     bad = tmp_path / 'mine.yaml'
@@ -120,20 +120,39 @@ def test_the_whole_walk_takes_every_name_from_the_robot_file(tmp_path):
         np.testing.assert_array_equal(renamed.trace.arrays()[key], paper.trace.arrays()[key])
 
 
-def test_biped_walk_takes_a_robot_file_in_core_mode_and_says_where_it_cannot(tmp_path):
+@pytest.mark.dds
+def test_biped_walk_takes_a_robot_file_in_both_modes(tmp_path):
+    """The renamed robot through biped walk: the core runner, and the nodes over DDS (each
+    node's ``robot.`` section and URDF from the robot file), step for step the same walk;
+    the bag's joints and touchdowns carry the robot's names."""
+    import json
+    import re
     import subprocess
     import sys
+    from biped_bag.reader import Bag
+    from biped_wire import names
+    from biped_wire.cdr import read_joint_state, read_transform_stamped
     renamed_robot(tmp_path)
     walk = [sys.executable, '-m', 'biped_cli.main', 'walk', '--robot',
-            str(tmp_path / 'renamed.yaml'), '--duration', '1', '--no-figures', '--no-progress']
-    proc = subprocess.run([*walk, '--mode', 'core', '--out', str(tmp_path / 'core')],
-                          capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert 'flat: no fall, 1.0 s sim' in proc.stdout
-    proc = subprocess.run([*walk, '--mode', 'dds', '--out', str(tmp_path / 'dds')],
-                          capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 2 and '--robot' in proc.stderr and 'needs --mode core' in \
-        proc.stderr, proc.stderr
+            str(tmp_path / 'renamed.yaml'), '--duration', '3', '--no-figures', '--no-progress']
+    steps = {}
+    for mode in ('core', 'dds'):
+        proc = subprocess.run([*walk, '--mode', mode, '--out', str(tmp_path / mode)],
+                              capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        assert 'flat: no fall, 3.0 s sim' in proc.stdout, proc.stdout
+        steps[mode] = int(re.search(r'(\d+) steps', proc.stdout).group(1))
+    assert steps['dds'] == steps['core'] > 0
+    params = (tmp_path / 'dds' / 'params.yaml').read_text()
+    assert 'robot.actuated_joints' in params and 'renamed.urdf' in params
+    bag = Bag(tmp_path / 'dds' / 'bag')
+    joints = read_joint_state(next(bag.messages([names.JOINT_STATES])).data)
+    assert joints.name[0] == 'left_hip_roll'
+    frames = {read_transform_stamped(m.data).child_frame_id
+              for m in bag.messages([names.TOUCHDOWN])}
+    assert frames <= {'left_sole', 'right_sole'} and frames
+    report = json.loads((tmp_path / 'dds' / 'report.json').read_text())
+    assert report['steps'] == steps['dds']
 
 
 def test_the_robot_file_s_effort_limits_replace_the_urdf_s_in_the_model_and_the_plant():
@@ -153,3 +172,39 @@ def test_the_robot_file_s_effort_limits_replace_the_urdf_s_in_the_model_and_the_
     np.testing.assert_array_equal(plant.jnt_actfrcrange[joints, 1], limits)
     urdf = RobotModel(default_urdf()).limits.effort_nm
     assert urdf.tolist() == [150.0, 150.0, 200.0, 150.0, 150.0, 200.0]
+
+
+def test_bolt_from_its_published_urdf_and_meshes():
+    """ODRI's Bolt, as example-robot-data publishes it (package:// meshes, no ankle, a round
+    foot mesh): the control model, and the plant with the foot a sphere about the mesh, its
+    own body, the actuators' effort limits, and no contact of the robot with itself."""
+    from biped_sim.config import SimConfig
+    from biped_sim.plant import MujocoSim
+    from biped_sim.plant_model import foot_geom_name
+    bolt = load_robot('bolt')
+    assert bolt.urdf.name == 'bolt.urdf' and 'example-robot-data' in str(bolt.urdf)
+    model = RobotModel(bolt.urdf, robot=bolt.config)
+    assert model.total_mass_kg == pytest.approx(1.254, abs=0.01) and model.nv == 12
+    np.testing.assert_array_equal(model.limits.effort_nm, [2.7] * 6)
+    sim = MujocoSim(bolt.urdf, SimConfig(), robot=bolt.config)
+    m = sim.model
+    for side in Side:
+        geom = m.geom(foot_geom_name(side))
+        assert geom.type[0] == 2 and geom.size[0] == pytest.approx(0.016, abs=1e-4)   # sphere
+        assert m.body(geom.bodyid[0]).name == bolt.config.foot_bodies[list(Side).index(side)]
+    np.testing.assert_array_equal(m.actuator_ctrlrange, [[-2.7, 2.7]] * 6)
+    state = sim.reset()
+    assert min(sim.foot_lowest_point_m(s) for s in Side) == pytest.approx(0.0, abs=1e-9)
+    for _ in range(20):
+        sim.step(np.zeros(6))
+    touching = {tuple(sorted((m.body(m.geom_bodyid[c.geom1]).name,
+                              m.body(m.geom_bodyid[c.geom2]).name))) for c in sim.data.contact}
+    assert touching <= {('FL_FOOT', 'world'), ('FR_FOOT', 'world')}, touching
+    assert state.joint_position_rad.shape == (6,)
+
+
+def test_a_package_that_is_not_installed_is_named_with_where_it_was_looked_for(tmp_path):
+    from biped_sim.packages import resolve_package_uris
+    with pytest.raises(ConfigError, match=r"my.urdf: package://no_such_pkg/: no package "
+                                          r"'no_such_pkg' in the ament index of .*pip install"):
+        resolve_package_uris('<mesh filename="package://no_such_pkg/m.stl"/>', 'my.urdf')

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 
 from biped_core.errors import ConfigError
-from biped_core.resources import default_urdf
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -29,6 +28,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--slack-ms', type=float, default=None,
                         help='W1: damping at most this long after the watchdog (the contract: '
                         'two control periods)')
+    parser.add_argument('--robot', default=None, metavar='NAME|PATH',
+                        help='the driver\'s robot (config/robots/NAME.yaml or a robot file; '
+                        'docs/robots.md): its joints, feet and effort limits; default the '
+                        'paper\'s, passive_foot_biped')
     parser.add_argument('--priority', type=int, default=80,
                         help='SCHED_FIFO priority of the kit, which plays the controller (the '
                         'controller\'s: 80; 0: normal scheduling; a warning where the process '
@@ -45,6 +48,8 @@ def run(args: argparse.Namespace) -> int:
     if not 0 <= args.priority <= 99:
         raise ConfigError(f'--priority must be in 0..99 (0: normal scheduling), got '
                           f'{args.priority}')
+    from biped_cli.robots import DEFAULT_ROBOT, load_robot
+    robot = load_robot(args.robot or DEFAULT_ROBOT)
     from biped_ros.conformance import KitConfig, run_kit
     from biped_wire.contract import CONTRACT_VERSION, FAIL
     config = KitConfig(timing=args.timing, duration_s=args.duration, wait_s=args.wait,
@@ -66,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     print(f'driver contract version {CONTRACT_VERSION} (docs/driver.md), {args.timing}; '
           f'probing for about {args.duration:.0f} s ...', flush=True)
     try:
-        verdicts = run_kit(config, str(default_urdf()))
+        verdicts = run_kit(config, str(robot.urdf), robot.config)
     finally:
         lock.release()
     for verdict in verdicts:

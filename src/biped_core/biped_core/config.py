@@ -17,7 +17,7 @@ from .params import param
 
 def contact_force_n() -> float:
     return param(20.0, 'normal force above which a foot is in contact: the planner\'s '
-                 'touchdown (the stance switch) and the estimator\'s stance [N]', 1.0, 500.0)
+                 'touchdown (the stance switch) and the estimator\'s stance [N]', 0.01, 5000.0)
 
 
 def safe_damping_nm_per_radps() -> float:
@@ -47,7 +47,7 @@ class ImuRangeConfig:
 
 @dataclass(frozen=True)
 class TaskConfig:
-    com_height_m: float = param(0.9, 'desired CoM height z_CoM (paper V.A: 0.9 m)', 0.5, 1.05)
+    com_height_m: float = param(0.9, 'desired CoM height z_CoM (paper V.A: 0.9 m)', 0.05, 3.0)
     pitch_rad: float = param(0.0, 'desired torso pitch (paper IV.A: constant)', -0.5, 0.5)
     roll_rad: float = param(0.0, 'desired torso roll (paper IV.A: constant)', -0.5, 0.5)
 
@@ -119,7 +119,7 @@ class PlacementConfig:
     lateral_offset_m: float = param(
         0.07, 'step offset to the swing side, heading frame, added to eq. (9)', 0.0, 0.3)
     max_leg_length_m: float = param(0.97, 'l of eq. (10): max torso-origin-to-ankle distance',
-                                    0.5, 1.0)
+                                    0.05, 3.0)
     min_step_width_m: float = param(
         0.05, 'least lateral distance swing target to stance foot: the legs\' collision limit '
         '(two shank radii of the URDF, 2 x 0.025 m; closer, the shanks would touch)',

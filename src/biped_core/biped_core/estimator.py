@@ -453,7 +453,10 @@ class StateEstimator:
 
 def ankle_above_sole(model: RobotModel) -> float:
     """Height of the contact point (the paper's robot: the ankle axis) above the sole when
-    the foot is flat [m] (the stance contact point's height on flat ground)."""
+    the foot is flat [m] (the stance contact point's height on flat ground): the robot's
+    ``contact_height_m`` where it gives one (a round foot with no sole frame below it)."""
+    if model.robot.contact_height_m >= 0.0:
+        return model.robot.contact_height_m
     full = model.full
     data = full.createData()
     pin.framesForwardKinematics(full, data, pin.neutral(full))

@@ -45,6 +45,10 @@ class RobotConfig:
     effort_limits_nm: tuple[float, ...] = param(
         (), 'the actuated joints\' effort limits [N m], in actuated_joints\' order, where the '
         'URDF\'s are not the actuators\' (placeholders such as 1000); empty: the URDF\'s')
+    contact_height_m: float = param(
+        -1.0, 'height of the contact frame above flat ground in stance [m] (a round foot: its '
+        'radius); negative: the contact frame\'s height above the sole frame in the URDF (the '
+        'paper\'s robot: its ankle axis above its sole)', -1.0, 1.0)
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from biped_core.errors import BipedError, StateError
 from biped_core.model import RobotModel
+from biped_core.robot import RobotConfig
 from biped_core.side import Side
 from biped_wire import names
 from biped_wire.cdr import joint_state_template, read_imu, read_joint_state, read_wrench_stamped
@@ -180,12 +181,14 @@ class ConformanceNode(Node):
             spin(min(0.05, end - now))
 
 
-def run_kit(config: KitConfig, urdf: str, args: list[str] | None = None) -> list[Verdict]:
-    """Attach, probe, judge. rclpy is initialised and shut down here."""
+def run_kit(config: KitConfig, urdf: str, robot: RobotConfig | None = None,
+            args: list[str] | None = None) -> list[Verdict]:
+    """Attach, probe, judge, for the robot of ``urdf`` (``robot``: its names, biped_core.robot;
+    the paper's by default). rclpy is initialised and shut down here."""
     from rclpy.experimental import EventsExecutor
     rclpy.init(args=args)
     try:
-        node = ConformanceNode(config, RobotModel(urdf))
+        node = ConformanceNode(config, RobotModel(urdf, robot=robot))
         if config.priority:
             # scheduled as the controller it stands in for: a kit delayed by a busy machine
             # drops states from its sensor-data queue and answers late, which is not the

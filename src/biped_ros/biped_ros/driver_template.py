@@ -19,6 +19,7 @@ import time
 import numpy as np
 
 from biped_core.model import RobotModel
+from biped_core.robot import RobotConfig
 from biped_core.sensors import SensorFrame
 from biped_core.side import Side
 
@@ -68,7 +69,8 @@ class DriverTemplateNode(DriverNode):
     def __init__(self) -> None:
         super().__init__('driver_template')
         period_s = declare_config(self, DriverConfig).control_period_s
-        self.model = RobotModel(urdf_path(self.node_config))
+        self.model = RobotModel(urdf_path(self.node_config),
+                                robot=declare_config(self, RobotConfig, prefix='robot.'))
         self.attach(InMemoryPlant(self.model, period_s), period_s, None)
         self.timing = self.realtime_timing(self.safety_config.command_source)
 

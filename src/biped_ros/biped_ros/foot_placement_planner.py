@@ -16,6 +16,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from biped_core.config import ModelErrorConfig, PlannerConfig
+from biped_core.robot import RobotConfig
 from biped_core.dynamics import BodyKinematics
 from biped_core.errors import BipedError
 from biped_core.model import RobotModel
@@ -48,7 +49,8 @@ class FootPlacementPlannerNode(ManagedStackNode):
         node_cfg = self.node_cfg
         # the model may be made wrong on purpose (scenario model_error: docs/margins.md)
         model_error = declare_config(self, ModelErrorConfig, prefix='model_error.')
-        self._model = RobotModel(urdf_path(node_cfg), model_error)
+        self._model = RobotModel(urdf_path(node_cfg), model_error,
+                                 declare_config(self, RobotConfig, prefix='robot.'))
         self._planner = FootPlacementPlanner(self._model, declare_config(self, PlannerConfig))
         self._target_every = \
             declare_config(self, PlannerNodeConfig).introspection.publish_every

@@ -9,7 +9,8 @@ from the file:
 
 - ``NodeConfig``: the ``/**`` section every node reads (timing mode, statistics path, the
   real-time scheduling that biped walk places per run);
-- sections with a prefix taken from the scenario file (``scenario.``, ``model_error.``);
+- sections with a prefix taken from the scenario file (``scenario.``, ``model_error.``) and
+  from the robot file (``robot.``: biped_core.robot, docs/robots.md);
 - the recorder's ``realtime.`` section (biped walk schedules the recorder).
 
 And some keys of file sections are the run's own: biped walk sets them for each run
@@ -26,6 +27,7 @@ from dataclasses import dataclass
 from biped_core.config import (ControllerConfig, DriverSafetyConfig, EstimatorConfig,
                                ModelErrorConfig, PlannerConfig)
 from biped_core.errors import ConfigError
+from biped_core.robot import RobotConfig
 from biped_core.side import Side
 from biped_sim.config import SimConfig
 from biped_sim.scenario import ScenarioConfig
@@ -124,6 +126,7 @@ class NodeSpec:
 
 _SCENARIO = Section(ScenarioConfig, 'scenario.')
 _MODEL_ERROR = Section(ModelErrorConfig, 'model_error.')
+_ROBOT = Section(RobotConfig, 'robot.')
 _MESSAGES = Section(MessagePathConfig)
 _NODE = Section(NodeConfig)
 _LIFECYCLE = Section(LifecycleConfig, shipped=False)
@@ -142,14 +145,14 @@ _ADAPTER = AdapterConfig()
 NODES: dict[str, NodeSpec] = {spec.name: spec for spec in (
     NodeSpec('sim_bridge', 'sim_bridge',
              (_NODE, Section(SimConfig), Section(BridgeConfig, shipped=False),
-              _DRIVER_SAFETY, _SCENARIO, _MESSAGES),
+              _DRIVER_SAFETY, _SCENARIO, _ROBOT, _MESSAGES),
              subscribes=_t('command', names.JOINT_COMMANDS),
              publishes=(*_t('stream', *_SENSED, names.SIM_ODOM, names.SIM_COM),
                         *_t('system', names.CLOCK, names.DIAGNOSTICS),
                         *_t('event', names.SIM_PUSH), *_t('latched', names.SIM_SCENARIO),
                         *_t('cmd_vel', names.CMD_VEL, when='command'))),
     NodeSpec('state_estimator', 'state_estimator',
-             (_NODE, _LIFECYCLE, Section(EstimatorConfig), _MODEL_ERROR,
+             (_NODE, _LIFECYCLE, Section(EstimatorConfig), _MODEL_ERROR, _ROBOT,
               Section(EstimatorNodeConfig),
               _MESSAGES),
              subscribes=(*_t('stream', *_SENSED, when='estimate'),
@@ -158,7 +161,7 @@ NODES: dict[str, NodeSpec] = {spec.name: spec for spec in (
                         *_DIAGNOSTICS),
              variants=('estimate', 'ground_truth')),
     NodeSpec('wbos_controller', 'wbos_controller',
-             (_NODE, _LIFECYCLE, _MODEL_ERROR, Section(ControllerConfig),
+             (_NODE, _LIFECYCLE, _MODEL_ERROR, _ROBOT, Section(ControllerConfig),
               Section(ControllerNodeConfig),
               _MESSAGES),
              subscribes=(*_t('stream', names.JOINT_STATES, names.ODOM),
@@ -167,8 +170,8 @@ NODES: dict[str, NodeSpec] = {spec.name: spec for spec in (
                         *_t('stream', names.TASK_REFERENCE, names.TASK_STATE, names.COM,
                             names.GRF, names.STATUS), *_DIAGNOSTICS)),
     NodeSpec('foot_placement_planner', 'foot_placement_planner',
-             (_NODE, _LIFECYCLE, _MODEL_ERROR, Section(PlannerConfig), Section(PlannerNodeConfig),
-              _MESSAGES),
+             (_NODE, _LIFECYCLE, _MODEL_ERROR, _ROBOT, Section(PlannerConfig),
+              Section(PlannerNodeConfig), _MESSAGES),
              subscribes=(*_t('stream', names.JOINT_STATES, names.ODOM, *_CONTACTS),
                          *_t('cmd_vel', names.CMD_VEL)),
              publishes=(*_t('stream', names.SWING_REFERENCE, names.FOOT_TARGET),
@@ -177,7 +180,7 @@ NODES: dict[str, NodeSpec] = {spec.name: spec for spec in (
                                                                        'realtime.')),
              subscribes=_t('offered', *RECORDED_TOPICS, when='published'),
              publishes=_DIAGNOSTICS),
-    NodeSpec('robot_tf', 'robot_tf', (_NODE, Section(RobotTfConfig)),
+    NodeSpec('robot_tf', 'robot_tf', (_NODE, Section(RobotTfConfig), _ROBOT),
              subscribes=(*_t('latest', names.JOINT_STATES, names.ODOM),
                          *_t('latest', names.SIM_ODOM, when='truth'),
                          *_t('latest', names.FOOT_TARGET, names.COM, when='markers'),
@@ -185,7 +188,7 @@ NODES: dict[str, NodeSpec] = {spec.name: spec for spec in (
              publishes=(*_t('tf', names.TF), *_t('tf_static', names.TF_STATIC),
                         *_t('system', names.MARKERS))),
     NodeSpec('ros2_control_adapter', 'ros2_control_adapter',
-             (_NODE, Section(AdapterConfig), _DRIVER_SAFETY, _MESSAGES), stack=False,
+             (_NODE, Section(AdapterConfig), _DRIVER_SAFETY, _ROBOT, _MESSAGES), stack=False,
              subscribes=(*_t('command', names.JOINT_COMMANDS),
                          *_t('stream', names.JOINT_STATES),
                          *_t('ros2_control', _ADAPTER.imu_topic, _ADAPTER.left_wrench_topic,
@@ -193,7 +196,7 @@ NODES: dict[str, NodeSpec] = {spec.name: spec for spec in (
              publishes=(*_t('stream', names.IMU, *_CONTACTS),
                         *_t('ros2_control', _ADAPTER.commands_topic), *_DIAGNOSTICS)),
     NodeSpec('driver_template', 'driver_template',
-             (_NODE, Section(DriverConfig), _DRIVER_SAFETY, _MESSAGES), stack=False,
+             (_NODE, Section(DriverConfig), _DRIVER_SAFETY, _ROBOT, _MESSAGES), stack=False,
              subscribes=_t('command', names.JOINT_COMMANDS),
              publishes=(*_t('stream', *_SENSED), *_t('system', names.CLOCK),
                         *_DIAGNOSTICS)),

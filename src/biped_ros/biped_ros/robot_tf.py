@@ -64,7 +64,7 @@ class RobotTf(Node):
             self.tree = UrdfTree(path.read_text(), str(path))
         except OSError as exc:
             raise ConfigError(f'robot_description_path: cannot read {path}: {exc}') from exc
-        self.soles = list(RobotConfig().sole_frames)      # the robot's (biped_core.robot)
+        self.soles = list(declare_config(self, RobotConfig, prefix='robot.').sole_frames)
         self.period_ns = round(1e9 / self.cfg.rate_hz)
         self.marker_period_ns = round(1e9 / self.cfg.marker_rate_hz) \
             if self.cfg.marker_rate_hz else 0

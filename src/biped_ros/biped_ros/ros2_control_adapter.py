@@ -29,6 +29,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 
 from biped_core.errors import ConfigError, StateError
+from biped_core.robot import RobotConfig
 from biped_core.model import RobotModel
 from biped_core.side import Side
 from biped_wire import names
@@ -71,7 +72,8 @@ class Ros2ControlAdapterNode(DriverNode):
     def __init__(self) -> None:
         super().__init__('ros2_control_adapter')
         self.cfg = declare_config(self, AdapterConfig)
-        model = RobotModel(urdf_path(self.node_config))
+        model = RobotModel(urdf_path(self.node_config),
+                           robot=declare_config(self, RobotConfig, prefix='robot.'))
         self.attach(EffortController(self, model, self.cfg), None, None, publish_state=False)
         qos = topics.ROS2_CONTROL
         stream = topics.stream_qos('realtime')

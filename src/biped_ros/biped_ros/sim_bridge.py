@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from biped_core.robot import RobotConfig
 from biped_core.sensors import SensorFrame
 from biped_core.side import Side
 from biped_sim.config import SimConfig
@@ -91,7 +92,8 @@ class SimBridgeNode(DriverNode):
         self._cfg = declare_config(self, BridgeConfig)
         self._peers = node_specs.peers(self._cfg.start_after)     # a bad name: an error now
         scenario = declare_config(self, ScenarioConfig, prefix='scenario.')
-        self.sim = ScenarioSim(urdf_path(node_cfg), sim_cfg, scenario)
+        robot = declare_config(self, RobotConfig, prefix='robot.')
+        self.sim = ScenarioSim(urdf_path(node_cfg), sim_cfg, scenario, robot=robot)
         mode = self._mode = node_cfg.timing_mode
         self._lockstep_streams = node_cfg.lockstep_streams
         commander = self.safety_config.command_source

@@ -29,6 +29,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
 from biped_core.config import EstimatorConfig, ModelErrorConfig
+from biped_core.robot import RobotConfig
 from biped_core.errors import BipedError
 from biped_core.estimator import Estimate, StateEstimator
 from biped_core.model import RobotModel
@@ -104,7 +105,8 @@ class StateEstimatorNode(ManagedStackNode):
                                       'true base state (/sim/odom); not for a robot')
             self.create_subscription(Odometry, names.SIM_ODOM, self._relay, sub_qos, raw=True)
             return
-        model = RobotModel(urdf_path(node_cfg), model_error)
+        model = RobotModel(urdf_path(node_cfg), model_error,
+                           declare_config(self, RobotConfig, prefix='robot.'))
         self._model = model
         self._estimator = StateEstimator(model, config)
         self._decoder = StateDecoder(model.joint_names)

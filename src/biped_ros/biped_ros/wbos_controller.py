@@ -24,6 +24,7 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from biped_core.compiled import gains
+from biped_core.robot import RobotConfig
 from biped_core.config import ControllerConfig, ModelErrorConfig
 from biped_core.controller import ControlOutput
 from biped_core.errors import BipedError
@@ -62,7 +63,8 @@ class WbosControllerNode(ManagedStackNode):
         node_cfg = self.node_cfg
         # the model may be made wrong on purpose (scenario model_error: docs/margins.md)
         model_error = declare_config(self, ModelErrorConfig, prefix='model_error.')
-        model = RobotModel(urdf_path(node_cfg), model_error)
+        model = RobotModel(urdf_path(node_cfg), model_error,
+                           declare_config(self, RobotConfig, prefix='robot.'))
         config = declare_config(self, ControllerConfig, runtime=RUNTIME_PARAMETERS)
         self._guard = GuardedController(model, config)
         ctrl = self._guard.controller

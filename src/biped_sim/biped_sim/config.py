@@ -40,9 +40,12 @@ class ContactConfig:
 
 @dataclass(frozen=True)
 class InitialPoseConfig:
-    hip_roll_rad: float = param(0.0, 'initial hip roll, both legs (standing pose)', -0.5, 0.5)
+    hip_roll_rad: float = param(0.0, 'initial hip roll of the left leg, the right\'s its '
+                                'negative: a pose symmetric about the sagittal plane (standing '
+                                'pose)', -0.5, 0.5)
     hip_pitch_rad: float = param(-0.35, 'initial hip pitch, both legs', -1.5, 0.9)
-    knee_rad: float = param(0.7, 'initial knee, both legs', 0.05, 2.3)
+    knee_rad: float = param(0.7, 'initial knee, both legs (its sign: the URDF\'s knee axis)',
+                            -2.3, 2.3)
 
 
 # --- the robot's sensors (biped_sim.sensing) ------------------------------------------------

@@ -65,8 +65,9 @@ class MujocoSim:
         init = self.config.initial
         for side in Side:
             leg = self.legs[side]
-            for joint, angle in zip(leg.actuated, (init.hip_roll_rad, init.hip_pitch_rad,
-                                                   init.knee_rad)):
+            # the right hip roll mirrors the left's (both axes along +x, REP 103)
+            roll = init.hip_roll_rad if side is Side.LEFT else -init.hip_roll_rad
+            for joint, angle in zip(leg.actuated, (roll, init.hip_pitch_rad, init.knee_rad)):
                 d.qpos[m.jnt_qposadr[m.joint(joint).id]] = angle
             # Foot flat: a passive ankle pitch (the first passive joint) cancels the leg's pitch.
             for joint in leg.passive[:1]:

@@ -5,9 +5,11 @@ the ground-truth CoM from /sim/com (the values the bridge's own trace books, eve
 ``truth_every`` ticks: the report's timeline),
 commanded torques from /joint_commands, touchdowns from /planner/touchdown, pushes from
 /sim/push, the true base (fall detection, rendering) from /sim/odom, the estimated base from
-/odom (the state_estimator's: the estimator's errors) and joint positions from
-/joint_states. So a report from the bag and the bridge's summary agree (tested). A bag
-without /sim/odom (a robot's) takes its base from /odom and has no estimator errors.
+/odom (the state_estimator's: the estimator's errors), joint positions from
+/joint_states and the legs' sides from /robot_description (a link is on the side its
+branch leaves the torso on: any robot's names). So a report from the bag and the bridge's
+summary agree (tested). A bag without /sim/odom (a robot's) takes its base from /odom and
+has no estimator errors.
 """
 from __future__ import annotations
 
@@ -20,7 +22,8 @@ from biped_bag.reader import Bag
 from biped_core.errors import BagError
 from biped_core.params import build
 from biped_core.quaternion import tilt_of_xyzw
-from biped_core.robot import RobotConfig, legs, side_of
+from biped_core.robot import RobotConfig, legs
+from biped_core.urdf_tree import UrdfTree
 from biped_wire import names as topic
 from biped_wire.cdr import (read_joint_state, read_odometry, read_string,
                             read_transform_stamped, read_wrench_stamped)
@@ -46,7 +49,8 @@ class BagRun:
 READERS = {topic.SIM_SCENARIO: read_string, topic.SIM_COM: read_odometry,
            topic.JOINT_COMMANDS: read_joint_state, topic.TOUCHDOWN: read_transform_stamped,
            topic.SIM_PUSH: read_wrench_stamped, topic.ODOM: read_odometry,
-           topic.SIM_ODOM: read_odometry, topic.JOINT_STATES: read_joint_state}
+           topic.SIM_ODOM: read_odometry, topic.JOINT_STATES: read_joint_state,
+           topic.ROBOT_DESCRIPTION: read_string}
 
 
 def _read_all(bag: Bag) -> dict[str, list]:
@@ -101,6 +105,30 @@ def _leading(stamps: np.ndarray, odom: list) -> np.ndarray:
     return stamps[:n]
 
 
+def _sides(descriptions: list[str]):
+    """The leg a touchdown's foot frame is on: by the recorded URDF's geometry (any robot),
+    or, in a bag without /robot_description, by the paper robot's names."""
+    if descriptions:
+        tree = UrdfTree(descriptions[0], '/robot_description')
+
+        def by_geometry(frame: str):
+            side = tree.side_of(frame)
+            if side is None:
+                raise BagError(f'/planner/touchdown names {frame!r}, which is on no leg of '
+                               'the recorded /robot_description')
+            return side
+        return by_geometry
+    sole_side = {leg.sole_frame: s for s, leg in legs(RobotConfig()).items()}
+
+    def by_name(frame: str):
+        if frame not in sole_side:
+            raise BagError(f'/planner/touchdown names {frame!r}; a bag without '
+                           f'/robot_description is read as the paper robot\'s (feet '
+                           f'{sorted(sole_side)})')
+        return sole_side[frame]
+    return by_name
+
+
 def load_bag_run(bag: Bag) -> BagRun:
     missing = [t for t in NEEDED if t not in bag.topics]
     if missing:
@@ -131,12 +159,11 @@ def load_bag_run(bag: Bag) -> BagRun:
         trace.extend_estimate(_base_arrays(msgs[topic.ODOM], _leading(stamps, msgs[topic.ODOM]),
                                            tuple(Trace.ESTIMATE)))
     touchdowns, last = [], 0.0
-    robot = RobotConfig()                 # the robot whose sole frames name the touchdowns
-    sole_side = {leg.sole_frame: s for s, leg in legs(robot).items()}
+    side_of = _sides(msgs[topic.ROBOT_DESCRIPTION])
     for td in msgs[topic.TOUCHDOWN]:
         t = td.stamp_ns / 1e9
-        side = sole_side.get(td.child_frame_id) or side_of(robot, td.child_frame_id)
-        touchdowns.append(Touchdown(t, side, t - last, np.array(td.translation)))
+        touchdowns.append(Touchdown(t, side_of(td.child_frame_id), t - last,
+                                    np.array(td.translation)))
         last = t
     odom = truth_base
     base_t = np.array([o.stamp_ns for o in odom]) / 1e9

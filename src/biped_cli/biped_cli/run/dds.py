@@ -30,9 +30,10 @@ from biped_core.errors import BipedError
 from biped_core.params import flatten
 from biped_ros.node_config import (FAILURE_PREFIX, HEADROOM_PREFIX, PROGRESS_PREFIX,
                                    RECORDING_FAILED, RESULT_PREFIX)
-from biped_ros.node_specs import start_entries
+from biped_ros.node_specs import NODES as SPECS, start_entries
 from biped_sim.scenario import ScenarioConfig
 
+from biped_cli.robots import Robot, load_robot
 from biped_cli.run.cost import cost_figures
 from biped_cli.run.lifecycle import MANAGED, drive
 from biped_cli.run.lifetime import die_with_parent
@@ -80,12 +81,16 @@ def placement(compose: str, pin: bool) -> dict[str, str]:
 def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
                 result_path: Path, bag: Path | None, cpus: dict[str, str] | None = None,
                 realtime: bool = True, token: str | None = None,
-                autostart: bool = True, lockstep_streams: str = 'reliable') -> dict[str, Any]:
+                autostart: bool = True, lockstep_streams: str = 'reliable',
+                robot: Robot | None = None) -> dict[str, Any]:
     """The params file of a run: one section per node (``ros2 run ... --params-file``).
     ``token``: the run's command token (the bridge obeys only the controller that carries
     it: another stack's or a spoofer's commands are rejected); None: a fresh one.
     ``autostart`` false: the managed nodes wait for their lifecycle transitions.
-    ``lockstep_streams``: the streams' reliability in lock-step (topics.stream_qos)."""
+    ``lockstep_streams``: the streams' reliability in lock-step (topics.stream_qos).
+    ``robot``: the robot (biped_cli.robots; default the paper's): its URDF for every node
+    (``robot_description_path``), its names in the ``robot.`` section of each node that reads
+    them (node_specs)."""
     token = secrets.token_hex(8) if token is None else token
     stats = {name: {'stats_path': str(result_path.parent / f'{name}_stats.json'),
                     'realtime.enabled': realtime, 'realtime.cpus': (cpus or {}).get(name, '')}
@@ -96,9 +101,11 @@ def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
     def model_error() -> dict[str, Any]:     # a fresh copy per node: YAML aliases are not
         return {f'model_error.{k}': v       # allowed in a ROS params file
                 for k, v in flatten(scenario.model_error).items()}
+    robot = robot or load_robot()
     tree = {
         '/**': {'ros__parameters': {'timing_mode': timing_mode,
-                                    'lockstep_streams': lockstep_streams}},
+                                    'lockstep_streams': lockstep_streams,
+                                    'robot_description_path': str(robot.urdf)}},
         'sim_bridge': {'ros__parameters': {
             **flatten(stack.sim), **flatten(stack.bridge), **flatten(stack.driver_safety),
             'result_path': str(result_path), **stats['sim_bridge'],
@@ -132,7 +139,23 @@ def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
             # delay the control path nor push the real-time tasks past the kernel's RT
             # throttling budget (docs/realtime.md)
             'realtime.enabled': False, 'realtime.cpus': (cpus or {}).get('recorder', '')}}
+    for name in robot_readers():                       # the robot's names, each reader
+        if name in tree:
+            tree[name]['ros__parameters'].update(robot_params(robot))
     return tree
+
+
+def robot_readers() -> list[str]:
+    """The nodes that read the ``robot.`` section (node_specs)."""
+    from biped_core.robot import RobotConfig
+    return [n for n, spec in SPECS.items()
+            if any(s.config is RobotConfig for s in spec.sections)]
+
+
+def robot_params(robot: Robot) -> dict[str, Any]:
+    """A robot's ``robot.`` section (an empty list is written ``[]``: a node reads it as
+    empty, biped_ros.params)."""
+    return {f'robot.{k}': v for k, v in flatten(robot.config).items()}
 
 
 def node_env() -> dict[str, str]:
@@ -146,13 +169,15 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
             on_progress, pin_cpus: bool = True, record: bool = True, compose: str = 'none',
             realtime: bool = True, keep_going: bool = False,
             bridge_prefix: list[str] | None = None,
-            on_note: Callable[[str], None] | None = None, tf: bool = True) -> dict[str, Any]:
+            on_note: Callable[[str], None] | None = None, tf: bool = True,
+            robot: Robot | None = None) -> dict[str, Any]:
     """Run the scenario over DDS; returns the bridge's result (report fields + timing) and,
     when recording, ``bag``: the bag directory. ``bridge_prefix``: the command the bridge's
     process is started under (another host: e.g. ``ip netns exec robot``, docs/hosts.md);
     it must run the same Python with this workspace and see ``out``. ``on_note(text)``:
     what the driver says the user must hear during the run (the real-time headroom).
-    ``tf`` false: no robot_tf (no /tf, /tf_static, /viz/markers)."""
+    ``tf`` false: no robot_tf (no /tf, /tf_static, /viz/markers). ``robot``: the robot of
+    every node (biped_cli.robots; default the paper's)."""
     result_path = out / 'bridge_result.json'
     result_path.unlink(missing_ok=True)
     for old in out.glob('*_stats.json'):
@@ -171,7 +196,7 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
     streams = 'best_effort' if compose == 'all' else 'reliable'
     tree = params_tree(stack, scenario, timing_mode, result_path, bag,
                        placement(compose, pin_cpus), scheduling, autostart=False,
-                       lockstep_streams=streams)
+                       lockstep_streams=streams, robot=robot)
     if keep_going:
         tree['sim_bridge']['ros__parameters']['stop_on_fall'] = False
     if record:                  # a full disk stops the recording with room for the trace

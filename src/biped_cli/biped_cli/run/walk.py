@@ -16,14 +16,14 @@ from biped_core.params import flatten
 from biped_core.resources import default_config
 from biped_sim.report import summarize
 from biped_sim.runner import CoreLoop
-from biped_sim.scenario import load_scenario, scenario_path, split_overrides
+from biped_sim.scenario import scenario_path, split_overrides
 from biped_sim.trace import RunResult, load_run
 
 from biped_cli.run.outcome import driver_outcome, exit_code, summary_line
 from biped_cli.report.outputs import Outputs
 from biped_cli.overrides import parse_overrides
 from biped_cli.run.space import check_space
-from biped_cli.stack import load_stack_config
+from biped_cli.robots import robot_scenario, robot_stack_config
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -37,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--duration', type=float, default=None,
                         help='simulated seconds (overrides the scenario duration_s)')
     parser.add_argument('--robot', default=None, metavar='NAME|PATH',
-                        help='core mode: the robot (config/robots/NAME.yaml or a robot file; '
+                        help='the robot (config/robots/NAME.yaml or a robot file; '
                         'docs/robots.md); default the paper\'s, passive_foot_biped')
     parser.add_argument('--out', type=Path, default=None,
                         help='output directory (default bags/<scenario>_<mode>)')
@@ -79,12 +79,13 @@ def run(args: argparse.Namespace) -> int:
     if args.duration is not None:
         overrides['duration_s'] = args.duration
     scenario_over, stack_over = split_overrides(overrides)
-    scen_file = load_scenario(scenario_path(args.scenario), scenario_over)
-    stack = load_stack_config(args.config or default_config(),
-                              {**scen_file.parameter_overrides, **stack_over})
+    robot = walk_robot(args)                 # checked before anything is written
+    # the scenario and the parameters are the paper robot's: scaled to the robot's size
+    scen_file = robot_scenario(robot, scenario_path(args.scenario), scenario_over)
+    stack = robot_stack_config(robot, args.config or default_config(),
+                               scen_file.parameter_overrides, stack_over)
     scenario = scen_file.scenario
-    prefix = bridge_prefix(args)             # checked before anything is written
-    robot = walk_robot(args)                 # checked before anything is written too
+    prefix = bridge_prefix(args)             # checked before anything is written too
     out = args.out or Path('bags') / f'{scenario.name}_{args.mode}'
     out.mkdir(parents=True, exist_ok=True)
     if args.mode == 'dds' and not args.no_space_check:
@@ -99,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
                              pin_cpus=not args.no_pinning, record=not args.no_bag,
                              compose=composition(args.compose, args.timing),
                              realtime=not args.no_realtime, keep_going=args.keep_going,
-                             bridge_prefix=prefix, tf=not args.no_tf,
+                             bridge_prefix=prefix, tf=not args.no_tf, robot=robot,
                              on_note=lambda text: progress.note(f'biped walk: {text}'))
         finally:
             progress.close()
@@ -120,15 +121,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def walk_robot(args: argparse.Namespace):
-    """The core runner's robot, read and checked (biped_cli.robots); None in dds mode, whose
-    nodes run the default robot (``--robot`` there is refused)."""
+    """The run's robot, read and checked (biped_cli.robots): the core runner's, or what
+    biped walk writes into each node's parameters."""
     from biped_cli.robots import DEFAULT_ROBOT, load_robot
-    if args.mode != 'core':
-        if args.robot is not None:
-            from biped_core.errors import ConfigError
-            raise ConfigError(f'--robot {args.robot}: needs --mode core (the nodes run the '
-                              f'default robot, {DEFAULT_ROBOT}; docs/robots.md)')
-        return None
     return load_robot(args.robot or DEFAULT_ROBOT)
 
 

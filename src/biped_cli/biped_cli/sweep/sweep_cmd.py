@@ -20,7 +20,7 @@ from typing import Any
 
 from biped_core.config import PlannerConfig
 from biped_core.errors import ConfigError
-from biped_core.resources import default_config, default_urdf
+from biped_core.resources import default_config
 from biped_sim.sweeps.bisection import BisectionConfig
 from biped_sim.sweeps.push import (PAPER_PUSH_NS, PUSH_TARGET_NS, DirectionEnvelope,
                                    PushCaseResult, SWINGS, PushSweepConfig, envelope)
@@ -31,8 +31,8 @@ from biped_sim.sweeps.trials import Plant
 
 from biped_cli.sweep.executors import EXECUTORS, make_executor
 from biped_cli.overrides import parse_overrides
+from biped_cli.robots import DEFAULT_ROBOT, load_robot, robot_stack_config
 from biped_cli.sweep.journal import sweep_journal as journal
-from biped_cli.stack import load_stack_config
 from biped_cli.sweep.sweep_margins import add_parser as add_margins_parser
 from biped_cli.sweep.sweep_run import sweep_push, sweep_terrain
 
@@ -84,6 +84,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                            'run of the same command) and run only the rest')
         sweep.add_argument('--out', type=Path, default=Path('bags') / f'sweep_{name}',
                            help=f'output directory (default bags/sweep_{name})')
+        sweep.add_argument('--robot', default=None, metavar='NAME|PATH',
+                           help='the robot (config/robots/NAME.yaml or a robot file; '
+                           'docs/robots.md); default the paper\'s, passive_foot_biped')
         sweep.add_argument('--no-progress', action='store_true', help='no progress bar')
         sweep.add_argument('--set', dest='overrides', action='append', default=[],
                            metavar='KEY=VALUE', help='override a stack parameter for every '
@@ -92,8 +95,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     executor(args)                       # the executor options checked before any work
-    stack = load_stack_config(default_config(), stack_overrides(args.overrides))
-    plant = Plant(default_urdf(), stack.sim, stack.walking, stack.estimator_in_loop)
+    robot = load_robot(args.robot or DEFAULT_ROBOT)
+    # the stack scaled to the robot (biped_cli.robots); the sweep's scenarios as given
+    stack = robot_stack_config(robot, default_config(), {}, stack_overrides(args.overrides))
+    plant = Plant(robot.urdf, stack.sim, stack.walking, stack.estimator_in_loop, robot.config)
     if args.sweep == 'push':
         return run_push(args, push_config(args, stack.planner), plant)
     if args.sweep == 'margins':
