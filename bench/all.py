@@ -31,6 +31,7 @@ RESULTS = HERE / 'results'
 STEPS = [
     ('paper', ['paper.py']),
     ('velocity', ['velocity.py']),
+    ('robots', ['robots.py']),
     ('band_levers', ['band_levers.py']),
     ('qp_vs_wbos', ['qp_vs_wbos.py']),
     ('estimator', ['estimator.py']),
@@ -50,6 +51,7 @@ STEPS = [
 SMOKE = {                       # the same steps, seconds long (CI: it runs, nothing asserted)
     'paper': None,              # five scenarios of 40-300 s: no seconds-long form
     'velocity': ['--seeds', '0', '--duration', '3'],
+    'robots': ['--duration', '2', '--dds-duration', '2', '--directions', '90'],
     'band_levers': ['--duration', '6', '--levers', 'defaults', '--directions', '1',
                     '--phases', '1'],
     'qp_vs_wbos': ['--duration', '1.0', '--passes', '1'],

@@ -235,6 +235,54 @@ def section_velocity(vel: Json | None) -> str:
                         velocity_table(vel)])
 
 
+def section_robots(data: Json | None) -> str:
+    """Each shipped robot with the same stack, side by side (bench/robots.py)."""
+    if not data:
+        return ''
+    robots = data['robots']
+    names = list(robots)
+
+    def row(label: str, cell) -> list[str]:
+        return [label, *(cell(robots[n]) for n in names)]
+
+    def walked(r: Json) -> str:
+        w = r['walk']
+        return ('no fall' if not w['fell'] and w['fault'] is None else
+                'FELL' if w['fell'] else 'FAULT') + f", {w['sim_time_s']:.0f} s"
+
+    def cpu(r: Json) -> str:
+        d = r['dds_lockstep']
+        if d['control_cpu_per_tick_us'] is None:
+            return f"- (exit {d['exit_code']})"
+        return (f"{d['control_cpu_per_tick_us']:.0f} us ({d['cost_ratio']:.1f} x its kernels "
+                f"{d['kernel_median_us']:.0f} us)")
+
+    def dds(r: Json) -> str:
+        d = r['dds_lockstep']
+        if d['exit_code'] != 0:
+            return f"exit {d['exit_code']}: {d['summary']}"
+        return f"{d['steps']} steps, no fall, {d['real_time_factor']:.2f}x real time"
+
+    rows = [row('mass, CoM height', lambda r: f"{r['mass_kg']:.3f} kg, {r['com_height_m']:.2f} m"),
+            row(f"core runner, noise, {data['duration_s']:.0f} s", walked),
+            row('steps, cadence', lambda r: f"{r['walk']['steps']}, "
+                f"{r['walk']['cadence_steps_per_s']:.2f} steps/s"),
+            row('mean swing', lambda r: f"{r['walk']['swing_time_s']['mean']:.4f} s"),
+            row('CoM band (settled)', lambda r: mm(r['walk']['com_height_m']['band'])),
+            row('push of the paper\'s 0.144 m/s, while walking, noise: recovered',
+                lambda r: f"{r['push_Ns']:.2f} N s: {sum(p['recovered'] for p in r['pushes'])}"
+                f" of {len(r['pushes'])} directions"),
+            row(f"lock-step DDS {data['dds_duration_s']:.0f} s, noise, recorded", dds),
+            row('control CPU per tick (that DDS walk, composed)', cpu)]
+    text = ('The same stack and code on each robot file, on the estimate with the paper\'s '
+            'sensor noise; Bolt\'s parameters are the paper robot\'s scaled by dynamic '
+            'similarity (biped_core.scaling), with its own standing pose and reach '
+            '(config/robots/bolt.yaml).')
+    parts = ['## Robots (docs/robots.md)', source('robots.json', data), text,
+             table(['figure', *names], rows)]
+    return '\n\n'.join(parts)
+
+
 def margins_rows(margins: Json) -> list[list[str]]:
     rows = []
     for t in margins['trials']:
@@ -576,7 +624,8 @@ def page() -> str:
     if recorders:
         parts.append('## What recording costs (docs/bags.md)')
         parts += [section_recorder(n, load(n)) for n in recorders]
-    parts += [section_velocity(load('velocity.json')), section_sweeps(),
+    parts += [section_velocity(load('velocity.json')), section_robots(load('robots.json')),
+              section_sweeps(),
               section_margins(load('sweeps/sweep_margins.json')),
               section_band_levers(load('band_levers.json')),
               section_safety(load('kill_controller.json'), load('soak.json')),

@@ -141,3 +141,30 @@ def test_the_kit_names_a_bad_argument_and_what_is_allowed(argv, message):
     conformance_cmd.add_arguments(parser)
     with pytest.raises(ConfigError, match=message.replace('(', r'\(').replace(')', r'\)')):
         conformance_cmd.run(parser.parse_args(argv))
+
+
+def test_the_simulator_bridge_driving_bolt_meets_the_contract(tmp_path):
+    """ODRI's Bolt (config/robots/bolt.yaml): the bridge with the robot's section, as biped
+    walk writes it, and the kit with --robot bolt (its joints, feet and effort limits)."""
+    import yaml
+    from biped_cli.robots import load_robot, robot_scenario, robot_stack_config
+    from biped_cli.run.dds import params_tree
+    from biped_sim.scenario import scenario_path
+    bolt = load_robot('bolt')
+    scen = robot_scenario(bolt, scenario_path('flat'), {'duration_s': 60.0})
+    stack = robot_stack_config(bolt, CONFIG, scen.parameter_overrides, {})
+    tree = params_tree(stack, scen.scenario, 'realtime', tmp_path / 'r.json', None,
+                       realtime=False, robot=bolt)
+    # (a node's own section beats -p: the kit is its only peer and commander, without a
+    # run's token; the robot may fall)
+    tree['sim_bridge']['ros__parameters'].update(start_after=[], stop_on_fall=False,
+                                                 command_token='')
+    params = tmp_path / 'bolt.yaml'
+    params.write_text(yaml.safe_dump({'/**': tree['/**'], 'sim_bridge': tree['sim_bridge']}))
+    command = [sys.executable, '-m', 'biped_ros.sim_bridge', '--ros-args', '--params-file',
+               str(params)]
+    code, out = probe(tmp_path, command, '--robot', 'bolt', '--timing', 'realtime',
+                      '--duration', '3', *LOADED)
+    assert code == 0, out + (tmp_path / 'driver.log').read_text()[-3000:]
+    results = verdicts(out)
+    assert len(results) == 11 and set(results.values()) == {'PASS'}, out

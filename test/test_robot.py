@@ -36,8 +36,9 @@ def test_a_robot_that_cannot_be_a_biped_of_this_kind_is_refused_saying_why(chang
 
 
 def test_an_unknown_robot_names_the_robots_there_are(tmp_path):
-    with pytest.raises(ConfigError, match=r"unknown robot 'atlas'; valid: bolt, passive_foot_biped, "
-                                          r"or the path of a robot file \(.yaml\)"):
+    with pytest.raises(ConfigError, match=r"unknown robot 'atlas'; valid: bolt, "
+                                          r"passive_foot_biped, or the path of a robot file "
+                                          r"\(.yaml\)"):
         load_robot('atlas')
     bad = tmp_path / 'mine.yaml'
     bad.write_text('urdf: robot.urdf\nrobot:\n  hips: [a]\n')

@@ -279,3 +279,19 @@ def test_terrain_rates_count_causes_and_set_the_targets_per_bound():
     assert three.target_rate == 0.95 and four.target_rate == 0.8
     assert four.rate == 0.8 and four.target_met is True
     assert five.target_met is None and five.causes == {'fell': 2, 'estimate invalid (x)': 1}
+
+
+def test_a_sweep_runs_on_the_robot_it_is_given(tmp_path: Path):
+    """--robot: every trial simulates that robot with its stack (biped_cli.robots)."""
+    out = tmp_path / 'sweep'
+    proc = subprocess.run(
+        [sys.executable, '-m', 'biped_cli.main', 'sweep', 'push', '--robot', 'bolt',
+         '--directions', '1', '--phases', '1', '--seeds', '1', '--max-impulse', '3.0',
+         '--tolerance', '1.0', '--checks', '0', '--swings', 'right', '--jobs', '1',
+         '--out', str(out)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads((out / 'sweep_push.json').read_text())
+    assert '--robot bolt' in report['command']
+    (case,) = report['cases']
+    # Bolt's threshold: the paper robot recovers 3 N s (its threshold is above 8 N s)
+    assert 0.0 <= case['threshold_Ns'] < 3.0 and case['trials'][0]['stage'] == 'upper'

@@ -23,3 +23,6 @@ parameters:
   # the standing pose: the knee bends backward on Bolt (its KFE axis)
   initial.hip_pitch_rad: 0.88         # the CoM over the feet
   initial.knee_rad: -1.6
+  # eq. (10)'s l: the torso origin to the foot's centre with the knee still bent (0.44 m
+  # straight); the scaled paper value (0.32 m) would leave Bolt's foot almost no reach
+  placement.max_leg_length_m: 0.38

@@ -21,8 +21,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='lock-step: the driver\'s wait for a command before safe mode [s]')
     parser.add_argument('--command-source', default='wbos_controller',
                         help='the frame_id the driver obeys')
-    parser.add_argument('--damping', type=float, default=5.0,
-                        help='the safe command\'s joint damping [N m s/rad]')
+    parser.add_argument('--damping', type=float, default=None,
+                        help='the safe command\'s joint damping [N m s/rad]; default the '
+                        'robot\'s (config/biped.yaml\'s safe_damping_nm_per_radps, scaled to '
+                        'its size: docs/robots.md)')
     parser.add_argument('--min-rate', type=float, default=0.95,
                         help='S3: the share of the control rate required (the contract: 0.95)')
     parser.add_argument('--slack-ms', type=float, default=None,
@@ -50,12 +52,18 @@ def run(args: argparse.Namespace) -> int:
                           f'{args.priority}')
     from biped_cli.robots import DEFAULT_ROBOT, load_robot
     robot = load_robot(args.robot or DEFAULT_ROBOT)
+    damping = args.damping
+    if damping is None:
+        from biped_cli.robots import robot_stack_config
+        from biped_core.resources import default_config
+        damping = robot_stack_config(robot, default_config(), {}, {}) \
+            .driver_safety.safe_damping_nm_per_radps
     from biped_ros.conformance import KitConfig, run_kit
     from biped_wire.contract import CONTRACT_VERSION, FAIL
     config = KitConfig(timing=args.timing, duration_s=args.duration, wait_s=args.wait,
                        command_source=args.command_source, watchdog_s=args.watchdog_ms / 1e3,
                        command_timeout_s=args.command_timeout,
-                       damping_nm_per_radps=args.damping, rate_fraction=args.min_rate,
+                       damping_nm_per_radps=damping, rate_fraction=args.min_rate,
                        slack_s=None if args.slack_ms is None else args.slack_ms / 1e3,
                        priority=args.priority)
     # the driver under test is expected in the domain; another biped run is not

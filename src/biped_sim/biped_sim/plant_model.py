@@ -49,15 +49,23 @@ def foot_geom_name(side: Side) -> str:
 
 
 def load_urdf(urdf_path: Path) -> mujoco.MjSpec:
-    """The URDF as an MjSpec; ``package://`` meshes resolved, their paths kept."""
+    """The URDF as an MjSpec, every URDF alike: ``package://`` meshes resolved (their paths
+    kept), the visual geometry kept (the renders), no link fused into its parent (a foot
+    fixed to its shank stays a body: its contact force is the foot's), the inertias as
+    given (the paper robot's URDF says so itself, in its ``<mujoco>`` element)."""
     text = urdf_path.read_text()
-    if 'package://' not in text:
-        return mujoco.MjSpec.from_file(str(urdf_path))
-    text = resolve_package_uris(text, str(urdf_path))
-    start = text.index('>', text.index('<robot')) + 1
-    # MuJoCo's URDF importer keeps only a mesh's file name unless told otherwise
-    text = text[:start] + '<mujoco><compiler strippath="false"/></mujoco>' + text[start:]
-    return mujoco.MjSpec.from_string(text)
+    if 'package://' in text:
+        text = resolve_package_uris(text, str(urdf_path))
+        start = text.index('>', text.index('<robot')) + 1
+        # MuJoCo's URDF importer keeps only a mesh's file name unless told otherwise
+        text = text[:start] + '<mujoco><compiler strippath="false"/></mujoco>' + text[start:]
+        spec = mujoco.MjSpec.from_string(text)
+    else:
+        spec = mujoco.MjSpec.from_file(str(urdf_path))
+    spec.compiler.discardvisual = False
+    spec.compiler.fusestatic = False
+    spec.compiler.balanceinertia = False
+    return spec
 
 
 def point_foot(spec: mujoco.MjSpec, geom) -> None:
@@ -101,11 +109,6 @@ def build_spec(urdf_path: Path, config: SimConfig, obstacles: tuple[Box, ...] = 
     """``robot``: the names of the URDF's legs and feet (the paper's robot by default)."""
     robot = robot if robot is not None else RobotConfig()
     spec = load_urdf(urdf_path)
-    feet = {leg.foot_body for leg in legs(robot).values()}
-    if any(spec.body(name) is not None and not spec.body(name).joints for name in feet):
-        # a foot fixed to its shank (no ankle) stays a body of its own: its contact force
-        # and sole frame are the foot's (MuJoCo would fuse it into the shank)
-        spec.compiler.fusestatic = False
     spec.option.timestep = config.physics_timestep_s
     spec.option.integrator = getattr(mujoco.mjtIntegrator,
                                      'mjINT_' + config.physics.integrator.upper())

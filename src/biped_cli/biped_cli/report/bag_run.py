@@ -44,6 +44,7 @@ class BagRun:
     joint_names: tuple[str, ...]
     joint_time_s: np.ndarray              # (M,) of /joint_states
     joint_position_rad: np.ndarray        # (M, n) measured (noisy in the noise scenario)
+    description: str | None = None        # the recorded /robot_description (the URDF)
 
 
 READERS = {topic.SIM_SCENARIO: read_string, topic.SIM_COM: read_odometry,
@@ -179,6 +180,8 @@ def load_bag_run(bag: Bag) -> BagRun:
     sim_time_s = (stamps[-1] - stamps[0]) / 1e9 + period_s
     result = RunResult(scenario, sim_time_s, fall_time is not None, fall_time, touchdowns,
                        _pushes(msgs[topic.SIM_PUSH], control_period_s), trace)
+    descriptions = msgs[topic.ROBOT_DESCRIPTION]
     return BagRun(result, base_t, base_p, base_q, names,
                   np.array([j.stamp_ns for j in joints]) / 1e9,
-                  np.array([j.position for j in joints]).reshape(len(joints), len(names)))
+                  np.array([j.position for j in joints]).reshape(len(joints), len(names)),
+                  descriptions[0] if descriptions else None)

@@ -29,6 +29,7 @@ from biped_sim.config import SimConfig  # noqa: E402
 from biped_core.errors import BagError  # noqa: E402
 from biped_core.quaternion import xyzw_to_wxyz  # noqa: E402
 from biped_core.side import Side  # noqa: E402
+from biped_core.robot import RobotConfig  # noqa: E402
 from biped_core.urdf_tree import UrdfTree  # noqa: E402
 from biped_sim.plant_model import FLOOR_NAME, ROOT_JOINT, Box, build_spec  # noqa: E402
 
@@ -36,6 +37,7 @@ from biped_sim.plant_model import FLOOR_NAME, ROOT_JOINT, Box, build_spec  # noq
 CAMERA_DISTANCE_M = 3.0
 CAMERA_AZIMUTH_DEG = 150.0       # view direction in the world x-y plane: from front-right
 CAMERA_ELEVATION_DEG = -12.0     # negative: the camera is above the point it looks at
+MIN_EXTENT_M = 1.4               # the paper robot's model is 1.49 m: a smaller one's sky
 LOOKAT_BELOW_BASE_M = 0.4        # look at mid-height of the robot, not at the torso origin
 STRIP_WIDTH_FRACTION = 0.4       # snapshot panels keep the middle of the frame (the robot)
 
@@ -103,10 +105,12 @@ def qpos_from_state(model: mujoco.MjModel, base_position_world: np.ndarray,
 
 
 def render_model(urdf_path: Path, sim_config: SimConfig,
-                 obstacles: tuple[Box, ...] = (), shadows: bool = True) -> mujoco.MjModel:
+                 obstacles: tuple[Box, ...] = (), shadows: bool = True,
+                 robot: RobotConfig | None = None) -> mujoco.MjModel:
     """The simulator's model (same qpos layout) with a sky, a checker floor, lights, colours;
-    ``shadows`` False: the key light casts none (a frame in about half the time)."""
-    spec = build_spec(urdf_path, sim_config, tuple(obstacles))
+    ``shadows`` False: the key light casts none (a frame in about half the time); ``robot``:
+    the URDF's names (biped_core.robot; the paper robot's by default)."""
+    spec = build_spec(urdf_path, sim_config, tuple(obstacles), robot)
     spec.add_texture(name='render_sky', type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
                      builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.55, 0.70, 0.88],
                      rgb2=[0.95, 0.96, 1.0], width=256, height=1536)
@@ -134,7 +138,10 @@ def render_model(urdf_path: Path, sim_config: SimConfig,
     # 1024 shadow map takes about twice one without; 2048 and multisampling more again).
     spec.visual.quality.shadowsize = 1024
     spec.visual.quality.offsamples = 0
-    return spec.compile()
+    model = spec.compile()
+    # the far plane (50 extents) beyond the sky for a small robot too
+    model.stat.extent = max(model.stat.extent, MIN_EXTENT_M)
+    return model
 
 
 def _colour_robot(spec: mujoco.MjSpec, tree: UrdfTree) -> None:
@@ -149,12 +156,13 @@ def _colour_robot(spec: mujoco.MjSpec, tree: UrdfTree) -> None:
 
 
 def tracking_camera(model: mujoco.MjModel, qpos: np.ndarray,
-                    camera: mujoco.MjvCamera) -> None:
-    """Point ``camera`` at the torso of ``qpos`` from CAMERA_DISTANCE_M, world-fixed angles."""
+                    camera: mujoco.MjvCamera, scale: float = 1.0) -> None:
+    """Point ``camera`` at the torso of ``qpos`` from CAMERA_DISTANCE_M, world-fixed angles;
+    ``scale``: the robot's size against the paper robot's (biped_core.scaling)."""
     root = model.jnt_qposadr[model.joint(ROOT_JOINT).id]
     camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-    camera.lookat[:] = qpos[root:root + 3] - [0.0, 0.0, LOOKAT_BELOW_BASE_M]
-    camera.distance = CAMERA_DISTANCE_M
+    camera.lookat[:] = qpos[root:root + 3] - [0.0, 0.0, LOOKAT_BELOW_BASE_M * scale]
+    camera.distance = CAMERA_DISTANCE_M * scale
     camera.azimuth = CAMERA_AZIMUTH_DEG
     camera.elevation = CAMERA_ELEVATION_DEG
 
@@ -175,7 +183,8 @@ def _open_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Ren
 
 def render_frames(urdf_path: Path, sim_config: SimConfig, obstacles: tuple[Box, ...],
                   qpos_seq: np.ndarray, width: int = 640, height: int = 360,
-                  workers: int | None = None, shadows: bool = True) -> list[np.ndarray]:
+                  workers: int | None = None, shadows: bool = True,
+                  robot: RobotConfig | None = None, scale: float = 1.0) -> list[np.ndarray]:
     """One RGB image (height, width, 3) uint8 per row of ``qpos_seq`` (N, nq).
 
     Obstacles are drawn where given, for every frame: pass a terrain box at its raised
@@ -183,13 +192,13 @@ def render_frames(urdf_path: Path, sim_config: SimConfig, obstacles: tuple[Box, 
     core: the frames are split between ``workers`` processes (default: one per CPU), each
     with its own context.
     """
-    model = render_model(urdf_path, sim_config, obstacles, shadows)
+    model = render_model(urdf_path, sim_config, obstacles, shadows, robot)
     qpos_seq = np.asarray(qpos_seq, dtype=float)
     if qpos_seq.ndim != 2 or qpos_seq.shape[1] != model.nq:
         raise BagError(f'qpos_seq must have shape (N, {model.nq}), got {qpos_seq.shape}')
     workers = min(workers or len(os.sched_getaffinity(0)), max(1, len(qpos_seq) // 20))
     if workers < 2 or 'fork' not in multiprocessing.get_all_start_methods():
-        return _render(model, qpos_seq, width, height)
+        return _render(model, qpos_seq, width, height, scale)
     # forked workers (the model and the states are theirs already) render into one shared
     # buffer: nothing is pickled back
     shape = (len(qpos_seq), height, width, 3)
@@ -197,7 +206,7 @@ def render_frames(urdf_path: Path, sim_config: SimConfig, obstacles: tuple[Box, 
     bounds = np.linspace(0, len(qpos_seq), workers + 1).astype(int)
     forked = multiprocessing.get_context('fork')
     procs = [forked.Process(target=_render_into, args=(model, qpos_seq, width, height,
-                                                       shared, shape, lo, hi))
+                                                       shared, shape, lo, hi, scale))
              for lo, hi in zip(bounds[:-1], bounds[1:])]
     for proc in procs:
         proc.start()
@@ -212,17 +221,17 @@ def render_frames(urdf_path: Path, sim_config: SimConfig, obstacles: tuple[Box, 
 
 
 def _render_into(model: mujoco.MjModel, qpos_seq: np.ndarray, width: int, height: int,
-                 shared, shape: tuple[int, ...], lo: int, hi: int) -> None:
+                 shared, shape: tuple[int, ...], lo: int, hi: int, scale: float) -> None:
     """A worker: frames lo..hi into the shared buffer, with one rendering thread (the
     workers are the parallelism: llvmpipe's own threads gain little per frame here)."""
     os.environ['LP_NUM_THREADS'] = '1'
     out = np.frombuffer(shared, dtype=np.uint8).reshape(shape)
-    for k, frame in enumerate(_render(model, qpos_seq[lo:hi], width, height)):
+    for k, frame in enumerate(_render(model, qpos_seq[lo:hi], width, height, scale)):
         out[lo + k] = frame
 
 
 def _render(model: mujoco.MjModel, qpos_seq: np.ndarray, width: int,
-            height: int) -> list[np.ndarray]:
+            height: int, scale: float = 1.0) -> list[np.ndarray]:
     """The frames of ``qpos_seq`` in this process (one OpenGL context)."""
     data = mujoco.MjData(model)
     camera = mujoco.MjvCamera()
@@ -232,7 +241,7 @@ def _render(model: mujoco.MjModel, qpos_seq: np.ndarray, width: int,
         for qpos in qpos_seq:
             data.qpos[:] = qpos
             mujoco.mj_forward(model, data)
-            tracking_camera(model, qpos, camera)
+            tracking_camera(model, qpos, camera, scale)
             renderer.update_scene(data, camera)
             frames.append(renderer.render())
     finally:
@@ -325,7 +334,8 @@ def centre_crop(frame: np.ndarray, width_fraction: float) -> np.ndarray:
 def render_run(urdf_path: Path, sim_config: SimConfig, obstacles: tuple[Box, ...],
                times_s: np.ndarray, qpos_seq: np.ndarray, out_dir: Path,
                snapshot_times_s: Sequence[float], video_duration_s: float = 10.0,
-               fps: int = 30, title: str = '') -> dict[str, Path]:
+               fps: int = 30, title: str = '',
+               robot: RobotConfig | None = None, scale: float = 1.0) -> dict[str, Path]:
     """``out_dir/snapshots.png`` at the samples nearest to ``snapshot_times_s`` [s], and
     ``out_dir/walk.mp4``: ``video_duration_s`` [s] in real time at ``fps``, subsampled from
     the (1 kHz) data, in a window around the first snapshot time. Prints nothing.
@@ -349,8 +359,10 @@ def render_run(urdf_path: Path, sim_config: SimConfig, obstacles: tuple[Box, ...
     # of a report's time (docs/realtime.md, "make walk")
     # (the video first: its frames are rendered by forked workers, and a process that holds
     # a GL context, as the strip's in-process rendering leaves it, must not be forked)
-    moving = render_frames(urdf_path, sim_config, obstacles, qpos_seq[video], shadows=False)
-    stills = render_frames(urdf_path, sim_config, obstacles, qpos_seq[snapshots])
+    moving = render_frames(urdf_path, sim_config, obstacles, qpos_seq[video], shadows=False,
+                           robot=robot, scale=scale)
+    stills = render_frames(urdf_path, sim_config, obstacles, qpos_seq[snapshots], robot=robot,
+                           scale=scale)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     panels = [centre_crop(f, STRIP_WIDTH_FRACTION) for f in stills]

@@ -10,7 +10,8 @@ from typing import Any
 import numpy as np
 
 from biped_bag.reader import Bag
-from biped_core.resources import default_config, default_urdf
+from biped_core.errors import BagError
+from biped_core.resources import default_config
 from biped_sim.disturbance import PARKED_DEPTH_M, obstacles
 from biped_sim.plant_model import Box, build_spec
 from biped_sim.report import summarize
@@ -18,6 +19,7 @@ from biped_sim.report import summarize
 from biped_cli.report.background import Background
 from biped_cli.report.outputs import Outputs
 from biped_cli.report.bag_run import BagRun, load_bag_run
+from biped_cli.robots import Robot
 from biped_cli.stack import load_stack_config
 
 SNAPSHOTS = 6                    # frames in the snapshot strip
@@ -30,12 +32,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='output directory (default: the bag directory\'s parent)')
     parser.add_argument('--no-render', action='store_true',
                         help='skip the MuJoCo snapshots and the MP4 (the slow part)')
+    parser.add_argument('--robot', default=None, metavar='NAME|PATH',
+                        help='the robot of the run (config/robots/NAME.yaml or a robot file, '
+                        'docs/robots.md): its URDF must be the bag\'s /robot_description; '
+                        'default the paper\'s, passive_foot_biped')
 
 
 def run(args: argparse.Namespace) -> int:
     out = args.out or Path(args.bag).resolve().parent
+    from biped_cli.robots import DEFAULT_ROBOT, load_robot
     report = write_bag_report(Path(args.bag), out, {'mode': 'bag'},
-                              render_media=not args.no_render)
+                              render_media=not args.no_render,
+                              robot=load_robot(args.robot or DEFAULT_ROBOT))
     print(f'report: {out / "report.json"}\nhtml:   {report["html"]}')
     return 1 if report['fell'] else 0
 
@@ -64,14 +72,14 @@ def snapshot_times(run: BagRun) -> list[float]:
     return [float(t) for t in times]
 
 
-def render_media_files(run: BagRun, out: Path) -> dict[str, Path]:
+def render_media_files(run: BagRun, out: Path, robot: Robot) -> dict[str, Path]:
     from biped_cli.report.render import qpos_from_state, render_run
 
     stack = load_stack_config(default_config())
     # the boxes where they stand once raised (the video and strip start at or after that)
     boxes = tuple(Box((b.center_world[0], b.center_world[1], b.center_world[2] + PARKED_DEPTH_M),
                       b.half_size) for b in obstacles(run.result.scenario.terrain))
-    model = build_spec(default_urdf(), stack.sim, boxes).compile()
+    model = build_spec(robot.urdf, stack.sim, boxes, robot.config).compile()
     times = run.base_time_s
     if times.size == 0 or run.joint_time_s.size == 0:
         return {}
@@ -82,27 +90,36 @@ def render_media_files(run: BagRun, out: Path) -> dict[str, Path]:
     qpos = np.array([qpos_from_state(model, run.base_position_world[i], run.base_quat_xyzw[i],
                                      run.joint_names, run.joint_position_rad[j])
                      for i, j in zip(keep, joint_index)])
-    return render_run(default_urdf(), stack.sim, boxes, times[keep], qpos, out,
-                      snapshot_times(run), fps=fps, title=run.result.scenario.name)
+    return render_run(robot.urdf, stack.sim, boxes, times[keep], qpos, out,
+                      snapshot_times(run), fps=fps, title=run.result.scenario.name,
+                      robot=robot.config,
+                      scale=robot.similarity.length if robot.similarity else 1.0)
 
 
 def write_bag_report(bag_path: Path, out: Path, extra: dict[str, Any],
                      render_media: bool = True, figures: bool = True,
-                     driver: dict[str, Any] | None = None) -> dict[str, Any]:
+                     driver: dict[str, Any] | None = None,
+                     robot: Robot | None = None) -> dict[str, Any]:
     """Summarise the bag into ``out``: report.json (``extra`` fields first), figures,
     snapshots + MP4 (``render_media``) and report.html. ``driver``: the outcome fields of
     the driver's own result (biped_cli.run.outcome), which override the bag's (a lossy
-    recording must not decide whether the robot fell). Returns the report."""
+    recording must not decide whether the robot fell). ``robot``: the run's (the paper's by
+    default): the bag's /robot_description must be its URDF. Returns the report."""
     from biped_cli.report.figures import write_figures
 
+    from biped_cli.robots import DEFAULT_ROBOT, load_robot
+    robot = robot or load_robot(DEFAULT_ROBOT)
     bag = Bag(bag_path)
     run = load_bag_run(bag)
+    if run.description is not None and run.description != robot.urdf.read_text():
+        raise BagError(f'{bag_path}: its /robot_description is not the URDF of the robot '
+                       f'{robot.name} ({robot.urdf}); give the run\'s robot (--robot)')
     out.mkdir(parents=True, exist_ok=True)
     report: dict[str, Any] = {**extra, **summarize(run.result), **(driver or {}),
                               'bag': str(bag_path), 'recorder': recorder_summary(bag)}
     outputs = Outputs(report)
     # the video renders in its own process while the figures are drawn here
-    media_job = Background(render_media_files, run, out) if render_media else None
+    media_job = Background(render_media_files, run, out, robot) if render_media else None
     images = outputs.attempt('figures', write_figures, run.result, out,
                              default=[]) if figures else []
     media = outputs.attempt('snapshots and video', media_job.result,

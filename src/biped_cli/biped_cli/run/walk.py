@@ -175,7 +175,7 @@ def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
     from biped_cli.report.report_cmd import write_bag_report
     report = write_bag_report(Path(bag), out, {**report, **context(overrides, stack)},
                               render_media=not args.no_figures, figures=not args.no_figures,
-                              driver=driver_outcome(bridge))
+                              driver=driver_outcome(bridge), robot=walk_robot(args))
     print(summary_line(report, out / 'report.json'))
     print(f'bag: {bag}\nhtml: {report["html"]}')
     return exit_code(report)

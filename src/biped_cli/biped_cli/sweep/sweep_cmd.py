@@ -98,7 +98,8 @@ def run(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot or DEFAULT_ROBOT)
     # the stack scaled to the robot (biped_cli.robots); the sweep's scenarios as given
     stack = robot_stack_config(robot, default_config(), {}, stack_overrides(args.overrides))
-    plant = Plant(robot.urdf, stack.sim, stack.walking, stack.estimator_in_loop, robot.config)
+    plant = Plant(robot.urdf, stack.sim, stack.walking, stack.estimator_in_loop, robot.config,
+                  robot.similarity, tuple(robot.scenario_overrides({}).items()))
     if args.sweep == 'push':
         return run_push(args, push_config(args, stack.planner), plant)
     if args.sweep == 'margins':
