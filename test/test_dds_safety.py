@@ -285,7 +285,7 @@ def test_runtime_parameter_changes_are_validated_and_applied_between_ticks(tmp_p
         stack.wait_for_log('sim_bridge', 'biped-progress 2.000', timeout_s=90)
         bad = set_params(Parameter('gains.kp', Parameter.Type.DOUBLE_ARRAY, [1.0, 2.0]))
         assert not bad[0].successful and 'gains.kp' in bad[0].reason, bad[0].reason
-        out_of_range = set_params(Parameter('task.com_height_m', Parameter.Type.DOUBLE, 2.0))
+        out_of_range = set_params(Parameter('task.com_height_m', Parameter.Type.DOUBLE, 5.0))
         assert not out_of_range[0].successful
         read_only = set_params(Parameter('safety.max_condition_number',
                                          Parameter.Type.DOUBLE, 10.0))

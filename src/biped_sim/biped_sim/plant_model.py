@@ -53,6 +53,7 @@ def load_urdf(urdf_path: Path) -> mujoco.MjSpec:
     kept), the visual geometry kept (the renders), no link fused into its parent (a foot
     fixed to its shank stays a body: its contact force is the foot's), the inertias as
     given (the paper robot's URDF says so itself, in its ``<mujoco>`` element)."""
+    urdf_path = Path(urdf_path)
     text = urdf_path.read_text()
     if 'package://' in text:
         text = resolve_package_uris(text, str(urdf_path))
