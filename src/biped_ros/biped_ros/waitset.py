@@ -14,28 +14,42 @@ from rclpy.service import Service
 from rclpy.subscription import Subscription
 
 
-class SubscriptionWait:
-    """Wait until one of ``subscriptions`` has a message, or the timeout. The wait set is
-    made again only when the number of subscriptions changes."""
+class _OneKindWait:
+    """An rcl wait set of one kind of entity (its place in rclpy's WaitSet arguments:
+    subscriptions, guard conditions, timers, clients, services, events), made again only
+    when their number changes, cleared for each use."""
+
+    KIND = 0
 
     def __init__(self, context: Context) -> None:
         self._context = context
         self._wait_set = None
         self._size = -1
 
+    def _cleared(self, count: int):
+        if count != self._size:
+            sizes = [0] * 6
+            sizes[self.KIND] = count
+            self._wait_set = _rclpy.WaitSet(*sizes, self._context.handle)
+            self._size = count
+        self._wait_set.clear_entities()
+        return self._wait_set
+
+
+class SubscriptionWait(_OneKindWait):
+    """Wait until one of ``subscriptions`` has a message, or the timeout. The wait set is
+    made again only when the number of subscriptions changes."""
+
+    KIND = 0
+
     def wait(self, subscriptions: Sequence[Subscription], timeout_s: float) -> None:
-        if len(subscriptions) != self._size:
-            self._wait_set = _rclpy.WaitSet(len(subscriptions), 0, 0, 0, 0, 0,
-                                            self._context.handle)
-            self._size = len(subscriptions)
-        wait_set = self._wait_set
-        wait_set.clear_entities()
+        wait_set = self._cleared(len(subscriptions))
         for subscription in subscriptions:
             wait_set.add_subscription(subscription.handle)
         wait_set.wait(round(timeout_s * 1e9))
 
 
-class ServiceWait:
+class ServiceWait(_OneKindWait):
     """Which of ``services`` have a request, without waiting: one rcl wait set over them
     alone. rclpy's executor builds a wait set of every entity of every node (the QoS event
     handlers of each publisher and subscription among them) for each poll and runs one
@@ -43,20 +57,12 @@ class ServiceWait:
     container, this about a fifth of it for their 44 services (``bench/middleware_cost.py``
     measures both)."""
 
-    def __init__(self, context: Context) -> None:
-        self._context = context
-        self._wait_set = None
-        self._size = -1
+    KIND = 4
 
     def ready(self, services: Sequence[Service]) -> list[Service]:
         if not services:
             return []
-        if len(services) != self._size:
-            self._wait_set = _rclpy.WaitSet(0, 0, 0, 0, len(services), 0,
-                                            self._context.handle)
-            self._size = len(services)
-        wait_set = self._wait_set
-        wait_set.clear_entities()
+        wait_set = self._cleared(len(services))
         for service in services:
             wait_set.add_service(service.handle)
         wait_set.wait(0)
@@ -81,24 +87,17 @@ def serve(service: Service) -> bool:
     return True
 
 
-class EventWait:
+class EventWait(_OneKindWait):
     """The QoS event handlers of publishers and subscriptions (incompatible QoS, a type
     mismatch, ...: rclpy.event_handler.EventHandler) served through one rcl wait set of
     their events, without rclpy's executor: each ready event taken and its callback run."""
 
-    def __init__(self, context: Context) -> None:
-        self._context = context
-        self._wait_set = None
-        self._size = -1
+    KIND = 5
 
     def serve(self, handlers: Sequence[EventHandler]) -> int:
         if not handlers:
             return 0
-        if len(handlers) != self._size:
-            self._wait_set = _rclpy.WaitSet(0, 0, 0, 0, 0, len(handlers), self._context.handle)
-            self._size = len(handlers)
-        wait_set = self._wait_set
-        wait_set.clear_entities()
+        wait_set = self._cleared(len(handlers))
         for handler in handlers:
             handler.add_to_wait_set(wait_set)
         wait_set.wait(0)
