@@ -105,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
         finally:
             progress.close()
         return finish_dds(args, bridge, time.perf_counter() - wall_start, overrides, stack,
-                          scenario, out)
+                          scenario, out, robot)
     loop = CoreLoop(robot.urdf, stack.sim, stack.walking, scenario,
                     estimator=stack.estimator_in_loop, robot=robot.config)
     freeze_heap()
@@ -147,7 +147,7 @@ def bridge_prefix(args: argparse.Namespace) -> list[str] | None:
 
 
 def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
-               overrides: dict[str, Any], stack, scenario, out: Path) -> int:
+               overrides: dict[str, Any], stack, scenario, out: Path, robot) -> int:
     """The report of a DDS run: the outcome from the driver's own result (outcome.py), the
     rest from the bag, or from the driver's trace when there is no bag."""
     timing = bridge.pop('timing')
@@ -175,7 +175,7 @@ def finish_dds(args: argparse.Namespace, bridge: dict[str, Any], wall: float,
     from biped_cli.report.report_cmd import write_bag_report
     report = write_bag_report(Path(bag), out, {**report, **context(overrides, stack)},
                               render_media=not args.no_figures, figures=not args.no_figures,
-                              driver=driver_outcome(bridge), robot=walk_robot(args))
+                              driver=driver_outcome(bridge), robot=robot)
     print(summary_line(report, out / 'report.json'))
     print(f'bag: {bag}\nhtml: {report["html"]}')
     return exit_code(report)
