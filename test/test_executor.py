@@ -144,3 +144,74 @@ def test_a_qos_event_reaches_its_callback_without_rclpy_s_executor():
         node.destroy_node()
     finally:
         rclpy.shutdown(context=context)
+
+
+def test_a_compiled_stream_feeds_its_path_and_leaves_python_only_the_events(
+        context, robot, stack_config, monkeypatch):
+    """A state stream into a compiled message path is drained by one compiled loop
+    (biped_native._rcl.Stream): the first message of each source goes through Python (the
+    source is learned), every later one of that source goes to the path without Python; a
+    second publisher's message is dropped and counted, a malformed one refused and explained
+    by the reference."""
+    from geometry_msgs.msg import PoseStamped  # noqa: F401  (the message packages load)
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import JointState
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+    from biped_ros import native_paths
+    from biped_ros.synced import Input, NativeInputs
+    from biped_ros.wbos_controller import STATUS_NAMES
+    from biped_wire.cdr import read_joint_state, read_odometry
+    from sample_messages import joints_bytes, odom_bytes, plan_bytes
+
+    m = native_paths.module()
+    path = native_paths.controller_path(robot, stack_config.controller, 'wbos_controller',
+                                        'realtime', 10, STATUS_NAMES)
+    ticked, refused, received = [], [], []
+    node = rclpy.create_node('ctl', context=context, enable_rosout=False)
+    inputs = [Input(JointState, '/joint_states', 'joints', read_joint_state, 10),
+              Input(Odometry, '/odom', 'odom', read_odometry, 10),
+              Input(MultiDOFJointTrajectory, '/planner/swing_reference', 'plan',
+                    lambda d: d, 10)]
+
+    def on_ready() -> bool:
+        while path.tick(True, '') != m.TICK_NONE:
+            ticked.append(path.stamp_ns)
+        return True
+    native = NativeInputs(node, path, inputs, on_ready)
+    receive, refuse = native.receive, native._refused
+    monkeypatch.setattr(native, 'receive', lambda k, d: (received.append(k), receive(k, d)))
+    monkeypatch.setattr(native, '_refused',
+                        lambda item, status, d: (refused.append((item.topic, status)),
+                                                 refuse(item, status, d)))
+    source = rclpy.create_node('src', context=context, enable_rosout=False)
+    other = rclpy.create_node('other', context=context, enable_rosout=False)
+    pubs = {i.topic: source.create_publisher(i.msg_type, i.topic, 10) for i in inputs}
+    second = other.create_publisher(JointState, '/joint_states', 10)
+    executor = TakeExecutor(context)
+    for n in (node, source, other):
+        executor.add_node(n)
+    deadline = time.monotonic() + 10
+    while min(p.get_subscription_count() for p in [*pubs.values(), second]) < 1 and \
+            time.monotonic() < deadline:
+        executor.spin_once(0.01)
+
+    def publish(stamp_ns: int) -> None:
+        pubs['/planner/swing_reference'].publish(plan_bytes(stamp_ns))
+        pubs['/joint_states'].publish(joints_bytes(robot.joint_names, stamp_ns))
+        pubs['/odom'].publish(odom_bytes(stamp_ns))
+        executor.spin_once(0.0)
+
+    publish(1_000_000)
+    assert ticked == [1_000_000] and sorted(received) == [0, 1, 2]    # the sources learned
+    publish(2_000_000)
+    publish(3_000_000)
+    assert ticked == [1_000_000, 2_000_000, 3_000_000]
+    assert sorted(received) == [0, 1, 2]                      # ... and Python not called again
+    second.publish(joints_bytes(robot.joint_names, 4_000_000))
+    executor.spin_once(0.0)
+    assert native.sources.dropped == {'/joint_states': 1} and ticked[-1] == 3_000_000
+    pubs['/odom'].publish(b'garbage')
+    executor.spin_once(0.0)
+    assert refused == [('/odom', m.PUT_MALFORMED)]
+    for n in (node, source, other):
+        n.destroy_node()

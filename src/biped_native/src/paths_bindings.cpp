@@ -1,5 +1,7 @@
 // Python bindings of the nodes' compiled message paths (nanobind): CDR bytes in, CDR bytes
 // out, one call per message (biped_ros.native_paths).
+#include <cstdint>
+
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
@@ -24,6 +26,21 @@ template <class T>
 nb::ndarray<nb::numpy, const double, nb::ndim<1>> view(const T &values, nb::handle owner) {
   return nb::ndarray<nb::numpy, const double, nb::ndim<1>>(values.data(), {values.size()},
                                                            owner);
+}
+
+// A path as a message sink for biped_native._rcl's Stream (a take loop in C++ that hands
+// each message's bytes to the path without Python): the address of a function that puts
+// one message and the address of the path it puts into (kept alive by its Python owner).
+template <class Path>
+int put_into(void *path, int stream, const char *data, std::size_t size) {
+  return static_cast<Path *>(path)->put(stream, data, size);
+}
+
+template <class Path>
+nb::object sink(nb::handle self) {
+  auto *path = &nb::cast<Path &>(self);
+  return nb::make_tuple(reinterpret_cast<std::uintptr_t>(&put_into<Path>),
+                        reinterpret_cast<std::uintptr_t>(path));
 }
 
 template <class Path>
@@ -75,6 +92,8 @@ NB_MODULE(_paths, m) {
            nb::arg("model_text"), nb::arg("left_ankle_frame"), nb::arg("right_ankle_frame"),
            nb::arg("effort_limit_nm"), nb::arg("config"))
       .def("configure", &ControllerPath::configure, nb::arg("gains"))
+      .def_prop_ro("sink", [](nb::handle self) { return sink<ControllerPath>(self); },
+                   "(put function, path) addresses for biped_native._rcl.Stream")
       .def("put", [](ControllerPath &p, int stream, nb::bytes data) {
              return p.put(stream, data.c_str(), data.size());
            }, nb::arg("stream"), nb::arg("data"),
@@ -131,6 +150,8 @@ NB_MODULE(_paths, m) {
                     EstimatorPathConfig>(),
            nb::arg("model_text"), nb::arg("left_ankle_frame"), nb::arg("right_ankle_frame"),
            nb::arg("params"), nb::arg("config"))
+      .def_prop_ro("sink", [](nb::handle self) { return sink<EstimatorPath>(self); },
+                   "(put function, path) addresses for biped_native._rcl.Stream")
       .def("put", [](EstimatorPath &p, int stream, nb::bytes data) {
              return p.put(stream, data.c_str(), data.size());
            }, nb::arg("stream"), nb::arg("data"),
@@ -163,6 +184,8 @@ NB_MODULE(_paths, m) {
   nb::class_<PlannerPath>(m, "PlannerPath")
       .def(nb::init<const std::string &, int, int, PlannerPathConfig>(), nb::arg("model_text"),
            nb::arg("left_ankle_frame"), nb::arg("right_ankle_frame"), nb::arg("config"))
+      .def_prop_ro("sink", [](nb::handle self) { return sink<PlannerPath>(self); },
+                   "(put function, path) addresses for biped_native._rcl.Stream")
       .def("put", [](PlannerPath &p, int stream, nb::bytes data) {
              return p.put(stream, data.c_str(), data.size());
            }, nb::arg("stream"), nb::arg("data"),

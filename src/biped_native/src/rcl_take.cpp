@@ -4,9 +4,18 @@
 // ``pointer``), it returns the CDR bytes, the 16-byte GID of the publisher endpoint (what
 // rclpy's TopicEndpointInfo.endpoint_gid names) and its sequence number. Built against the
 // rcl that rclpy itself loaded (the same shared library, found by soname at run time).
+//
+// A Stream is that take in a loop, for a state stream into a compiled message path
+// (biped_native._paths, its ``sink``): every message of the stream's one source goes to the
+// path without Python; the loop returns to Python only for what Python decides (a frame
+// ready to tick, a message the path refused, a message of another publisher).
 #include <nanobind/nanobind.h>
+#include <nanobind/stl/string.h>
 
 #include <cstdint>
+#include <cstring>
+#include <stdexcept>
+#include <string>
 
 #include <rcl/error_handling.h>
 #include <rcl/subscription.h>
@@ -52,6 +61,86 @@ class Taker {
   rmw_serialized_message_t message_ = rmw_get_zero_initialized_serialized_message();
 };
 
+// What Stream::drain returns
+enum StreamEvent : int { STREAM_EMPTY = 0, STREAM_READY = 1, STREAM_REFUSED = 2,
+                         STREAM_SOURCE = 3 };
+
+using PutFunction = int (*)(void *, int, const char *, std::size_t);
+
+class Stream {
+ public:
+  // ``put``, ``path``: a compiled path's sink; ``index``: the path's input of this stream;
+  // ``ready``: the put status of a message that completes a frame (negative: refused)
+  Stream(std::uintptr_t put, std::uintptr_t path, int index, int ready)
+      : put_(reinterpret_cast<PutFunction>(put)), path_(reinterpret_cast<void *>(path)),
+        index_(index), ready_(ready) {
+    rcutils_allocator_t allocator = rcutils_get_default_allocator();
+    if (rmw_serialized_message_init(&message_, 1024, &allocator) != RMW_RET_OK) {
+      throw std::runtime_error("cannot allocate a serialized message");
+    }
+  }
+  ~Stream() { rmw_serialized_message_fini(&message_); }
+  Stream(const Stream &) = delete;
+  Stream &operator=(const Stream &) = delete;
+
+  // Take and put until the queue is empty (STREAM_EMPTY) or Python has to decide: a frame
+  // is ready (STREAM_READY), the path refused a message (STREAM_REFUSED: ``status``,
+  // ``data``), a message not of the source (STREAM_SOURCE: ``data``, ``gid``; the first
+  // message too, until ``source`` is set). ``subscription``: the rcl_subscription_t of the
+  // stream's rclpy Subscription (its handle's ``pointer``, read at each call: a destroyed
+  // subscription's handle raises there).
+  int drain(std::uintptr_t subscription) {
+    const auto *sub = reinterpret_cast<const rcl_subscription_t *>(subscription);
+    while (true) {
+      rmw_message_info_t info = rmw_get_zero_initialized_message_info();
+      const rcl_ret_t ret = rcl_take_serialized_message(sub, &message_, &info, nullptr);
+      if (ret == RCL_RET_SUBSCRIPTION_TAKE_FAILED) return STREAM_EMPTY;
+      if (ret != RCL_RET_OK) {
+        const std::string why = rcl_get_error_string().str;
+        rcl_reset_error();
+        throw std::runtime_error("rcl_take_serialized_message failed: " + why);
+      }
+      ++taken_;
+      const char *bytes = reinterpret_cast<const char *>(message_.buffer);
+      if (source_.empty() ||
+          std::memcmp(info.publisher_gid.data, source_.data(), RMW_GID_STORAGE_SIZE) != 0) {
+        data_.assign(bytes, message_.buffer_length);
+        gid_.assign(reinterpret_cast<const char *>(info.publisher_gid.data),
+                    RMW_GID_STORAGE_SIZE);
+        return STREAM_SOURCE;
+      }
+      status_ = put_(path_, index_, bytes, message_.buffer_length);
+      if (status_ < 0) {
+        data_.assign(bytes, message_.buffer_length);
+        return STREAM_REFUSED;
+      }
+      if (status_ == ready_) return STREAM_READY;
+    }
+  }
+
+  nb::bytes data() const { return nb::bytes(data_.data(), data_.size()); }
+  nb::bytes gid() const { return nb::bytes(gid_.data(), gid_.size()); }
+  int status() const { return status_; }
+  std::uint64_t taken() const { return taken_; }
+  void set_source(const std::string &gid) {
+    if (gid.size() != RMW_GID_STORAGE_SIZE) {
+      throw std::invalid_argument("a publisher gid has " +
+                                  std::to_string(RMW_GID_STORAGE_SIZE) + " bytes, got " +
+                                  std::to_string(gid.size()));
+    }
+    source_ = gid;
+  }
+
+ private:
+  PutFunction put_;
+  void *path_;
+  int index_, ready_;
+  int status_ = 0;
+  std::uint64_t taken_ = 0;
+  std::string source_, data_, gid_;
+  rmw_serialized_message_t message_ = rmw_get_zero_initialized_serialized_message();
+};
+
 }  // namespace
 
 NB_MODULE(_rcl, m) {
@@ -61,4 +150,20 @@ NB_MODULE(_rcl, m) {
       .def(nb::init<>())
       .def("take", &Taker::take, nb::arg("subscription_pointer"),
            "(CDR bytes, publisher gid, sequence number) of the next message, or None");
+  m.attr("STREAM_EMPTY") = static_cast<int>(STREAM_EMPTY);
+  m.attr("STREAM_READY") = static_cast<int>(STREAM_READY);
+  m.attr("STREAM_REFUSED") = static_cast<int>(STREAM_REFUSED);
+  m.attr("STREAM_SOURCE") = static_cast<int>(STREAM_SOURCE);
+  nb::class_<Stream>(m, "Stream")
+      .def(nb::init<std::uintptr_t, std::uintptr_t, int, int>(), nb::arg("put"),
+           nb::arg("path"), nb::arg("index"), nb::arg("ready"))
+      .def("drain", &Stream::drain, nb::arg("subscription_pointer"),
+           "Take and put until empty or an event: a STREAM_* code")
+      .def_prop_ro("data", &Stream::data, "the event's message (CDR bytes)")
+      .def_prop_ro("gid", &Stream::gid, "the publisher of a STREAM_SOURCE message")
+      .def_prop_ro("status", &Stream::status, "the path's put status of the last message")
+      .def_prop_ro("taken", &Stream::taken, "messages taken so far")
+      .def("set_source", [](Stream &s, nb::bytes gid) {
+             s.set_source(std::string(gid.c_str(), gid.size()));
+           }, nb::arg("gid"), "the publisher whose messages go to the path");
 }

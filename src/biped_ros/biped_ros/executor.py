@@ -61,6 +61,7 @@ class TakeExecutor:
         self._context = context or get_default_context()
         self._nodes: list[Node] = []
         self._subs: list = []
+        self._plan: list = []           # (subscription, compiled stream, state stream) each
         self._wait = SubscriptionWait(self._context)
         self._service_list: list[Service] = []
         self._service_wait = ServiceWait(self._context)
@@ -92,18 +93,23 @@ class TakeExecutor:
         subs = [s for node in self._nodes for s in node.subscriptions]
         if [id(s) for s in subs] != [id(s) for s in self._subs]:
             self._subs = subs
-            if self._taker is None and any(hasattr(s, 'biped_sources') for s in subs):
+            self._plan = [(sub, getattr(sub, 'biped_stream', None),
+                           getattr(sub, 'biped_sources', None)) for sub in subs]
+            if self._taker is None and any(p[2] is not None for p in self._plan):
                 from .sources import taker
                 self._taker = taker()
 
     def drain(self) -> int:
         """Take every queued message of every subscription and run its callback. A state
-        stream's (biped_ros.sources) is taken with the publisher it came from, and only its
-        source's messages reach the callback."""
+        stream (biped_ros.sources) is taken with the publisher it came from, and only its
+        source's messages reach the callback; one into a compiled message path goes there
+        in one compiled loop (biped_ros.synced.NativeInputs.drain)."""
         taken = 0
-        for sub in self._subs:
+        for sub, native, streams in self._plan:
+            if native is not None:
+                taken += native[0].drain(native[1], sub)
+                continue
             callback = sub.callback
-            streams = getattr(sub, 'biped_sources', None)
             if streams is not None:
                 sources, topic = streams
                 take, pointer = self._taker.take, sub.handle.pointer

@@ -25,13 +25,18 @@ else:
     _IMPORT_ERROR = None
 
 
-def taker():
-    """The compiled take (biped_native._rcl), or BipedError saying how to build it."""
+def rcl_module():
+    """biped_native._rcl (the compiled take), or ConfigError saying how to build it."""
     from biped_core.errors import ConfigError
     if _rcl is None:
         raise ConfigError(f'telling the publishers of a stream apart needs biped_native._rcl, '
                           f'which is not installed ({_IMPORT_ERROR}); run `make setup`')
-    return _rcl.Taker()
+    return _rcl
+
+
+def taker():
+    """The compiled take (biped_native._rcl.Taker)."""
+    return rcl_module().Taker()
 
 
 NAME_WAIT_S = 2.0      # a new endpoint's node name arrives after the endpoint itself

@@ -28,20 +28,23 @@ WAIT_REPORT_S = 1.0     # inputs held this long without a frame: say what is mis
 
 
 def subscribe(node: Node, inputs: Sequence[Input], receive: Callable[[int, bytes], None],
-              on_foreign: Callable[[str], None] | None) -> StreamSources:
+              on_foreign: Callable[[str], None] | None) -> tuple[StreamSources, list]:
     """The raw subscriptions of ``inputs``, each a stream of one source (biped_ros.sources):
-    ``receive(index, data)`` gets only its source's messages."""
+    ``receive(index, data)`` gets only its source's messages. Returns the sources and the
+    subscriptions."""
     def foreign(text: str) -> None:
         node.get_logger().error(text)
         if on_foreign is not None:
             on_foreign(text)
     sources = StreamSources(node, foreign)
+    subs = []
     for index, item in enumerate(inputs):
         sub = node.create_subscription(item.msg_type, item.topic,
                                        lambda data, k=index: receive(k, data), item.qos,
                                        raw=True)
         attach(sub, sources, item.topic)
-    return sources
+        subs.append(sub)
+    return sources, subs
 
 
 class _WaitReport:
@@ -88,7 +91,7 @@ class SyncedInputs:
         self._on_frame = on_frame
         self._inputs = tuple(inputs)
         self._wait = _WaitReport(node, {i.stream: i.topic for i in inputs}, on_wait)
-        self.sources = subscribe(node, inputs, self.receive, on_foreign)
+        self.sources, _ = subscribe(node, inputs, self.receive, on_foreign)
 
     def receive(self, index: int, data: bytes) -> None:
         """Input ``index``'s message: decode, add to the synchronizer, act on every frame
@@ -129,7 +132,34 @@ class NativeInputs:
         self._on_ready = on_ready
         self._streams = [i.stream for i in inputs]
         self._wait = _WaitReport(node, {i.stream: i.topic for i in inputs}, on_wait)
-        self.sources = subscribe(node, inputs, self.receive, on_foreign)
+        self.sources, subs = subscribe(node, inputs, self.receive, on_foreign)
+        from .sources import rcl_module
+        rcl = self._rcl = rcl_module()
+        put, address = path.sink
+        self._streams_c = [rcl.Stream(put, address, k, self._m.PUT_READY)
+                           for k in range(len(subs))]
+        for k, sub in enumerate(subs):
+            sub.biped_stream = (self, k)
+
+    def drain(self, index: int, subscription) -> int:
+        """Input ``index``'s queued messages (``subscription``'s) through the compiled take
+        loop; returns how many it took."""
+        stream, rcl = self._streams_c[index], self._rcl
+        before = stream.taken
+        while (event := stream.drain(subscription.handle.pointer)) != rcl.STREAM_EMPTY:
+            if event == rcl.STREAM_READY:
+                self._wait.note(self._on_ready(), self._waiting_for)
+            elif event == rcl.STREAM_REFUSED:
+                self._refused(self._inputs[index], stream.status, stream.data)
+            else:                     # the first message, or one of another publisher
+                gid = stream.gid
+                if self.sources.accept(self._inputs[index].topic, gid):
+                    stream.set_source(gid)
+                    self.receive(index, stream.data)
+        taken = stream.taken - before
+        if taken:
+            self._wait.note(False, self._waiting_for)
+        return taken
 
     def receive(self, index: int, data: bytes) -> None:
         status = self.path.put(index, data)
