@@ -73,3 +73,26 @@ def test_push_changes_robot_momentum_by_the_requested_impulse(urdf_path, stack_c
     assert np.linalg.norm(delta - expected) < 0.05 * 4.2
     assert result.pushes[0].impulse_Ns == pytest.approx(4.2)
     assert result.pushes[0].direction_deg == direction_deg
+
+
+def test_the_compiled_state_read_is_the_reference_to_the_bit(urdf_path, stack_config):
+    """MujocoSim.observe (biped_native._sim) against observe_reference (numpy, pinocchio's
+    rotation) at every tick of a walk: contacts, swings, touchdowns."""
+    loop = CoreLoop(urdf_path, stack_config.sim, stack_config.walking,
+                    build(ScenarioConfig, {'duration_s': 1.5}), estimator=stack_config.estimator)
+    plant, act, ticks = loop.sim.plant, loop.sim.act, []
+
+    def compare_then_act(torque):
+        got, want = plant.observe(), plant.observe_reference()
+        for field in ('stamp_ns', 'base_position_world', 'base_quat_xyzw',
+                      'base_linear_velocity_body', 'base_angular_velocity_body',
+                      'joint_position_rad', 'joint_velocity_radps'):
+            assert np.asarray(getattr(got, field)).tolist() == \
+                np.asarray(getattr(want, field)).tolist(), field
+        assert {s: f.tolist() for s, f in got.foot_force_sole.items()} == \
+            {s: f.tolist() for s, f in want.foot_force_sole.items()}
+        ticks.append(any(f[2] != 0.0 for f in got.foot_force_sole.values()))
+        return act(torque)
+    loop.sim.act = compare_then_act
+    assert not loop.run().fell
+    assert len(ticks) == 1500 and sum(ticks) > 1000       # the feet on the ground, pushing

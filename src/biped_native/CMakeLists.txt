@@ -43,13 +43,28 @@ nanobind_add_module(_paths NB_STATIC src/paths_bindings.cpp src/messages.cpp
 target_link_libraries(_paths PRIVATE biped_kernels)
 target_compile_options(_paths PRIVATE -O2)
 
+# _sim: the simulator's sensing (biped_sim), against the MuJoCo headers of the `mujoco`
+# Python module (its wheel ships them): it reads that module's mjModel and mjData
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c
+    "import mujoco, pathlib; print(pathlib.Path(mujoco.__file__).parent / 'include')"
+  OUTPUT_VARIABLE MUJOCO_INCLUDE_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
+if(NOT EXISTS "${MUJOCO_INCLUDE_DIR}/mujoco/mjdata.h")
+  message(FATAL_ERROR "no MuJoCo headers at '${MUJOCO_INCLUDE_DIR}' (the mujoco Python "
+                      "package ships them; pip install -r requirements.txt)")
+endif()
+nanobind_add_module(_sim NB_STATIC src/sim_sensing.cpp)
+target_include_directories(_sim PRIVATE "${MUJOCO_INCLUDE_DIR}")
+# the reference's arithmetic to the bit: no fused multiply-add
+target_compile_options(_sim PRIVATE -O2 -ffp-contract=off)
+
 # _rcl: a take that names the message's publisher (rclpy's does not), against the rcl of
 # the ROS 2 the Python in use runs: the venv's wheels, or a sourced install
 execute_process(
   COMMAND "${Python_EXECUTABLE}" -c
     "import os, sys, pathlib; c = [sys.prefix] + os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep); print(next((p for p in c if p and pathlib.Path(p, 'include/rcl/rcl/subscription.h').is_file()), ''))"
   OUTPUT_VARIABLE ROS_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE)
-set(NATIVE_TARGETS _wbos _paths)
+set(NATIVE_TARGETS _wbos _paths _sim)
 if(ROS_PREFIX)
   find_library(RCL_LIBRARY rcl PATHS "${ROS_PREFIX}/lib" NO_DEFAULT_PATH REQUIRED)
   find_library(RMW_LIBRARY rmw PATHS "${ROS_PREFIX}/lib" NO_DEFAULT_PATH REQUIRED)

@@ -10,7 +10,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from biped_core.errors import StateError
+from biped_core.errors import ConfigError, StateError
 from biped_core.quaternion import rotation_matrix_xyzw, wxyz_to_xyzw
 from biped_core.robot import RobotConfig, legs
 from biped_core.side import Side
@@ -18,6 +18,30 @@ from biped_core.state import RobotState, any_non_finite
 
 from .config import SimConfig
 from .plant_model import IMU_ACCELEROMETER, Box, build_spec, foot_geom_name
+
+
+def compiled_sim():
+    """biped_native._sim (the compiled sensing), or ConfigError saying how to build it."""
+    try:
+        from biped_native import _sim
+    except ImportError as exc:
+        raise ConfigError(f'the simulator reads its state through biped_native._sim, which is '
+                          f'not installed ({exc}); run `make setup`') from exc
+    if _sim.MJ_VERSION_HEADER != mujoco.mjVERSION_HEADER:
+        raise ConfigError(f'biped_native._sim was built against MuJoCo headers '
+                          f'{_sim.MJ_VERSION_HEADER}, this mujoco is '
+                          f'{mujoco.mjVERSION_HEADER}; run `make setup` to rebuild it')
+    return _sim
+
+
+def transpose_times(rotation: np.ndarray, vector: np.ndarray) -> np.ndarray:
+    """R^T v, each component summed left to right in doubles (numpy's matmul may use fused
+    multiply-adds that differ by CPU; this is the same on every machine, and the compiled
+    read does exactly this)."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation.tolist()
+    x, y, z = vector.tolist()
+    return np.array([r00 * x + r10 * y + r20 * z, r01 * x + r11 * y + r21 * z,
+                     r02 * x + r12 * y + r22 * z])
 
 
 class MujocoSim:
@@ -42,6 +66,9 @@ class MujocoSim:
         self._accelerometer = m.sensor(IMU_ACCELEROMETER).id
         self._period_ns = round(config.control_period_s * 1e9)
         self._tick = 0
+        self._reader = compiled_sim().PlantReader(
+            m._address, self.data._address, self._qpos_adr.tolist(), self._dof_adr.tolist(),
+            self._foot_bodies.tolist())
         self.reset()
 
     @property
@@ -114,12 +141,23 @@ class MujocoSim:
         mujoco.mj_rnePostConstraint(self.model, self.data)
         bodies = self._foot_bodies
         rotation_world_sole = self.data.xmat[bodies].reshape(-1, 3, 3)
-        force_world = self.data.cfrc_ext[bodies, 3:6, None]
-        force_sole = (rotation_world_sole.transpose(0, 2, 1) @ force_world)[:, :, 0]
-        return dict(zip(self._foot_body, force_sole))
+        force_world = self.data.cfrc_ext[bodies, 3:6]
+        return {side: transpose_times(r, f) for side, r, f in
+                zip(self._foot_body, rotation_world_sole, force_world)}
 
     def observe(self) -> RobotState:
-        """Ground-truth state (MuJoCo conventions converted in biped_core.quaternion)."""
+        """Ground-truth state (MuJoCo conventions converted in biped_core.quaternion): read
+        by biped_native._sim, whose arithmetic is :meth:`observe_reference`'s to the bit."""
+        mujoco.mj_rnePostConstraint(self.model, self.data)
+        v = self._reader.observe()
+        n = len(self._qpos_adr)
+        return RobotState(self._tick * self._period_ns, v[0:3], v[3:7], v[7:10], v[10:13],
+                          v[13:13 + n], v[13 + n:13 + 2 * n],
+                          dict(zip(self._foot_body, (v[13 + 2 * n:16 + 2 * n],
+                                                     v[16 + 2 * n:19 + 2 * n]))))
+
+    def observe_reference(self) -> RobotState:
+        """:meth:`observe` in numpy and Python (the specification of the compiled read)."""
         qpos, qvel = self.data.qpos, self.data.qvel     # (each access builds a view)
         quat_xyzw = wxyz_to_xyzw(qpos[3:7])
         # from qpos, not xmat: after mj_step, xmat still holds the pre-step pose
@@ -128,7 +166,7 @@ class MujocoSim:
             stamp_ns=self._tick * self._period_ns,
             base_position_world=qpos[0:3].copy(),
             base_quat_xyzw=quat_xyzw,
-            base_linear_velocity_body=rotation.T @ qvel[0:3],
+            base_linear_velocity_body=transpose_times(rotation, qvel[0:3]),
             base_angular_velocity_body=qvel[3:6].copy(),
             joint_position_rad=qpos[self._qpos_adr],          # (fancy indexing copies)
             joint_velocity_radps=qvel[self._dof_adr],

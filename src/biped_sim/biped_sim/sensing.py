@@ -18,20 +18,20 @@ import math
 import numpy as np
 
 from biped_core.errors import ConfigError
-from biped_core.quaternion import times_exp
 from biped_core.sensors import SensorFrame
 from biped_core.state import RobotState
 
 from .config import EncoderConfig, ImuConfig
+from .plant import compiled_sim
 
 IMU_STREAM = 1          # np.random.default_rng((seed, IMU_STREAM))
 
 
 class ImuModel:
-    """The IMU's errors, sample by sample. Computed on Python floats, not small numpy
-    arrays (a tenth of the cost per tick), with the random draws taken from the seed's
-    stream a block at a time: the same numbers, in the same order, as one draw of 12 and
-    one of 6 per sample (test_sensing.py holds it to the array formulation bit for bit)."""
+    """The IMU's errors, sample by sample, with the random draws taken from the seed's stream
+    a block at a time: the same numbers, in the same order, as one draw of 12 and one of 6
+    per sample (test_sensing.py holds it to the array formulation bit for bit). A sample's
+    arithmetic is biped_native._sim.imu_sample (a tenth of the Python's cost)."""
 
     DRAWS = 18                  # per sample: attitude, gyro bias, accel bias (+3 unused), noise
     BLOCK = 256                 # samples drawn at once
@@ -43,25 +43,28 @@ class ImuModel:
                               f'{1.0 / control_period_s:g} Hz (a whole number of control '
                               f'periods per sample)')
         self._cfg = config
+        self._sample = compiled_sim().imu_sample
         self.hold_ticks = round(ticks)
         dt = self.hold_ticks * control_period_s
         self._rng = np.random.default_rng((seed, IMU_STREAM))
-        self._gyro_std = config.gyro_noise_density_radps * math.sqrt(config.rate_hz)
-        self._accel_std = config.accel_noise_density_mps2 * math.sqrt(config.rate_hz)
-        self._gyro_walk = config.gyro_bias_walk_radps * math.sqrt(dt)
-        self._accel_walk = config.accel_bias_walk_mps2 * math.sqrt(dt)
-        self._decay = math.exp(-dt / config.attitude_error_time_s)
+        decay = math.exp(-dt / config.attitude_error_time_s)
         attitude_std = np.asarray(config.attitude_error_rad, dtype=float)
         if attitude_std.shape != (3,):
             raise ConfigError(f'imu.attitude_error_rad needs 3 values (x, y, z), got '
                               f'{list(config.attitude_error_rad)}')
         # the Gauss-Markov drive per axis: std sqrt(1 - decay^2), as (std * k) * draw
-        k = math.sqrt(1.0 - self._decay ** 2)
-        self._drive = [float(a) * k for a in attitude_std.tolist()]
-        self._attitude = (attitude_std * self._rng.standard_normal(3)).tolist()
-        self._gyro_bias = [0.0, 0.0, 0.0]
-        self._accel_bias = [0.0, 0.0, 0.0]
-        self._draws: list[float] = []
+        k = math.sqrt(1.0 - decay ** 2)
+        self._constants = np.array(
+            [decay, *(float(a) * k for a in attitude_std.tolist()),
+             config.gyro_bias_walk_radps * math.sqrt(dt),
+             config.accel_bias_walk_mps2 * math.sqrt(dt),
+             config.gyro_noise_density_radps * math.sqrt(config.rate_hz),
+             config.accel_noise_density_mps2 * math.sqrt(config.rate_hz),
+             config.gyro_range_radps, config.accel_range_mps2, 0.0])
+        # attitude error, gyro bias, accel bias (updated in place by each sample)
+        self._state = np.concatenate([attitude_std * self._rng.standard_normal(3),
+                                      np.zeros(6)])
+        self._draws = np.zeros(0)
         self._next = 0
         self._held: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._tick = 0
@@ -69,20 +72,20 @@ class ImuModel:
     @property
     def attitude_error(self) -> np.ndarray:
         """The IMU's attitude error now (rotation vector, body frame) [rad]."""
-        return np.array(self._attitude)
+        return self._state[0:3].copy()
 
     @property
     def gyro_bias(self) -> np.ndarray:
-        return np.array(self._gyro_bias)
+        return self._state[3:6].copy()
 
     @property
     def accel_bias(self) -> np.ndarray:
-        return np.array(self._accel_bias)
+        return self._state[6:9].copy()
 
     def _sample_draws(self) -> int:
         """The index of this sample's 18 draws in the block (refilled when used up)."""
         if self._next + self.DRAWS > len(self._draws):
-            self._draws = self._rng.standard_normal(self.DRAWS * self.BLOCK).tolist()
+            self._draws = self._rng.standard_normal(self.DRAWS * self.BLOCK)
             self._next = 0
         i, self._next = self._next, self._next + self.DRAWS
         return i
@@ -97,20 +100,11 @@ class ImuModel:
         if self._held is not None and tick % self.hold_ticks:
             return self._held
         i = self._sample_draws()
-        cfg, d = self._cfg, self._draws
-        decay, e, drive = self._decay, self._attitude, self._drive
-        gb, ab, gw, aw = self._gyro_bias, self._accel_bias, self._gyro_walk, self._accel_walk
-        gs, acs = self._gyro_std, self._accel_std
-        g, r = cfg.gyro_range_radps, cfg.accel_range_mps2
-        w, a = angular_velocity_body.tolist(), acceleration_body.tolist()
-        gyro, accel = [0.0] * 3, [0.0] * 3
-        for k in range(3):
-            e[k] = decay * e[k] + drive[k] * d[i + k]
-            gb[k] = gb[k] + gw * d[i + 3 + k]
-            ab[k] = ab[k] + aw * d[i + 6 + k]
-            gyro[k] = min(max(w[k] + gb[k] + gs * d[i + 12 + k], -g), g)      # saturation
-            accel[k] = min(max(a[k] + ab[k] + acs * d[i + 15 + k], -r), r)
-        self._held = (times_exp(quat_xyzw, e), np.array(gyro), np.array(accel))
+        v = self._sample(self._state, self._constants, self._draws, i,
+                         np.ascontiguousarray(quat_xyzw, dtype=float),
+                         np.ascontiguousarray(angular_velocity_body, dtype=float),
+                         np.ascontiguousarray(acceleration_body, dtype=float))
+        self._held = (v[0:4], v[4:7], v[7:10])
         return self._held
 
 
