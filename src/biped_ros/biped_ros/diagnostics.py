@@ -4,6 +4,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import time
+import zlib
 from array import array
 from typing import Callable
 
@@ -26,16 +27,37 @@ def timed(record: Callable[[float], None], call: Callable) -> Callable:
     return wrapper
 
 
+def in_slack(node: Node, call: Callable[[], None]) -> None:
+    """``call`` in the tick's slack where ``node``'s executor has one
+    (biped_ros.executor.TakeExecutor.later), else now."""
+    later = getattr(node, 'biped_later', None)
+    if later is None:
+        call()
+    else:
+        later(call)
+
+
+def phase_of(name: str, every: int) -> int:
+    """A node's phase in a period of ``every`` ticks: where its periodic work goes, apart
+    from the other nodes' (a hash of its name: the same in every run)."""
+    return zlib.crc32(name.encode()) % every
+
+
 class LoopStats:
     """Counts ticks and compute times; publishes a DiagnosticStatus every ``every`` ticks.
     Also what the run's cost figures need (docs/realtime.md): the kernel's own time per
-    tick (``kernel``) and the process's CPU time from the first tick on."""
+    tick (``kernel``) and the process's CPU time from the first tick on.
+
+    Each node publishes at its own phase of the ``every`` ticks (from its name): the nodes
+    of a container tick together, and four statuses built in one tick took it past its
+    deadline once a second (docs/realtime.md)."""
 
     def __init__(self, node: Node, name: str, every: int = 1000,
                  deadline_s: float = 0.001) -> None:
         self._node = node
         self._name = name
         self._every = every
+        self._due_count = every - phase_of(name, every)     # the first publish: at the phase
         self._deadline_s = deadline_s
         self._pub = node.create_publisher(DiagnosticArray, names.DIAGNOSTICS, 10)
         self._times: list[float] = []
@@ -56,7 +78,7 @@ class LoopStats:
     @property
     def due(self) -> bool:
         """The next tick publishes (build its values only then)."""
-        return len(self._times) + 1 >= self._every
+        return len(self._times) + 1 >= self._due_count
 
     def kernel(self, seconds: float) -> None:
         """The kernel's time of this tick (the MuJoCo step, the compiled update or tick, the
@@ -71,8 +93,8 @@ class LoopStats:
         self._all.append(compute_s)
         if compute_s > self._deadline_s:
             self.deadline_misses += 1
-        if len(self._times) >= self._every:
-            self.publish(values or {})
+        if len(self._times) >= self._due_count:
+            self._publish_later(values or {})
 
     def warn(self, message: str) -> None:
         """A WARN diagnostic (e.g. waiting for a peer)."""
@@ -85,8 +107,19 @@ class LoopStats:
         self._last_fault = message
         self.publish({}, level=DiagnosticStatus.ERROR)
 
-    def publish(self, values: dict[str, str], level: bytes = DiagnosticStatus.OK) -> None:
-        times = np.array(self._times) if self._times else np.zeros(1)
+    def _publish_later(self, values: dict[str, str]) -> None:
+        """The periodic status, in the tick's slack (:func:`in_slack`)."""
+        times, self._times = self._times, []
+        self._due_count = self._every
+        in_slack(self._node, lambda: self.publish(values, times=times))
+
+    def publish(self, values: dict[str, str], level: bytes = DiagnosticStatus.OK,
+                times: list[float] | None = None) -> None:
+        """A status now (``times``: the compute times it summarizes; default the ones since
+        the last)."""
+        own = times is None
+        times = self._times if own else times
+        times = np.array(times) if times else np.zeros(1)
         status = DiagnosticStatus(level=level, name=self._name, hardware_id='biped')
         status.message = self._last_fault if level != DiagnosticStatus.OK else 'running'
         pairs = {'ticks': str(self.ticks), 'deadline_misses': str(self.deadline_misses),
@@ -97,7 +130,9 @@ class LoopStats:
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self._node.get_clock().now().to_msg()
         self._pub.publish(msg)
-        self._times.clear()
+        if own:
+            self._times.clear()
+            self._due_count = self._every
 
     def summary(self) -> dict:
         """The whole run: ticks, compute time percentiles [us], deadline misses, faults."""

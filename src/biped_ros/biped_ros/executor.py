@@ -25,6 +25,8 @@ leaves room for it, and sleeps once, to the deadline, instead of waking for ever
 from __future__ import annotations
 
 import time
+from collections import deque
+from typing import Callable
 
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -40,6 +42,7 @@ SERVICE_PERIOD_S = 0.01
 OTHERS_PERIOD_S = 1.0       # QoS events (incompatible QoS, type); timers, guard conditions
 SERVICE_POLL_S = 0.0006     # spin_until polls the services when this much time is left ...
 SERVICE_OVERDUE_S = 0.1     # ... or, whatever is left, once they wait this long
+LATER_S = 0.0006            # a deferred call (TakeExecutor.later) runs when this much is left
 
 
 class _Others(SingleThreadedExecutor):
@@ -74,8 +77,11 @@ class TakeExecutor:
         self._next_service_poll = 0.0
         self._next_others_poll = 0.0
         self._taker = None              # biped_native._rcl's take, for state streams
+        self._later: deque[tuple[float, Callable[[], None]]] = deque()
 
     def add_node(self, node: Node) -> bool:
+        """Spin ``node``; its ``biped_later`` is :meth:`later` (biped_ros.diagnostics)."""
+        node.biped_later = self.later
         self._nodes.append(node)
         self._others.add_node(node)
         self._refresh()
@@ -124,6 +130,23 @@ class TakeExecutor:
                 taken += 1
         return taken
 
+    def later(self, call: Callable[[], None]) -> None:
+        """Run ``call`` in a tick's slack: the periodic work of a node that is not its tick
+        (its statistics, a progress line with a graph query: 0.2-0.4 ms each here) out of
+        the time between a state and its command. :meth:`spin_until` runs one a tick when
+        LATER_S are left before the deadline, or whatever is left once it waited
+        SERVICE_OVERDUE_S; :meth:`spin_once` at once."""
+        self._later.append((time.monotonic(), call))
+
+    def _run_later(self, deadline_s: float | None) -> None:
+        if not self._later:
+            return
+        queued, call = self._later[0]
+        if deadline_s is None or deadline_s - time.perf_counter() > LATER_S or \
+                time.monotonic() - queued > SERVICE_OVERDUE_S:
+            self._later.popleft()
+            call()
+
     def spin_once(self, timeout_sec: float | None = None) -> None:
         """Run what is ready; if nothing is, wait up to ``timeout_sec`` for a message (the
         parameter services are served at least every ``service_period_s``)."""
@@ -132,6 +155,8 @@ class TakeExecutor:
         now = time.monotonic()
         if now >= self._next_service_poll:
             self._serve(now)
+        while self._later:
+            self._run_later(None)
         if self.drain() or not self._subs:
             if not self._subs and timeout_sec:
                 time.sleep(min(timeout_sec, self._service_period_s))
@@ -153,6 +178,9 @@ class TakeExecutor:
         if due >= 0.0 and (deadline_s - time.perf_counter() > SERVICE_POLL_S
                            or due > SERVICE_OVERDUE_S):
             self._serve(now)
+            self.drain()
+        if self._later:
+            self._run_later(deadline_s)
             self.drain()
         left = deadline_s - time.perf_counter()
         if left > 0.0:

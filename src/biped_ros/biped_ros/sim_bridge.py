@@ -32,7 +32,7 @@ from biped_wire import names
 from . import graph, node_specs, topics
 from .bridge_timing import Headroom, Lockstep, Realtime
 from .command_graph import CommandGraph
-from .diagnostics import timed
+from .diagnostics import in_slack, phase_of, timed
 from .driver_node import DriverNode
 from .executor import TakeExecutor
 from .node_config import HEADROOM_PREFIX, PROGRESS_PREFIX, RESULT_PREFIX, BridgeConfig
@@ -110,7 +110,8 @@ class SimBridgeNode(DriverNode):
         self._command_graph = CommandGraph(self.safety.authority)
         self._joint_digest = hashlib.sha256()    # of every /joint_states payload, in order
         self.sim.plant.step = timed(self.loop_stats.kernel, self.sim.plant.step)  # MuJoCo
-        self._next_progress = PROGRESS_TICKS
+        # the progress line and its graph check (a few hundred us) at a phase of its own
+        self._next_progress = PROGRESS_TICKS + phase_of('progress', PROGRESS_TICKS)
 
     def command_accepted(self, stamp_ns: int, torque_nm: np.ndarray) -> None:
         self.book.answered(stamp_ns, self.sim.plant.time_s)
@@ -146,8 +147,13 @@ class SimBridgeNode(DriverNode):
     def after_tick(self) -> None:
         if self.sim.plant.tick >= self._next_progress:
             self._next_progress += PROGRESS_TICKS
+            in_slack(self, self._progress(self.sim.plant.time_s))
+
+    def _progress(self, time_s: float):
+        def progress() -> None:
             self._check_command_publishers()
-            print(f'{PROGRESS_PREFIX} {self.sim.plant.time_s:.3f}', flush=True)
+            print(f'{PROGRESS_PREFIX} {time_s:.3f}', flush=True)
+        return progress
 
     def wait_for_peers(self, spin) -> None:
         """A commander (a publisher of /joint_commands), and every node of ``start_after``

@@ -122,6 +122,6 @@ class Sensors:
             measured.base_quat_xyzw, measured.base_angular_velocity_body, acceleration_body)
         position = measured.joint_position_rad
         if self._resolution > 0.0:
-            position = np.round(position / self._resolution) * self._resolution
+            position = np.rint(position / self._resolution) * self._resolution
         return SensorFrame(measured.stamp_ns, orientation, gyro, accel, position,
                            measured.joint_velocity_radps, measured.foot_force_sole)
