@@ -215,3 +215,35 @@ def test_a_compiled_stream_feeds_its_path_and_leaves_python_only_the_events(
     assert refused == [('/odom', m.PUT_MALFORMED)]
     for n in (node, source, other):
         n.destroy_node()
+
+
+def test_deferred_work_runs_in_a_ticks_slack_and_never_waits_forever(context, monkeypatch):
+    """TakeExecutor.later: one call a spin_until where LATER_S are left before the
+    deadline; none in a tick without the room, unless it waited SERVICE_OVERDUE_S; a
+    node's statistics go there, each node at a phase of its own."""
+    from biped_ros import executor as ex
+    from biped_ros.diagnostics import LoopStats, phase_of
+    node = rclpy.create_node('slack', context=context, enable_rosout=False)
+    executor = TakeExecutor(context, service_period_s=10.0)
+    executor.add_node(node)
+    ran: list[int] = []
+    executor.later(lambda: ran.append(1))
+    executor.later(lambda: ran.append(2))
+    executor.spin_until(time.perf_counter() + ex.LATER_S / 3)      # no room: not run
+    assert ran == []
+    executor.spin_until(time.perf_counter() + 5 * ex.LATER_S)      # room: one of them
+    assert ran == [1]
+    monkeypatch.setattr(ex, 'SERVICE_OVERDUE_S', 0.0)              # waited long enough
+    executor.spin_until(time.perf_counter() + ex.LATER_S / 3)
+    assert ran == [1, 2]
+    published: list[int] = []
+    stats = LoopStats(node, 'slack', every=100)
+    monkeypatch.setattr(stats, 'publish', lambda values, times=None, **_: published.append(
+        len(times)))
+    for _ in range(100 - phase_of('slack', 100)):                  # the first: at its phase
+        stats.tick(1e-4)
+    assert published == [] and len(executor._later) == 1
+    executor.spin_once(0.0)
+    assert published == [100 - phase_of('slack', 100)]
+    assert phase_of('sim_bridge', 1000) != phase_of('wbos_controller', 1000)
+    node.destroy_node()
