@@ -3,6 +3,8 @@ the plant follows the wall clock, a late loop steps every elapsed period holding
 command, and a period without the answer to the state before it is a missed deadline."""
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -122,3 +124,24 @@ def test_a_tick_that_costs_more_than_its_period_says_there_is_no_headroom(clock)
     summary = book.summary('realtime', 1.0, 5, PERIOD_S, 0.01)
     assert summary['headroom']['margin'] == pytest.approx(-0.5)
     assert summary['kept_clock'] is (summary['missed_deadline_rate'] <= 0.01)
+
+
+def test_a_stall_of_the_computer_is_told_apart_from_a_late_tick(clock):
+    """A loop 3 or more periods late is a stall (the VM's, in practice): counted with its
+    length, beside the hypervisor's steal time on this process's CPUs."""
+    rt, commands, book, _ = schedule()
+    commands.put('command', 0, np.zeros(6))
+    rt.answer(clock.spin, 0, safe=False)
+    clock.work(0.0025)                                  # a period late: not a stall
+    commands.put('command', PERIOD_NS, np.ones(6))
+    rt.answer(clock.spin, PERIOD_NS, safe=False)
+    clock.work(0.0062)                                  # a stall: 5 deadlines missed
+    commands.put('command', 3 * PERIOD_NS, np.ones(6))
+    rt.answer(clock.spin, 3 * PERIOD_NS, safe=False)
+    late = book.summary('realtime', 1.0, 10, PERIOD_S, 0.01)['late']
+    assert (late['late_loops'], late['stalls'], late['stall_ticks_missed']) == (2, 1, 5)
+    assert late['longest_ms'] == pytest.approx(5.0) and book.missed == 1 + 5
+    if late['steal_s'] is not None:                     # Linux: one entry per CPU it may use
+        assert set(late['steal_s']) == {str(c) for c in os.sched_getaffinity(0)}
+        assert all(v >= 0.0 for v in late['steal_s'].values())
+    assert book.summary('lockstep', 1.0, 10, PERIOD_S, 0.01)['late'] is None

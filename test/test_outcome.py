@@ -101,3 +101,14 @@ def test_the_bag_report_takes_the_drivers_outcome_over_what_the_bag_kept(tmp_pat
     assert plain['fell'] is False and plain['sim_time_s'] == pytest.approx(2.0, abs=0.01)
     # the steps are the planner's touchdowns: the bag's, never a driver's
     assert plain['steps'] is not None and out['steps'] == plain['steps']
+
+
+def test_a_missed_clock_says_what_of_it_the_computers_stalls_were():
+    r = report(timing={'kept_clock': False, 'missed_deadline_rate': 0.012,
+                       'missed_limit': 0.01, 'missed_deadlines': 720,
+                       'command_latency_s': {'p99': 0.0006},
+                       'late': {'late_loops': 300, 'stalls': 9, 'stall_ticks_missed': 180,
+                                'longest_ms': 101.0, 'steal_s': {'1': 0.31}}})
+    line = summary_line(r, Path('r.json'))
+    assert exit_code(r) == CLOCK_MISSED
+    assert '9 stalls (longest 101 ms) missed 25 % of them, the VM\'s steal time 0.31 s' in line

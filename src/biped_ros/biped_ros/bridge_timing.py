@@ -17,6 +17,7 @@ a period stepped late (held), or one whose command had not come.
 """
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass
 from typing import Any, Callable
@@ -67,6 +68,27 @@ class Headroom:
                 f'{1.0 / self.period_s:.0f} Hz with this composition; expect missed deadlines')
 
 
+STALL_PERIODS = 3      # a loop this many periods late: the computer stalled, not the tick
+
+
+def cpu_steal_s() -> dict[int, float] | None:
+    """Per CPU of this process, the time its hypervisor ran something else (/proc/stat's
+    steal column) [s]; None where the kernel does not say."""
+    try:
+        lines = open('/proc/stat').read().splitlines()
+        cpus = os.sched_getaffinity(0)
+        hz = os.sysconf('SC_CLK_TCK')
+    except (OSError, AttributeError, ValueError):
+        return None
+    out = {}
+    for line in lines:
+        name, *fields = line.split()
+        if name.startswith('cpu') and name[3:].isdigit() and int(name[3:]) in cpus and \
+                len(fields) > 7:
+            out[int(name[3:])] = int(fields[7]) / hz
+    return out
+
+
 class LatencyBook:
     """State published -> command for it received, per stamp, on the wall clock."""
 
@@ -75,11 +97,40 @@ class LatencyBook:
         self.latencies_s: list[float] = []
         self.waits_s: list[float] = []
         self.missed = 0
+        self.late_loops = 0             # loops that missed a deadline ...
+        self.stalls = 0                 # ... of them STALL_PERIODS or more late
+        self.stall_periods = 0
+        self.longest_late = 0           # periods
+        self._steal_start: dict[int, float] | None = None
         self.headroom: Headroom | None = None
         self.clock_start_s: float | None = None    # when physics began following the wall
         self.clock_start_tick = 0                  # clock, and from which tick
         self.last_command_wall_s = time.perf_counter()
         self.last_command_sim_s = 0.0
+
+    def start_clock(self, tick: int) -> None:
+        """Physics follows the wall clock from now (tick ``tick``)."""
+        self.clock_start_s, self.clock_start_tick = time.perf_counter(), tick
+        self._steal_start = cpu_steal_s()
+
+    def missed_at(self, periods: int) -> None:
+        """A loop that missed ``periods`` deadlines."""
+        self.missed += periods
+        self.late_loops += 1
+        self.longest_late = max(self.longest_late, periods)
+        if periods >= STALL_PERIODS:
+            self.stalls += 1
+            self.stall_periods += periods
+
+    def _stalls(self, period_s: float) -> dict[str, Any]:
+        """The late loops: how many, how many were stalls (STALL_PERIODS or more late), the
+        longest; and the hypervisor's steal time on this process's CPUs meanwhile."""
+        end = cpu_steal_s() if self._steal_start is not None else None
+        return {'late_loops': self.late_loops, 'stalls': self.stalls,
+                'stall_ticks_missed': self.stall_periods,
+                'longest_ms': self.longest_late * period_s * 1e3,
+                'steal_s': None if end is None else {
+                    str(c): end[c] - self._steal_start.get(c, end[c]) for c in end}}
 
     def published(self, stamp_ns: int) -> None:
         self._published[stamp_ns] = time.perf_counter()
@@ -125,6 +176,7 @@ class LatencyBook:
             'lockstep_wait_s': ({'p50': float(np.percentile(waits, 50)),
                                  'p99': float(np.percentile(waits, 99))}
                                 if waits.size else None),
+            'late': None if mode != 'realtime' else self._stalls(period_s),
         }
 
 
@@ -209,8 +261,8 @@ class Realtime:
             return self._warm_up(spin, stamp_ns, safe)
         if self._ticks == self._warmup_ticks + 1:
             self._measured()
-            self._deadline = self._book.clock_start_s = time.perf_counter()
-            self._book.clock_start_tick = self._warmup_ticks
+            self._book.start_clock(self._warmup_ticks)
+            self._deadline = self._book.clock_start_s
         self._deadline += self.period_s
         now = self._wait_until(spin, self._deadline)
         # every period whose deadline has passed is due (one, unless the loop came late)
@@ -219,7 +271,8 @@ class Realtime:
         while (frame := self._commands.next_frame()) is not None:
             self._latest, self._latest_stamp_ns = frame.items['command'], frame.stamp_ns
         fresh = self._latest_stamp_ns == stamp_ns
-        self._book.missed += periods - 1 + (0 if fresh else 1)
+        if periods > 1 or not fresh:
+            self._book.missed_at(periods - 1 + (0 if fresh else 1))
         return Answer(self._latest, time.monotonic_ns(), 'no command yet', periods)
 
     def _warm_up(self, spin: Spin, stamp_ns: int, safe: bool) -> Answer:

@@ -71,6 +71,19 @@ def _statistics(swing: float | None, band: float | None, report: dict[str, Any])
                                f'{report.get("settle_time_s", 0.0):g} s)')
 
 
+def _stalls(timing: dict) -> str:
+    """What of the misses were the computer's stalls (a loop 3 or more periods late) and
+    the hypervisor's steal time meanwhile (biped_ros.bridge_timing)."""
+    late = timing.get('late')
+    if not late or not late['stalls']:
+        return ''
+    missed = timing['missed_deadlines'] or 1
+    steal = late.get('steal_s')
+    steal = f', the VM\'s steal time {sum(steal.values()):.2f} s' if steal else ''
+    return (f'; {late["stalls"]} stalls (longest {late["longest_ms"]:.0f} ms) missed '
+            f'{late["stall_ticks_missed"] / missed * 100:.0f} % of them{steal}')
+
+
 def summary_line(report: dict[str, Any], path: Path) -> str:
     """One line that says no more than the run showed."""
     band = report['com_height_m']['band']
@@ -94,7 +107,7 @@ def summary_line(report: dict[str, Any], path: Path) -> str:
         p99 = f', latency p99 {latency["p99"] * 1e3:.2f} ms' if latency else ''
         parts.append(f'real time kept ({rate:.2f} % missed{p99})' if kept else
                      f'real time NOT kept: {rate:.1f} % of deadlines missed (limit '
-                     f'{timing["missed_limit"] * 100:g} %){p99}')
+                     f'{timing["missed_limit"] * 100:g} %){p99}{_stalls(timing)}')
     complete = recording_complete(report)
     recorder = report.get('recorder') or {}
     if complete is False:
