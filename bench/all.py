@@ -109,6 +109,23 @@ def run_steps(results: Path, smoke: bool, resume_at: str | None = None,
 Row = tuple[str, str, str, str, bool | None, bool | None, str]
 
 
+def stall_text(runs_: list[dict]) -> str:
+    """Why the worst run missed: the computer's stalls (loops 3 or more periods late)
+    against the rest, and the VM's steal time (bench/realtime.py)."""
+    worst = max(runs_, key=lambda x: x['missed_deadline_rate'])
+    if worst.get('stalls') is None:
+        return ('late ticks follow the VM\'s scheduling (cyclictest\'s own maximum here '
+                'is about 2 ms) and the spikes of the composed tick')
+    share = (worst['stall_ticks_missed'] / worst['missed_deadlines']
+             if worst['missed_deadlines'] else 0.0)
+    steal = (f", the VM's steal time {worst['steal_s']:.2f} s"
+             if worst.get('steal_s') is not None else '')
+    return (f"the worst run: {worst['stalls']} stalls of the computer (loops 3 or more "
+            f"periods late, the longest {worst['longest_late_ms']:.0f} ms) missed "
+            f"{share * 100:.0f} % of its deadlines{steal}; the rest, the composed tick's "
+            'spikes (docs/realtime.md, "Where the missed deadlines come from")')
+
+
 def table(r: dict[str, dict]) -> list[Row]:
     """(figure, value, bar, goal, bar met, goal met, why not) for each target."""
     t, ratios = r['qp_vs_wbos']['timing_us'], r['qp_vs_wbos']['ratios']
@@ -155,8 +172,7 @@ def table(r: dict[str, dict]) -> list[Row]:
          'no fall, <= 1 %, <= 1 ms', '<= 0.1 %, <= 0.5 ms',
          falls == 0 and missed <= 0.01 and p99 <= 1.0 and on_clock,
          missed <= 0.001 and p99 <= 0.5,
-         'late ticks follow the VM\'s scheduling (cyclictest\'s own maximum here is about 2 ms) '
-         'and the spikes of the composed tick; the median latency is in the realtime section'),
+         stall_text(runs)),
         ('highest control rate with <= 1 % missed and no fall',
          f"{rt['highest_rate_hz']:.0f} Hz" if rt['highest_rate_hz'] else 'none of the rates',
          '>= 1 kHz', '>= 2 kHz', bool(rt['highest_rate_hz'] and rt['highest_rate_hz'] >= 1000),

@@ -32,6 +32,8 @@ def figures(report: dict[str, Any]) -> dict[str, Any]:
     latency = timing.get('command_latency_s') or {}
     cost = timing.get('cost') or {}
     phase = timing.get('wall_clock_phase') or {}
+    late = timing.get('late') or {}
+    steal = late.get('steal_s')
     return {'composed': report.get('composed'), 'sim_time_s': report['sim_time_s'],
             'fell': report['fell'], 'real_time_factor': timing['real_time_factor'],
             'missed_deadline_rate': timing['missed_deadline_rate'],
@@ -42,6 +44,10 @@ def figures(report: dict[str, Any]) -> dict[str, Any]:
             'wall_clock_phase_sim_s': phase.get('sim_s'),
             'wall_clock_phase_wall_s': phase.get('wall_s'),
             'headroom': (timing.get('headroom') or {}).get('margin'),
+            'missed_deadlines': timing.get('missed_deadlines'),
+            'stalls': late.get('stalls'), 'stall_ticks_missed': late.get('stall_ticks_missed'),
+            'longest_late_ms': late.get('longest_ms'),
+            'steal_s': None if steal is None else sum(steal.values()),
             'control_cpu_per_tick_us': cost.get('control_cpu_per_tick_us_sum'),
             'control_cpu_by_process_us': cost.get('control_cpu_per_tick_us'),
             'kernel_median_us': cost.get('kernel_median_us'),

@@ -387,6 +387,13 @@ def section_dds(rt: Json | None, ping: Json | None, cpu: Json | None,
             return (f"{x['control_cpu_per_tick_us']:.0f} us = {x['cost_ratio']:.2f} x "
                     f"{x['kernel_median_us_sum']:.0f} us")
 
+        def stalls_cell(x: Json) -> str:
+            if x.get('stalls') is None:
+                return '-'
+            steal = '-' if x.get('steal_s') is None else f"{x['steal_s']:.2f}"
+            return (f"{x['stalls']}: {x['stall_ticks_missed']} / "
+                    f"{x['longest_late_ms']:.0f} / {steal}")
+
         def clock(x: Json) -> str:
             if x.get('wall_clock_phase_sim_s') is None:
                 return '-'
@@ -398,22 +405,27 @@ def section_dds(rt: Json | None, ping: Json | None, cpu: Json | None,
                              'yes' if x['fell'] else 'no',
                              f"{x['missed_deadline_rate'] * 100:.2f} %",
                              f"{x['latency_p50_ms']:.2f} / {x['latency_p99_ms']:.2f} / "
-                             f"{x['latency_max_ms']:.1f}", clock(x), cost_cell(x), str(x['lost'])])
+                             f"{x['latency_max_ms']:.1f}", clock(x), cost_cell(x), str(x['lost']),
+                             stalls_cell(x)])
         for compose, x in rt['lockstep'].items():
             rows.append([f'lock-step, {x["composed"]}', '1', f"{x['sim_time_s']:.0f} s",
                          'yes' if x['fell'] else 'no',
                          f"{x['real_time_factor']:.2f}x real time",
                          f"{x['latency_p50_ms']:.2f} / {x['latency_p99_ms']:.2f} / "
-                         f"{x['latency_max_ms']:.1f}", '-', cost_cell(x), str(x['lost'])])
+                         f"{x['latency_max_ms']:.1f}", '-', cost_cell(x), str(x['lost']), '-'])
         parts.append(table(['mode, composition', 'run', 'simulated', 'fell',
                             'missed deadlines (or speed)',
                             'state-to-command p50 / p99 / max [ms]',
                             'simulated in wall time (on the clock)',
-                            'control CPU per tick = x kernels', 'messages lost'], rows))
+                            'control CPU per tick = x kernels', 'messages lost',
+                            'stalls: missed / longest [ms] / steal [s]'], rows))
         parts.append('The control CPU per tick is the control processes\' CPU time per '
                      'simulated tick; the kernels, the sum of the medians of the MuJoCo step, '
                      'the compiled estimator update, the compiled WBOS tick and the planner\'s '
-                     'update, measured in the same run (report.json `timing.cost`).')
+                     'update, measured in the same run (report.json `timing.cost`). A stall is '
+                     'a loop 3 or more periods late (the computer, not the tick: '
+                     'docs/realtime.md); steal, the hypervisor\'s steal time on the control '
+                     'CPUs (report.json `timing.late`).')
         parts.append(table(['control rate', 'fell', 'missed deadlines', 'latency p99 [ms]'],
                            [[f"{x['rate_hz']:.0f} Hz", 'yes' if x['fell'] else 'no',
                              f"{x['missed_deadline_rate'] * 100:.2f} %",
