@@ -32,7 +32,7 @@ from biped_wire import names
 from . import graph, node_specs, topics
 from .bridge_timing import Headroom, Lockstep, Realtime
 from .command_graph import CommandGraph
-from .diagnostics import in_slack, phase_of, timed
+from .diagnostics import in_slack, timed
 from .driver_node import DriverNode
 from .executor import TakeExecutor
 from .node_config import HEADROOM_PREFIX, PROGRESS_PREFIX, RESULT_PREFIX, BridgeConfig
@@ -110,8 +110,8 @@ class SimBridgeNode(DriverNode):
         self._command_graph = CommandGraph(self.safety.authority)
         self._joint_digest = hashlib.sha256()    # of every /joint_states payload, in order
         self.sim.plant.step = timed(self.loop_stats.kernel, self.sim.plant.step)  # MuJoCo
-        # the progress line and its graph check (a few hundred us) at a phase of its own
-        self._next_progress = PROGRESS_TICKS + phase_of('progress', PROGRESS_TICKS)
+        # each whole second (the nodes' statistics come at phases of their own: LoopStats)
+        self._next_progress = PROGRESS_TICKS
 
     def command_accepted(self, stamp_ns: int, torque_nm: np.ndarray) -> None:
         self.book.answered(stamp_ns, self.sim.plant.time_s)
