@@ -94,9 +94,15 @@ def run(args: argparse.Namespace) -> int:
     progress = Progress(scenario.duration_s, enabled=not args.no_progress)
     wall_start = time.perf_counter()
     if args.mode == 'dds':
+        from biped_cli.report.warmup import Warmup
         from biped_cli.run.dds import run_dds
+        warmup = Warmup(enabled=not args.no_figures)
+
+        def on_progress(time_s: float) -> None:     # the walk is under way: warm the report
+            warmup.start()
+            progress.update(time_s)
         try:
-            bridge = run_dds(stack, scenario, out, args.timing, progress.update,
+            bridge = run_dds(stack, scenario, out, args.timing, on_progress,
                              pin_cpus=not args.no_pinning, record=not args.no_bag,
                              compose=composition(args.compose, args.timing),
                              realtime=not args.no_realtime, keep_going=args.keep_going,
@@ -104,6 +110,7 @@ def run(args: argparse.Namespace) -> int:
                              on_note=lambda text: progress.note(f'biped walk: {text}'))
         finally:
             progress.close()
+            warmup.join()
         return finish_dds(args, bridge, time.perf_counter() - wall_start, overrides, stack,
                           scenario, out, robot)
     loop = CoreLoop(robot.urdf, stack.sim, stack.walking, scenario,
