@@ -27,38 +27,55 @@ namespace nb = nanobind;
 
 namespace {
 
-class Taker {
+// One serialized take from an rcl subscription into a buffer kept between takes: the
+// message info (the publisher's GID among it) with it. Taker and Stream are made of it.
+class SerializedTake {
  public:
-  Taker() {
+  SerializedTake() {
     rcutils_allocator_t allocator = rcutils_get_default_allocator();
     if (rmw_serialized_message_init(&message_, 1024, &allocator) != RMW_RET_OK) {
       throw std::runtime_error("cannot allocate a serialized message");
     }
   }
-  ~Taker() { rmw_serialized_message_fini(&message_); }
-  Taker(const Taker &) = delete;
-  Taker &operator=(const Taker &) = delete;
+  ~SerializedTake() { rmw_serialized_message_fini(&message_); }
+  SerializedTake(const SerializedTake &) = delete;
+  SerializedTake &operator=(const SerializedTake &) = delete;
 
-  // (bytes, publisher gid, publication sequence number), or None when the queue is empty
-  nb::object take(std::uintptr_t subscription) {
-    rmw_message_info_t info = rmw_get_zero_initialized_message_info();
+  // false when the queue is empty; ``info`` and bytes()/size() describe the message taken
+  bool operator()(std::uintptr_t subscription, rmw_message_info_t *info) {
+    *info = rmw_get_zero_initialized_message_info();
     const rcl_ret_t ret = rcl_take_serialized_message(
-        reinterpret_cast<const rcl_subscription_t *>(subscription), &message_, &info, nullptr);
-    if (ret == RCL_RET_SUBSCRIPTION_TAKE_FAILED) return nb::none();
+        reinterpret_cast<const rcl_subscription_t *>(subscription), &message_, info, nullptr);
+    if (ret == RCL_RET_SUBSCRIPTION_TAKE_FAILED) return false;
     if (ret != RCL_RET_OK) {
       const std::string why = rcl_get_error_string().str;
       rcl_reset_error();
       throw std::runtime_error("rcl_take_serialized_message failed: " + why);
     }
+    return true;
+  }
+  const char *bytes() const { return reinterpret_cast<const char *>(message_.buffer); }
+  std::size_t size() const { return message_.buffer_length; }
+
+ private:
+  rmw_serialized_message_t message_ = rmw_get_zero_initialized_serialized_message();
+};
+
+class Taker {
+ public:
+  // (bytes, publisher gid, publication sequence number), or None when the queue is empty
+  nb::object take(std::uintptr_t subscription) {
+    rmw_message_info_t info;
+    if (!take_(subscription, &info)) return nb::none();
     return nb::make_tuple(
-        nb::bytes(reinterpret_cast<const char *>(message_.buffer), message_.buffer_length),
+        nb::bytes(take_.bytes(), take_.size()),
         nb::bytes(reinterpret_cast<const char *>(info.publisher_gid.data),
                   RMW_GID_STORAGE_SIZE),
         info.publication_sequence_number);
   }
 
  private:
-  rmw_serialized_message_t message_ = rmw_get_zero_initialized_serialized_message();
+  SerializedTake take_;
 };
 
 // What Stream::drain returns
@@ -73,15 +90,7 @@ class Stream {
   // ``ready``: the put status of a message that completes a frame (negative: refused)
   Stream(std::uintptr_t put, std::uintptr_t path, int index, int ready)
       : put_(reinterpret_cast<PutFunction>(put)), path_(reinterpret_cast<void *>(path)),
-        index_(index), ready_(ready) {
-    rcutils_allocator_t allocator = rcutils_get_default_allocator();
-    if (rmw_serialized_message_init(&message_, 1024, &allocator) != RMW_RET_OK) {
-      throw std::runtime_error("cannot allocate a serialized message");
-    }
-  }
-  ~Stream() { rmw_serialized_message_fini(&message_); }
-  Stream(const Stream &) = delete;
-  Stream &operator=(const Stream &) = delete;
+        index_(index), ready_(ready) {}
 
   // Take and put until the queue is empty (STREAM_EMPTY) or Python has to decide: a frame
   // is ready (STREAM_READY), the path refused a message (STREAM_REFUSED: ``status``,
@@ -90,32 +99,25 @@ class Stream {
   // stream's rclpy Subscription (its handle's ``pointer``, read at each call: a destroyed
   // subscription's handle raises there).
   int drain(std::uintptr_t subscription) {
-    const auto *sub = reinterpret_cast<const rcl_subscription_t *>(subscription);
-    while (true) {
-      rmw_message_info_t info = rmw_get_zero_initialized_message_info();
-      const rcl_ret_t ret = rcl_take_serialized_message(sub, &message_, &info, nullptr);
-      if (ret == RCL_RET_SUBSCRIPTION_TAKE_FAILED) return STREAM_EMPTY;
-      if (ret != RCL_RET_OK) {
-        const std::string why = rcl_get_error_string().str;
-        rcl_reset_error();
-        throw std::runtime_error("rcl_take_serialized_message failed: " + why);
-      }
+    rmw_message_info_t info;
+    while (take_(subscription, &info)) {
       ++taken_;
-      const char *bytes = reinterpret_cast<const char *>(message_.buffer);
+      const char *bytes = take_.bytes();
       if (source_.empty() ||
           std::memcmp(info.publisher_gid.data, source_.data(), RMW_GID_STORAGE_SIZE) != 0) {
-        data_.assign(bytes, message_.buffer_length);
+        data_.assign(bytes, take_.size());
         gid_.assign(reinterpret_cast<const char *>(info.publisher_gid.data),
                     RMW_GID_STORAGE_SIZE);
         return STREAM_SOURCE;
       }
-      status_ = put_(path_, index_, bytes, message_.buffer_length);
+      status_ = put_(path_, index_, bytes, take_.size());
       if (status_ < 0) {
-        data_.assign(bytes, message_.buffer_length);
+        data_.assign(bytes, take_.size());
         return STREAM_REFUSED;
       }
       if (status_ == ready_) return STREAM_READY;
     }
+    return STREAM_EMPTY;
   }
 
   nb::bytes data() const { return nb::bytes(data_.data(), data_.size()); }
@@ -138,7 +140,7 @@ class Stream {
   int status_ = 0;
   std::uint64_t taken_ = 0;
   std::string source_, data_, gid_;
-  rmw_serialized_message_t message_ = rmw_get_zero_initialized_serialized_message();
+  SerializedTake take_;
 };
 
 }  // namespace
