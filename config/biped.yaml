@@ -93,6 +93,7 @@ wbos_controller:
 
 foot_placement_planner:
   ros__parameters:
+    planner_backend: compiled        # compiled (biped_native) | python (the reference)
     swing:
       alpha_m: 0.2                   # paper V
       omega_f_radps: 30.0            # paper V

@@ -15,11 +15,13 @@ from biped_bag.reader import Bag
 from biped_core.errors import BipedError
 from biped_core.estimator import StateEstimator
 from biped_core.planner import FootPlacementPlanner
+from biped_core.planner_compiled import kernel_params, plan_layout
 from biped_core.robot import RobotConfig, legs
 from biped_core.guarded import GuardedController
 from biped_core.sensors import SensorFrame
 from biped_core.side import Side
 from biped_core.sync import StampSync, TimingPolicy
+from biped_core.velocity import VelocityCommand
 
 pytest.importorskip('rclpy', reason='the CDR readers and templates live in biped_ros')
 
@@ -156,6 +158,31 @@ def test_the_planner_path_and_the_planner_give_the_recorded_plans(robot, stack_c
                                       plan.swing_velocity_world,
                                       max(0, round(plan.swing_time_s * 1e9))))
     assert len(out) == 2000 and out == golden['/planner/swing_reference']
+
+
+def test_the_planner_paths_own_compiled_planner_gives_the_recorded_plans(
+        robot, stack_config, golden):
+    """planner_backend compiled: the path plans (planner_kernel.cpp) and encodes in one
+    call; the velocity command (none here) followed in Python, as the node does."""
+    path = native_paths.planner_path(robot, 'lockstep')
+    path.use_planner(kernel_params(stack_config.planner))
+    velocity = VelocityCommand(stack_config.planner.velocity)
+    topics = ['/joint_states', '/odom', '/foot_contact/left', '/foot_contact/right']
+    readers = {'/joint_states': read_joint_state, '/odom': read_odometry,
+               '/foot_contact/left': read_wrench_stamped,
+               '/foot_contact/right': read_wrench_stamped}
+    out, steps = [], set()
+    for _, index, data in in_stamp_order(golden, topics, readers):
+        if path.put(index, data) != m.PUT_READY:
+            continue
+        while (stamp := path.next()) >= 0:
+            assert path.decode() == ''
+            if not path.planning:
+                velocity.limit_to_reach(path.start_plan())
+            command = velocity.update(stamp)
+            out.append(path.plan(command.vx_mps, command.vy_mps))
+            steps.add(path.plan_values[plan_layout().step_index])
+    assert len(out) == 2000 and out == golden['/planner/swing_reference'] and len(steps) > 5
 
 
 # --- bad input: the same causes as the reference -------------------------------------------

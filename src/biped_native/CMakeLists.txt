@@ -26,7 +26,10 @@ find_package(nanobind CONFIG REQUIRED)
 find_package(pinocchio REQUIRED)
 
 # the kernels (ROS-free), linked into both modules
-add_library(biped_kernels STATIC src/wbos_kernel.cpp src/kalman.cpp src/estimator_kernel.cpp)
+add_library(biped_kernels STATIC src/wbos_kernel.cpp src/kalman.cpp src/estimator_kernel.cpp
+            src/planner_kernel.cpp)
+# the planner's arithmetic as Python's to the bit: no fused multiply-add
+set_source_files_properties(src/planner_kernel.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 set_target_properties(biped_kernels PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(biped_kernels PUBLIC pinocchio::pinocchio)
 target_compile_options(biped_kernels PRIVATE -O2)

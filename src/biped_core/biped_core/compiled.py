@@ -38,12 +38,13 @@ def available() -> bool:
     return _wbos is not None
 
 
-def native(what: str):
+def native(what: str, instead: str = 'backend: numpy'):
     """The biped_native module for ``what`` (a backend named in an error), or ConfigError
-    when it is not built or was built against another Pinocchio."""
+    when it is not built or was built against another Pinocchio; ``instead``: the setting
+    that does without it."""
     if _wbos is None:
         raise ConfigError(f'{what} \'compiled\' needs biped_native, which is not installed '
-                          f'({_IMPORT_ERROR}); run `make setup`, or set backend: numpy')
+                          f'({_IMPORT_ERROR}); run `make setup`, or set {instead}')
     if _wbos.PINOCCHIO_VERSION != pin.__version__:
         raise ConfigError(f'biped_native was built against Pinocchio {_wbos.PINOCCHIO_VERSION} '
                           f'but Python uses {pin.__version__}; rebuild it (`make setup`)')

@@ -170,6 +170,10 @@ class GaitConfig:
 
 @dataclass(frozen=True)
 class PlannerConfig:
+    planner_backend: str = param(
+        'compiled', 'planner implementation: compiled (biped_native, C++) or python (the '
+        'reference); the same arithmetic, equal to the bit by tests (docs/compiled.md)',
+        choices=('compiled', 'python'))
     swing: SwingConfig = field(default_factory=SwingConfig)
     placement: PlacementConfig = field(default_factory=PlacementConfig)
     gait: GaitConfig = field(default_factory=GaitConfig)

@@ -158,7 +158,7 @@ class FootPlacementPlanner:
         eq. (10) at the starting height (the other half is left to the feedback terms)."""
         length = self._config.placement.max_leg_length_m
         dz = float(torso_world[2]) - self._ground_z_m
-        reach = math.sqrt(max(length ** 2 - dz ** 2, 0.0))
+        reach = math.sqrt(max(length * length - dz * dz, 0.0))
         return reach / self._config.velocity.step_time_s
 
     def _follow(self, command: CommandStatus, yaw: float, stamp_ns: int,
@@ -238,9 +238,11 @@ class FootPlacementPlanner:
         length = self._config.placement.max_leg_length_m
         tx, ty, tz = torso_world.tolist()
         dz = tz - self._ground_z_m
-        max_horizontal = math.sqrt(max(length ** 2 - dz ** 2, 0.0))
+        max_horizontal = math.sqrt(max(length * length - dz * dz, 0.0))
         ox, oy = rx - tx, ry - ty
-        dist = math.hypot(ox, oy)
+        # not math.hypot: CPython's own algorithm, which libm's hypot differs from in the
+        # last bit (the compiled planner, planner_compiled.py, computes the same as this)
+        dist = math.sqrt(ox * ox + oy * oy)
         if dist <= max_horizontal:
             return rx, ry, False
         scale = max_horizontal / dist

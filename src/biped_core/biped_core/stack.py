@@ -17,7 +17,8 @@ from dataclasses import dataclass
 
 from .config import WalkingConfig
 from .model import RobotModel
-from .planner import FootPlacementPlanner, PlannerOutput, SwingReference
+from .planner import PlannerOutput, SwingReference
+from .planner_compiled import planner_for
 from .guarded import GuardedController, GuardedOutput
 from .state import RobotState
 
@@ -37,7 +38,7 @@ class WalkingStack:
     def __init__(self, model: RobotModel, config: WalkingConfig) -> None:
         self.model = model
         self.controller = GuardedController(model, config.controller)
-        self.planner = FootPlacementPlanner(model, config.planner)
+        self.planner = planner_for(model, config.planner)
         self._previous: SwingReference | None = None
 
     def cycle(self, state: RobotState) -> Cycle:

@@ -38,6 +38,7 @@ class VelocityCommand:
         self._received_ns: int | None = None
         self._vx = self._vy = 0.0
         self._last_ns: int | None = None
+        self._status: CommandStatus | None = None
 
     def limit_to_reach(self, speed_mps: float) -> None:
         """The largest speed whose steps the reachable space of eq. (10) allows [m/s]."""
@@ -84,4 +85,8 @@ class VelocityCommand:
         step = cfg.max_accel_mps2 * dt
         self._vx += min(max(target[0] - self._vx, -step), step)
         self._vy += min(max(target[1] - self._vy, -step), step)
-        return CommandStatus(self._vx, self._vy, self._clipped, stale)
+        last = self._status                     # immutable: the same one while unchanged
+        if last is None or last.vx_mps != self._vx or last.vy_mps != self._vy or \
+                last.stale is not stale or last.clipped is not self._clipped:
+            last = self._status = CommandStatus(self._vx, self._vy, self._clipped, stale)
+        return last

@@ -9,6 +9,7 @@
 #include <pinocchio/config.hpp>
 
 #include "estimator_kernel.hpp"
+#include "planner_kernel.hpp"
 #include "wbos_kernel.hpp"
 
 namespace nb = nanobind;
@@ -179,4 +180,61 @@ NB_MODULE(_wbos, m) {
            nb::arg("q_actuated"), nb::arg("force_left_z"), nb::arg("force_right_z"),
            nb::arg("out"),
            "One checked sensor frame into ``out``; returns its EST_STATUS.");
+  m.attr("PLAN_SIZE") = static_cast<int>(biped::PLAN_SIZE);
+  m.attr("PLAN_OUT") = layout(biped::PLAN_FIELDS);
+  nb::class_<biped::PlannerParams>(m, "PlannerParams")
+      .def(nb::init<>())
+      .def_rw("lambda_scale", &biped::PlannerParams::lambda_scale)
+      .def_rw("station_gain", &biped::PlannerParams::station_gain)
+      .def_rw("station_damping_s", &biped::PlannerParams::station_damping_s)
+      .def_rw("damping_filter_s", &biped::PlannerParams::damping_filter_s)
+      .def_rw("lateral_offset_m", &biped::PlannerParams::lateral_offset_m)
+      .def_rw("heading_gain", &biped::PlannerParams::heading_gain)
+      .def_rw("min_step_width_m", &biped::PlannerParams::min_step_width_m)
+      .def_rw("step_width_margin_m", &biped::PlannerParams::step_width_margin_m)
+      .def_rw("max_leg_length_m", &biped::PlannerParams::max_leg_length_m)
+      .def_rw("step_time_s", &biped::PlannerParams::step_time_s)
+      .def_rw("alpha_m", &biped::PlannerParams::alpha_m)
+      .def_rw("omega_f_radps", &biped::PlannerParams::omega_f_radps)
+      .def_rw("velocity_feedforward", &biped::PlannerParams::velocity_feedforward)
+      .def_rw("landing_depth_m", &biped::PlannerParams::landing_depth_m)
+      .def_rw("horizontal_time_s", &biped::PlannerParams::horizontal_time_s)
+      .def_rw("min_swing_time_s", &biped::PlannerParams::min_swing_time_s)
+      .def_rw("contact_force_n", &biped::PlannerParams::contact_force_n)
+      .def_rw("first_swing_left", &biped::PlannerParams::first_swing_left)
+      .def_rw("gravity_mps2", &biped::PlannerParams::gravity_mps2);
+  using Arr3 = nb::ndarray<const double, nb::shape<3>, nb::c_contig, nb::device::cpu>;
+  using Arr4 = nb::ndarray<const double, nb::shape<4>, nb::c_contig, nb::device::cpu>;
+  auto p3 = [](const Arr3 &a) { return biped::P3{a(0), a(1), a(2)}; };
+  m.def("step_width", &biped::step_width, nb::arg("demanded_m"), nb::arg("least_m"),
+        nb::arg("margin_m"), "planner.step_width");
+  nb::class_<biped::PlannerKernel>(m, "PlannerKernel")
+      .def(nb::init<const biped::PlannerParams &>(), nb::arg("params"))
+      .def_prop_ro("started", &biped::PlannerKernel::started)
+      .def("start",
+           [p3](biped::PlannerKernel &k, std::int64_t stamp_ns, const Arr3 &com,
+                const Arr4 &quat, const Arr3 &foot_left, const Arr3 &foot_right,
+                const Arr3 &torso) {
+             return k.start(stamp_ns, p3(com), quat.data(), p3(foot_left), p3(foot_right),
+                            p3(torso));
+           },
+           nb::arg("stamp_ns"), nb::arg("com"), nb::arg("quat_xyzw"), nb::arg("foot_left"),
+           nb::arg("foot_right"), nb::arg("torso"),
+           "The first state; returns the speed the reachable space allows [m/s].")
+      .def("update",
+           [p3](biped::PlannerKernel &k, std::int64_t stamp_ns, const Arr4 &quat,
+                double force_left_z, double force_right_z, const Arr3 &com,
+                const Arr3 &com_vel, const Arr3 &foot_left, const Arr3 &foot_right,
+                const Arr3 &torso, double command_vx, double command_vy,
+                nb::ndarray<double, nb::shape<biped::PLAN_SIZE>, nb::c_contig, nb::device::cpu>
+                    out) {
+             if (!k.started()) throw nb::value_error("PlannerKernel.update before start");
+             k.update(stamp_ns, quat.data(), force_left_z, force_right_z, p3(com),
+                      p3(com_vel), p3(foot_left), p3(foot_right), p3(torso), command_vx,
+                      command_vy, out.data());
+           },
+           nb::arg("stamp_ns"), nb::arg("quat_xyzw"), nb::arg("force_left_z"),
+           nb::arg("force_right_z"), nb::arg("com"), nb::arg("com_vel"), nb::arg("foot_left"),
+           nb::arg("foot_right"), nb::arg("torso"), nb::arg("command_vx"),
+           nb::arg("command_vy"), nb::arg("out"), "One state's plan into ``out`` (PLAN_OUT).");
 }

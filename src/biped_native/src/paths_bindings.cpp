@@ -197,6 +197,17 @@ NB_MODULE(_paths, m) {
              return as_bytes(p.reference(stance_is_left, position, velocity, swing_time_ns));
            }, nb::arg("stance_is_left"), nb::arg("position"), nb::arg("velocity"),
            nb::arg("swing_time_ns"))
+      .def("use_planner", &PlannerPath::use_planner, nb::arg("params"),
+           "The compiled planner for plan() (biped_native._wbos.PlannerParams' fields).")
+      .def_prop_ro("planning", &PlannerPath::planning)
+      .def("start_plan", &PlannerPath::start_plan,
+           "The decoded frame as the planner's first state: the speed its reach allows.")
+      .def("plan", [](PlannerPath &p, double vx, double vy) { return as_bytes(p.plan(vx, vy)); },
+           nb::arg("command_vx"), nb::arg("command_vy"),
+           "The decoded frame planned: the reference's bytes (plan_values: the plan).")
+      .def_prop_ro("plan_values", [](nb::handle self) {
+             return view(nb::cast<const PlannerPath &>(self).plan_values(), self);
+           })
       .def("no_plan", [](PlannerPath &p) { return as_bytes(p.no_plan()); })
       .def("foot_target", [](PlannerPath &p, const Vec3 &point) {
              return as_bytes(p.foot_target(point));

@@ -4,6 +4,7 @@
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/serialization/model.hpp>
 
+#include <cmath>
 #include <stdexcept>
 
 namespace biped {
@@ -122,6 +123,35 @@ const std::string &PlannerPath::reference(bool stance_is_left, const Vec3 &posit
   t.put(t.twist_at, twist, 6);
   t.put_time(t.time_from_start_at, swing_time_ns);
   return t.bytes;
+}
+
+void PlannerPath::use_planner(const PlannerParams &params) {
+  planner_ = std::make_unique<PlannerKernel>(params);
+}
+
+namespace {
+P3 three(const double *v) { return {v[0], v[1], v[2]}; }
+}  // namespace
+
+double PlannerPath::start_plan() {
+  if (!planner_) throw std::logic_error("PlannerPath.start_plan: no planner (use_planner)");
+  const double *s = state_.data(), *b = body_.data();
+  return planner_->start(stamp_, three(b), s + 3, three(b + 6), three(b + 9), three(s));
+}
+
+const std::string &PlannerPath::plan(double command_vx, double command_vy) {
+  if (!planning()) throw std::logic_error("PlannerPath.plan before start_plan");
+  const std::size_t n = cfg_.joint_names.size();
+  const double *s = state_.data(), *b = body_.data();
+  planner_->update(stamp_, s + 3, s[13 + 2 * n + 2], s[13 + 2 * n + 5], three(b),
+                   three(b + 3), three(b + 6), three(b + 9), three(s), command_vx, command_vy,
+                   plan_.data());
+  // the node's max(0, round(swing_time_s * 1e9)): Python rounds half to even, as nearbyint
+  const double swing_ns = std::nearbyint(plan_[PLAN_SWING_TIME] * 1e9);
+  const Vec3 position(plan_[PLAN_POSITION], plan_[PLAN_POSITION + 1], plan_[PLAN_POSITION + 2]);
+  const Vec3 velocity(plan_[PLAN_VELOCITY], plan_[PLAN_VELOCITY + 1], plan_[PLAN_VELOCITY + 2]);
+  return reference(plan_[PLAN_STANCE_LEFT] != 0.0, position, velocity,
+                   swing_ns > 0.0 ? static_cast<std::int64_t>(swing_ns) : 0);
 }
 
 const std::string &PlannerPath::no_plan() {

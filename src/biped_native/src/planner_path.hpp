@@ -3,12 +3,14 @@
 // (stamp_sync.hpp), the state decoded as convert.StateDecoder does, the body kinematics of
 // biped_core/dynamics.py body_kinematics (CoM, its velocity, the ankle points), and the
 // swing reference, "no plan" and foot target out as CDR bytes (convert.SwingReferenceEncoder,
-// the node's PointStamped). The planner (biped_core/planner.py) runs in Python between
-// decode() and reference(): it is not on the sensor-to-command path.
+// the node's PointStamped). The planner itself: the compiled one (planner_kernel.hpp) in
+// plan(), with the velocity command Python follows (biped_core.velocity), or the Python
+// planner between decode() and reference() (planner_backend: python).
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -17,6 +19,7 @@
 
 #include "controller_path.hpp"
 #include "messages.hpp"
+#include "planner_kernel.hpp"
 #include "stamp_sync.hpp"
 
 namespace biped {
@@ -41,6 +44,16 @@ class PlannerPath {
   // The reference: stance side, swing position and velocity (odom), time since lift-off.
   const std::string &reference(bool stance_is_left, const Vec3 &position, const Vec3 &velocity,
                                std::int64_t swing_time_ns);
+  // The compiled planner for plan(): set once, before the first frame.
+  void use_planner(const PlannerParams &params);
+  bool planning() const { return planner_ && planner_->started(); }
+  // The decoded frame as the planner's first state; returns the speed the reachable space
+  // allows (the velocity command's limit).
+  double start_plan();
+  // The decoded frame planned with the command (heading frame [m/s]): the reference's
+  // bytes; plan_values() has the plan (PLAN_OUT).
+  const std::string &plan(double command_vx, double command_vy);
+  const std::array<double, PLAN_SIZE> &plan_values() const { return plan_; }
   const std::string &no_plan();
   const std::string &foot_target(const Vec3 &point);
   std::int64_t stamp_ns() const { return stamp_; }
@@ -76,6 +89,8 @@ class PlannerPath {
   cdr::Template no_plan_;
   cdr::Template target_;                          // geometry_msgs/PointStamped in odom
   std::size_t target_at_ = 0;
+  std::unique_ptr<PlannerKernel> planner_;
+  std::array<double, PLAN_SIZE> plan_{};
   std::vector<double> state_;
   std::array<double, 12> body_{};
   std::int64_t stamp_ = 0;

@@ -10,6 +10,8 @@ from __future__ import annotations
 import time
 from typing import Any
 
+import numpy as np
+
 from geometry_msgs.msg import PointStamped, TransformStamped, Twist, WrenchStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
@@ -20,9 +22,10 @@ from biped_core.robot import RobotConfig
 from biped_core.dynamics import BodyKinematics
 from biped_core.errors import BipedError
 from biped_core.model import RobotModel
-from biped_core.planner import FootPlacementPlanner, PlannerOutput
+from biped_core.planner_compiled import kernel_params, plan_layout, planner_for
 from biped_core.side import Side
 from biped_core.state import RobotState
+from biped_core.velocity import CommandStatus
 from biped_core.sync import Frame, StampSync, TimingPolicy
 from biped_wire import names
 from biped_wire.cdr import (point_stamped_template, read_joint_state, read_odometry,
@@ -51,7 +54,8 @@ class FootPlacementPlannerNode(ManagedStackNode):
         model_error = declare_config(self, ModelErrorConfig, prefix='model_error.')
         self._model = RobotModel(urdf_path(node_cfg), model_error,
                                  declare_config(self, RobotConfig, prefix='robot.'))
-        self._planner = FootPlacementPlanner(self._model, declare_config(self, PlannerConfig))
+        planner_config = declare_config(self, PlannerConfig)
+        self._planner = planner_for(self._model, planner_config)
         self._target_every = \
             declare_config(self, PlannerNodeConfig).introspection.publish_every
         self._ticks = 0
@@ -65,11 +69,17 @@ class FootPlacementPlannerNode(ManagedStackNode):
                   Input(Odometry, names.ODOM, 'odom', read_odometry, sub_qos),
                   *(Input(WrenchStamped, names.FOOT_CONTACT[side], side.value,
                           read_wrench_stamped, sub_qos) for side in Side)]
-        # compiled: decoding, the synchronizer and the kinematics in biped_native
-        # (native_paths), the planner itself here; python: the reference
+        # compiled: decoding, the synchronizer, the kinematics and (planner_backend:
+        # compiled) the planner in biped_native (native_paths), the velocity command here;
+        # python: the reference
         self._path = None
+        self._path_plans = False
         if declare_config(self, MessagePathConfig).message_path == 'compiled':
             self._path = native_paths.planner_path(self._model, mode)
+            if planner_config.planner_backend == 'compiled':
+                # the path's own kernel plans; self._planner keeps the velocity command
+                self._path.use_planner(kernel_params(planner_config))
+                self._path_plans, self._plan_out = True, plan_layout()
             self.inputs = NativeInputs(self, self._path, inputs, self._tick_native,
                                        on_wait=self.loop_stats.warn,
                                        on_foreign=self.loop_stats.fault)
@@ -137,8 +147,33 @@ class FootPlacementPlannerNode(ManagedStackNode):
             if problem:
                 self._no_plan(stamp, problem, path.no_plan())
                 continue
-            self._plan(*native_paths.planner_inputs(path, len(self._model.joint_names)), start)
+            if self._path_plans:
+                self._plan_native(stamp, start)
+            else:
+                self._plan(*native_paths.planner_inputs(path, len(self._model.joint_names)),
+                           start)
         return acted
+
+    def _plan_native(self, stamp_ns: int, start: float) -> None:
+        """The decoded frame planned by the path's compiled planner: the reference's bytes
+        in one call; the velocity command followed here (biped_core.velocity)."""
+        path, velocity = self._path, self._planner.velocity
+        self._state_ns = stamp_ns
+        kernel = time.perf_counter()
+        if not path.planning:
+            velocity.limit_to_reach(path.start_plan())
+        command = velocity.update(stamp_ns)
+        reference = path.plan(command.vx_mps, command.vy_mps)
+        self.loop_stats.kernel(time.perf_counter() - kernel)
+        elapsed = time.perf_counter() - start
+        self._reference_pub.publish(reference)
+        o = self._plan_out
+        values = path.plan_values.tolist()
+        stance = Side.LEFT if values[o.stance_left] else Side.RIGHT
+        ankles = path.body_values
+        self._publish_extras(stamp_ns, bool(values[o.touchdown]), values[o.target], stance,
+                             ankles[6:9] if stance is Side.LEFT else ankles[9:12])
+        self._follow_up(command, stance, int(values[o.step_index]), elapsed)
 
     def _no_plan(self, stamp_ns: int, cause: str, no_plan: bytes) -> None:
         """No plan for this state: say why, and answer explicitly (the controller does not
@@ -168,8 +203,14 @@ class FootPlacementPlannerNode(ManagedStackNode):
         else:
             self._reference_pub.publish(self._reference.encode(plan.reference(),
                                                                plan.swing_time_s))
-        self._publish_extras(plan)
-        command = plan.command
+        self._publish_extras(plan.stamp_ns, plan.touchdown, plan.foot_target_world,
+                             plan.stance_side, plan.stance_foot_world)
+        self._follow_up(plan.command, plan.stance_side, plan.step_index, elapsed)
+
+    def _follow_up(self, command: CommandStatus, stance: Side, step_index: int,
+                   elapsed: float) -> None:
+        """What a user sees of a plan besides its messages: the command's clipping and
+        staleness, the tick's statistics."""
         if command.clipped != self._clip_note:       # each new clipping: a WARN
             self._clip_note = command.clipped
             if command.clipped:
@@ -179,27 +220,29 @@ class FootPlacementPlannerNode(ManagedStackNode):
             self.get_logger().warn('cmd_vel stale (none for velocity.timeout_s): stopping',
                                    throttle_duration_sec=5.0)
         self.loop_stats.tick(elapsed, None if not self.loop_stats.due else {
-            'stance': plan.stance_side.value, 'steps': str(plan.step_index),
+            'stance': stance.value, 'steps': str(step_index),
             'cmd_vel': f'{command.vx_mps:+.3f} {command.vy_mps:+.3f}'
                        + (' (clipped)' if command.clipped else '')
                        + (' (stale)' if command.stale else '')})
 
-    def _publish_extras(self, plan: PlannerOutput) -> None:
+    def _publish_extras(self, stamp_ns: int, touchdown: bool, target_world, stance: Side,
+                        stance_foot_world: np.ndarray) -> None:
+        """The foot target every ``publish_every`` ticks, and each touchdown."""
         self._ticks += 1
         if self._ticks % self._target_every == 0:
             if self._path is not None:
-                self._target_pub.publish(self._path.foot_target(plan.foot_target_world))
+                self._target_pub.publish(self._path.foot_target(np.asarray(target_world)))
             else:
-                self._target.set('point', plan.foot_target_world.tolist())
-                self._target_pub.publish(self._target.serialize(plan.stamp_ns))
-        if plan.touchdown:
+                self._target.set('point', list(target_world))
+                self._target_pub.publish(self._target.serialize(stamp_ns))
+        if touchdown:
             self._touchdowns += 1
             landed = TransformStamped()
-            set_stamp(landed, plan.stamp_ns)
+            set_stamp(landed, stamp_ns)
             landed.header.frame_id = names.ODOM_FRAME
-            landed.child_frame_id = self._model.sole_frame_name[plan.stance_side]
+            landed.child_frame_id = self._model.sole_frame_name[stance]
             t = landed.transform.translation
-            t.x, t.y, t.z = plan.stance_foot_world.tolist()     # the ankle that just landed
+            t.x, t.y, t.z = stance_foot_world.tolist()          # the ankle that just landed
             landed.transform.rotation.w = 1.0
             self._touchdown_pub.publish(landed)
 
