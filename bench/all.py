@@ -190,7 +190,7 @@ def table(r: dict[str, dict]) -> list[Row]:
           f"{against['kernels_median_us']:.0f} us)" if against else 'not measured'),
          '<= 2', '<= 1.5', bool(against and against['tick_over_kernels'] <= 2),
          bool(against and against['tick_over_kernels'] <= 1.5),
-         f'per tick [us, medians]: {per_tick}; the planner (Python) is not among the kernels'),
+         f'per tick [us, medians]: {per_tick}'),
         (f"`make walk` ({make['duration_s']:.0f} s) wall time" if make else '`make walk`',
          (f"{make['median_wall_s']:.1f} s (start-up {make['runs'][0]['startup_s']:.1f}, walk "
           f"{make['runs'][0]['walk_s']:.1f}, report {make['runs'][0]['report_s']:.1f} s)"

@@ -41,7 +41,7 @@ def steal_fraction(before: tuple[int, int], after: tuple[int, int]) -> float | N
     return (after[0] - before[0]) / total if total > 0 else None
 
 
-COMPONENTS = ('observe', 'planner', 'controller', 'physics_step')
+COMPONENTS = ('observe', 'cycle', 'physics_step')
 
 
 def timed(record: list[float], call):
@@ -57,17 +57,16 @@ def timed(record: list[float], call):
 
 
 def component_times(stack: StackConfig, duration_s: float) -> dict[str, float]:
-    """Median and p99 time of each component inside the core runner's loop [us]: its own
-    cycle, with each component's method wrapped by a timer. The planner reuses the
-    controller's kinematics here (biped_core.stack); its node computes its own
-    (bench/qp_vs_wbos.py times that)."""
+    """Median and p99 time of each component inside the core runner's loop [us]: the
+    sensing (``observe``), the compiled cycle (estimator, planner and controller paths:
+    biped_sim.paths_cycle) and the physics step with its trace (``physics_step``), each
+    method wrapped by a timer."""
     loop = CoreLoop(default_urdf(), stack.sim, stack.walking,
                     build(ScenarioConfig, {'duration_s': duration_s}))
     samples: dict[str, list[float]] = {name: [] for name in COMPONENTS}
-    sim, stack_ = loop.sim, loop.stack
+    sim, cycle = loop.sim, loop.paths
     sim.sense = timed(samples['observe'], sim.sense)
-    stack_.planner.update = timed(samples['planner'], stack_.planner.update)
-    stack_.controller.compute = timed(samples['controller'], stack_.controller.compute)
+    cycle.cycle = timed(samples['cycle'], cycle.cycle)
     sim.act = timed(samples['physics_step'], sim.act)
     loop.run()
     out: dict[str, float] = {}
@@ -78,34 +77,28 @@ def component_times(stack: StackConfig, duration_s: float) -> dict[str, float]:
     return out
 
 
-class _Timed:
-    """A compiled kernel object with its ``method`` timed into ``record`` (the nanobind
-    objects' methods cannot be wrapped in place)."""
-
-    def __init__(self, kernel, method: str, record: list[float]) -> None:
-        self._kernel, self._method, self._record = kernel, method, record
-
-    def __getattr__(self, name: str):
-        call = getattr(self._kernel, name)
-        return timed(self._record, call) if name == self._method else call
-
-
 def tick_against_kernels(stack: StackConfig, duration_s: float) -> dict[str, float]:
     """The core runner's tick (sensing + estimator + stack + physics, trace on: from one
-    physics step to the next) against its kernels alone, medians [us]: the MuJoCo step, the
-    compiled WBOS tick and the compiled estimator update (their C++ calls)."""
+    physics step to the next) against its kernels alone, medians [us]: the MuJoCo step
+    (its Python call), the WBOS tick and the estimator update (each path's own timer of its
+    kernel, as the nodes report them); the planner's update is reported beside them, not in
+    their sum (the bar's kernels)."""
     loop = CoreLoop(default_urdf(), stack.sim, stack.walking,
                     build(ScenarioConfig, {'duration_s': duration_s}))
     kernels: dict[str, list[float]] = {'mujoco_step': [], 'wbos_tick': [],
                                        'estimator_update': []}
     starts: list[float] = []
-    plant = loop.sim.plant
+    plant, cycle = loop.sim.plant, loop.paths
     step = timed(kernels['mujoco_step'], plant.step)
     plant.step = lambda *a, **k: (starts.append(time.perf_counter()), step(*a, **k))[1]
-    compiled = loop.stack.controller.controller._compiled
-    compiled._kernel = _Timed(compiled._kernel, 'compute', kernels['wbos_tick'])
-    estimator = loop.estimator
-    estimator._native = _Timed(estimator._native, 'update', kernels['estimator_update'])
+    run_cycle = cycle.cycle
+
+    def timed_cycle(*args):
+        cause = run_cycle(*args)
+        kernels['wbos_tick'].append(cycle.controller_kernel_s)
+        kernels['estimator_update'].append(cycle.estimator_kernel_s)
+        return cause
+    cycle.cycle = timed_cycle
     freeze_heap()
     loop.run()
     out = {f'{k}_median_us': float(np.median(v) * 1e6) for k, v in kernels.items()}

@@ -48,7 +48,7 @@ WARMUP_STATES = 1000
 def record(stack: StackConfig, duration_s: float) -> list[tuple[RobotState, SwingReference]]:
     """(state, reference given to the controller) of every tick of a flat walk."""
     loop = CoreLoop(default_urdf(), stack.sim, stack.walking,
-                    build(ScenarioConfig, {'duration_s': duration_s}))
+                    build(ScenarioConfig, {'duration_s': duration_s}), message_path='python')
     pairs: list[tuple[RobotState, SwingReference]] = []
     loop.run(on_cycle=lambda state, cycle: pairs.append((state, cycle.reference)))
     return pairs

@@ -415,7 +415,7 @@ def test_a_node_waiting_for_a_peer_names_the_topic(monkeypatch, path):
     from biped_cli.stack import load_stack_config
     from biped_core.model import RobotModel
     from biped_core.resources import default_urdf
-    from biped_ros import native_paths, synced
+    from biped_wire import paths, synced
     from biped_wire.cdr import read_joint_state, read_odometry
     from biped_ros.synced import Input, NativeInputs, SyncedInputs
     from biped_ros.wbos_controller import STATUS_NAMES
@@ -438,7 +438,7 @@ def test_a_node_waiting_for_a_peer_names_the_topic(monkeypatch, path):
         names = robot.joint_names
         if path == 'compiled':
             config = load_stack_config(default_config()).controller
-            inputs = NativeInputs(node, native_paths.controller_path(
+            inputs = NativeInputs(node, paths.controller_path(
                 robot, config, 'wbos_controller', 'lockstep', 10, STATUS_NAMES),
                 inputs_spec, lambda: False, said.append)
         else:

@@ -157,15 +157,15 @@ def test_a_compiled_stream_feeds_its_path_and_leaves_python_only_the_events(
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import JointState
     from trajectory_msgs.msg import MultiDOFJointTrajectory
-    from biped_ros import native_paths
+    from biped_wire import paths
     from biped_ros.synced import Input, NativeInputs
     from biped_ros.wbos_controller import STATUS_NAMES
     from biped_wire.cdr import read_joint_state, read_odometry
     from sample_messages import joints_bytes, odom_bytes, plan_bytes
 
-    m = native_paths.module()
-    path = native_paths.controller_path(robot, stack_config.controller, 'wbos_controller',
-                                        'realtime', 10, STATUS_NAMES)
+    m = paths.module()
+    path = paths.controller_path(robot, stack_config.controller, 'wbos_controller',
+                                 'realtime', 10, STATUS_NAMES)
     ticked, refused, received = [], [], []
     node = rclpy.create_node('ctl', context=context, enable_rosout=False)
     inputs = [Input(JointState, '/joint_states', 'joints', read_joint_state, 10),

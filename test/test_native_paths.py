@@ -1,4 +1,4 @@
-"""The nodes' compiled message paths (biped_native._paths, biped_ros.native_paths) against
+"""The nodes' compiled message paths (biped_native._paths, biped_wire.paths) against
 the reference they replace: the same frames as biped_core.sync on any message sequence,
 the golden bag's recorded outputs byte for byte from its recorded inputs, and the same
 causes as the reference for bad input."""
@@ -25,7 +25,7 @@ from biped_core.velocity import VelocityCommand
 
 pytest.importorskip('rclpy', reason='the CDR readers and templates live in biped_ros')
 
-from biped_ros import native_paths  # noqa: E402
+from biped_wire import paths  # noqa: E402
 from biped_wire.cdr import (read_imu, read_joint_state, read_multi_dof_trajectory,  # noqa: E402
                             read_odometry, read_wrench_stamped)
 from biped_wire.convert import CommandEncoder, StateDecoder, plan_message  # noqa: E402
@@ -34,7 +34,7 @@ from sample_messages import joints_bytes, odom_bytes, plan_bytes  # noqa: E402
 
 SWING = {s: leg.contact_frame for s, leg in legs(RobotConfig()).items()}   # the paper's
 GOLDEN = Path(__file__).resolve().parent / 'golden' / 'flat_2s'
-m = native_paths.module()
+m = paths.module()
 
 
 # --- the synchronizer ----------------------------------------------------------------------
@@ -94,7 +94,7 @@ def in_stamp_order(golden, topics: list[str], read):
 
 def test_the_estimator_path_gives_the_recorded_odom(robot, stack_config, golden):
     estimator = StateEstimator(robot, stack_config.estimator)
-    path = native_paths.estimator_path(robot, estimator, 'lockstep')
+    path = paths.estimator_path(robot, estimator, 'lockstep')
     topics = ['/imu', '/joint_states', '/foot_contact/left', '/foot_contact/right']
     readers = {'/imu': read_imu, '/joint_states': read_joint_state,
                '/foot_contact/left': read_wrench_stamped,
@@ -113,8 +113,8 @@ def test_the_controller_path_gives_the_references_commands(robot, stack_config, 
     the encoder of biped_ros) on this machine, and the recorded ones to round-off (they
     were recorded on another computer: its libm rounds a few ticks differently)."""
     commander = read_joint_state(golden['/joint_commands'][0]).frame_id
-    path = native_paths.controller_path(robot, stack_config.controller, commander, 'lockstep',
-                                        10, STATUS_NAMES)
+    path = paths.controller_path(robot, stack_config.controller, commander, 'lockstep',
+                                 10, STATUS_NAMES)
     guard = GuardedController(robot, stack_config.controller)
     decoder = StateDecoder(robot.joint_names)
     encoder = CommandEncoder(robot.actuated_names, commander)
@@ -142,7 +142,7 @@ def test_the_controller_path_gives_the_references_commands(robot, stack_config, 
 
 def test_the_planner_path_and_the_planner_give_the_recorded_plans(robot, stack_config, golden):
     planner = FootPlacementPlanner(robot, stack_config.planner)
-    path = native_paths.planner_path(robot, 'lockstep')
+    path = paths.planner_path(robot, 'lockstep')
     topics = ['/joint_states', '/odom', '/foot_contact/left', '/foot_contact/right']
     readers = {'/joint_states': read_joint_state, '/odom': read_odometry,
                '/foot_contact/left': read_wrench_stamped,
@@ -153,7 +153,7 @@ def test_the_planner_path_and_the_planner_give_the_recorded_plans(robot, stack_c
             continue
         while path.next() >= 0:
             assert path.decode() == ''
-            plan = planner.update(*native_paths.planner_inputs(path, len(robot.joint_names)))
+            plan = planner.update(*paths.planner_inputs(path, len(robot.joint_names)))
             out.append(path.reference(plan.stance_side is Side.LEFT, plan.swing_position_world,
                                       plan.swing_velocity_world,
                                       max(0, round(plan.swing_time_s * 1e9))))
@@ -164,7 +164,7 @@ def test_the_planner_paths_own_compiled_planner_gives_the_recorded_plans(
         robot, stack_config, golden):
     """planner_backend compiled: the path plans (planner_kernel.cpp) and encodes in one
     call; the velocity command (none here) followed in Python, as the node does."""
-    path = native_paths.planner_path(robot, 'lockstep')
+    path = paths.planner_path(robot, 'lockstep')
     path.use_planner(kernel_params(stack_config.planner))
     velocity = VelocityCommand(stack_config.planner.velocity)
     topics = ['/joint_states', '/odom', '/foot_contact/left', '/foot_contact/right']
@@ -220,15 +220,15 @@ def test_the_controller_path_refuses_what_the_reference_refuses_with_its_words(
     plan = plan_bytes(spec.get('plan_stamp', stamp), spec.get('plan_position', (0.0, 0.1, 0.0)))
     expected = reference_cause(robot, stack_config.controller, joints, odom,
                                plan if spec.get('partner', True) else None)
-    path = native_paths.controller_path(robot, stack_config.controller, 'wbos_controller',
-                                        spec.get('mode', 'realtime'), 10, STATUS_NAMES)
+    path = paths.controller_path(robot, stack_config.controller, 'wbos_controller',
+                                 spec.get('mode', 'realtime'), 10, STATUS_NAMES)
     path.put(2, plan)
     path.put(0, joints)
     assert path.put(1, odom) == m.PUT_READY
     status = path.tick(True, '')
     if status != m.TICK_DONE:
-        path.reject(native_paths.explain_controller(path, status, len(robot.joint_names),
-                                                    robot.limits.effort_nm))
+        path.reject(paths.explain_controller(path, status, len(robot.joint_names),
+                                             robot.limits.effort_nm))
     assert path.cause == expected and path.safe == bool(expected)
 
 
@@ -236,7 +236,7 @@ def test_the_estimator_path_explains_a_frame_out_of_bounds_as_the_reference(
         robot, stack_config):
     from biped_wire.cdr import imu_template, wrench_stamped_template
     estimator = StateEstimator(robot, stack_config.estimator)
-    path = native_paths.estimator_path(robot, estimator, 'lockstep')
+    path = paths.estimator_path(robot, estimator, 'lockstep')
     stamp = 1_000_000
     imu = imu_template('base_link')
     imu.set('orientation', [0.0, 0.0, 0.0, 1.0])
@@ -249,7 +249,7 @@ def test_the_estimator_path_explains_a_frame_out_of_bounds_as_the_reference(
         status = path.put(index, data)
     assert status == m.PUT_READY
     assert path.tick(True) == m.EXPLAIN_FRAME
-    path.reject(native_paths.explain_frame(path, stamp, len(robot.joint_names), estimator))
+    path.reject(paths.explain_frame(path, stamp, len(robot.joint_names), estimator))
     frame = SensorFrame(stamp, np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(3),
                         np.array([0.0, 0.0, 500.0]), np.full(8, 0.1), np.zeros(8),
                         {s: np.array([0.0, 0.0, 100.0]) for s in Side})
@@ -260,8 +260,8 @@ def test_the_estimator_path_explains_a_frame_out_of_bounds_as_the_reference(
 
 
 def test_a_malformed_or_stale_message_is_refused_not_a_crash(robot, stack_config):
-    path = native_paths.controller_path(robot, stack_config.controller, 'wbos_controller',
-                                        'lockstep', 10, STATUS_NAMES)
+    path = paths.controller_path(robot, stack_config.controller, 'wbos_controller',
+                                 'lockstep', 10, STATUS_NAMES)
     assert path.put(0, b'\x00\x01\x00\x00\x01') == m.PUT_MALFORMED
     assert path.put(1, b'garbage') == m.PUT_MALFORMED
     assert path.put(2, plan_bytes(1000, joint='l_knee')) == m.PUT_BAD_PLAN

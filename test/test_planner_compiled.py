@@ -60,7 +60,7 @@ def walk_twins(duration_s: float, **scenario) -> Twins:
     stack = load_stack_config(default_config())
     loop = CoreLoop(default_urdf(), stack.sim, stack.walking,
                     build(ScenarioConfig, {'duration_s': duration_s, **scenario}),
-                    record_trace=False, estimator=stack.estimator)
+                    record_trace=False, estimator=stack.estimator, message_path='python')
     twins = Twins(loop.stack.model, stack.walking.planner)
     loop.stack.planner = twins
     result = loop.run()

@@ -38,7 +38,7 @@ class Tick:
 def walk(urdf_path, stack_config: StackConfig) -> list[Tick]:
     """Closed-loop flat walk under the WBOS controller, through the core runner's cycle."""
     loop = CoreLoop(urdf_path, stack_config.sim, stack_config.walking,
-                    build(ScenarioConfig, {'duration_s': WALK_S}))
+                    build(ScenarioConfig, {'duration_s': WALK_S}), message_path='python')
     ticks: list[Tick] = []
     loop.run(on_cycle=lambda state, cycle: ticks.append(
         Tick(state, cycle.reference, cycle.command.control)))

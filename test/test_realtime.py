@@ -125,7 +125,7 @@ def test_a_walk_and_the_node_message_path_leave_no_cyclic_garbage(urdf_path, sta
     gc.disable()
     try:
         loop = CoreLoop(urdf_path, stack_config.sim, stack_config.walking,
-                        build(ScenarioConfig, {'duration_s': 1.0}))
+                        build(ScenarioConfig, {'duration_s': 1.0}), message_path='python')
         names = loop.sim.plant.joint_names
         enc, dec = StateEncoder(names, loop.stack.model.sole_frame_name), StateDecoder(names)
         commands = CommandEncoder(loop.stack.model.actuated_names, 'wbos_controller')

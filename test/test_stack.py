@@ -15,7 +15,8 @@ from biped_core.params import build
 @pytest.fixture(scope='module')
 def cycles(urdf_path, stack_config) -> list[tuple[RobotState, Cycle]]:
     loop = CoreLoop(urdf_path, stack_config.sim, stack_config.walking,
-                    build(ScenarioConfig, {'duration_s': 1.0, 'noise.enabled': True}))
+                    build(ScenarioConfig, {'duration_s': 1.0, 'noise.enabled': True}),
+                    message_path='python')
     out: list[tuple[RobotState, Cycle]] = []
     loop.run(on_cycle=lambda state, cycle: out.append((state, cycle)))
     return out

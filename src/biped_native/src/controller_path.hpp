@@ -107,6 +107,8 @@ class ControllerPath {
   const std::vector<double> &state_values() const { return state_; }
   const std::array<double, 6> &plan_values() const { return plan_values_; }
   const std::array<double, 6> &torque() const { return torque_; }
+  // the kernel's output buffer of the last computed tick (wbos_kernel.hpp OUT_FIELDS)
+  const std::array<double, OUT_SIZE> &kernel_values() const { return out_; }
   long stale() const { return sync_.stale(); }
   std::int64_t last_stamp_ns() const { return sync_.last_stamp(); }
   std::int64_t last_state_stamp_ns() const { return last_state_stamp_; }

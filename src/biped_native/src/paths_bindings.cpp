@@ -1,5 +1,5 @@
 // Python bindings of the nodes' compiled message paths (nanobind): CDR bytes in, CDR bytes
-// out, one call per message (biped_ros.native_paths).
+// out, one call per message (biped_wire.paths).
 #include <cstdint>
 
 #include <nanobind/eigen/dense.h>
@@ -54,7 +54,7 @@ nb::object waiting(const Path &p) {
 }  // namespace
 
 NB_MODULE(_paths, m) {
-  m.doc() = "The nodes' message paths compiled: CDR in, kernel, CDR out (biped_ros.native_paths)";
+  m.doc() = "The nodes' message paths compiled: CDR in, kernel, CDR out (biped_wire.paths)";
   nb::set_leak_warnings(false);
   m.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;
   m.attr("PUT_OK") = static_cast<int>(PUT_OK);
@@ -131,7 +131,10 @@ NB_MODULE(_paths, m) {
            })
       .def_prop_ro("torque", [](nb::handle self) {
              return view(nb::cast<const ControllerPath &>(self).torque(), self);
-           });
+           })
+      .def_prop_ro("kernel_values", [](nb::handle self) {
+             return view(nb::cast<const ControllerPath &>(self).kernel_values(), self);
+           }, "the WBOS kernel's output of the last computed tick (_wbos.WBOS_OUT)");
 
   nb::class_<EstimatorPathConfig>(m, "EstimatorPathConfig")
       .def(nb::init<>())

@@ -1,7 +1,7 @@
 """The topics a robot driver publishes, as one object any driver can use (the simulator
 bridge here): /joint_states, /foot_contact/{left,right}, /imu and /clock, from what the
 robot senses (biped_core.sensors.SensorFrame), as serialized templates (biped_wire.cdr) or
-with ``compiled`` in one call of biped_native (native_paths); and /joint_commands as any
+with ``compiled`` in one call of biped_native (biped_wire.paths); and /joint_commands as any
 driver takes them (:class:`CommandIntake`). A driver publishes no /odom: the
 state_estimator does, from these."""
 from __future__ import annotations
@@ -49,7 +49,7 @@ class StatePublisher:
         self._clock = clock_template()
         self._native = None
         if compiled:
-            from .native_paths import module
+            from biped_wire.paths import module
             self._native = module().SensorEncoder(list(joint_names), names.BASE_FRAME,
                                                   *(sole_frames[s] for s in Side))
 
@@ -125,7 +125,7 @@ class CommandIntake:
         self._report = report
         self._reader = None
         if compiled:
-            from .native_paths import module
+            from biped_wire.paths import module
             self._reader = module().CommandReader(list(self._names))
 
     def read(self, data: bytes) -> tuple[int, np.ndarray] | None:

@@ -30,9 +30,10 @@ from biped_core.sync import Frame, StampSync, TimingPolicy
 from biped_wire import names
 from biped_wire.cdr import (point_stamped_template, read_joint_state, read_odometry,
                             read_wrench_stamped)
+from biped_wire import paths
 from biped_wire.convert import StateDecoder, SwingReferenceEncoder, set_stamp
 
-from . import native_paths, topics
+from . import topics
 from .diagnostics import LoopStats
 from .node_config import MessagePathConfig, PlannerNodeConfig
 from .managed import ManagedStackNode
@@ -70,12 +71,12 @@ class FootPlacementPlannerNode(ManagedStackNode):
                   *(Input(WrenchStamped, names.FOOT_CONTACT[side], side.value,
                           read_wrench_stamped, sub_qos) for side in Side)]
         # compiled: decoding, the synchronizer, the kinematics and (planner_backend:
-        # compiled) the planner in biped_native (native_paths), the velocity command here;
+        # compiled) the planner in biped_native (biped_wire.paths), the velocity command here;
         # python: the reference
         self._path = None
         self._path_plans = False
         if declare_config(self, MessagePathConfig).message_path == 'compiled':
-            self._path = native_paths.planner_path(self._model, mode)
+            self._path = paths.planner_path(self._model, mode)
             if planner_config.planner_backend == 'compiled':
                 # the path's own kernel plans; self._planner keeps the velocity command
                 self._path.use_planner(kernel_params(planner_config))
@@ -150,7 +151,7 @@ class FootPlacementPlannerNode(ManagedStackNode):
             if self._path_plans:
                 self._plan_native(stamp, start)
             else:
-                self._plan(*native_paths.planner_inputs(path, len(self._model.joint_names)),
+                self._plan(*paths.planner_inputs(path, len(self._model.joint_names)),
                            start)
         return acted
 

@@ -38,9 +38,10 @@ from biped_core.side import Side
 from biped_core.sync import Frame, StampSync, TimingPolicy
 from biped_wire import names
 from biped_wire.cdr import odometry_template, read_imu, read_joint_state, read_wrench_stamped
+from biped_wire import paths
 from biped_wire.convert import StateDecoder
 
-from . import native_paths, topics
+from . import topics
 from .diagnostics import LoopStats
 from .node_config import MessagePathConfig, EstimatorNodeConfig
 from .managed import ManagedStackNode
@@ -117,12 +118,12 @@ class StateEstimatorNode(ManagedStackNode):
                   Input(JointState, names.JOINT_STATES, 'joints', read_joint_state, sub_qos),
                   *(Input(WrenchStamped, names.FOOT_CONTACT[side], side.value,
                           read_wrench_stamped, sub_qos) for side in Side)]
-        # message_path compiled: the whole message path in biped_native (native_paths)
+        # message_path compiled: the whole message path in biped_native (biped_wire.paths)
         self._path = None
         message_path = declare_config(self, MessagePathConfig).message_path
-        if native_paths.wanted(message_path, 'kalman_backend', config.kalman_backend):
-            self._native = native_paths.module()
-            self._path = native_paths.estimator_path(model, self._estimator, mode)
+        if paths.wanted(message_path, 'kalman_backend', config.kalman_backend):
+            self._native = paths.module()
+            self._path = paths.estimator_path(model, self._estimator, mode)
             self.inputs = NativeInputs(self, self._path, inputs, self._tick_native,
                                        on_wait=self.loop_stats.warn,
                                        on_foreign=self.loop_stats.fault)
@@ -170,9 +171,9 @@ class StateEstimatorNode(ManagedStackNode):
                 return acted
             acted = True
             if status != self._native.TICK_DONE:
-                path.reject(native_paths.explain_frame(path, path.stamp_ns,
-                                                       len(self._model.joint_names),
-                                                       self._estimator))
+                path.reject(paths.explain_frame(path, path.stamp_ns,
+                                                len(self._model.joint_names),
+                                                self._estimator))
             self._odom_pub.publish(path.odom)
             slipped = tuple(s for k, s in enumerate(Side) if path.slipped(k))
             self._report(path.stamp_ns, path.cause, slipped)

@@ -115,7 +115,7 @@ class SyncedInputs:
 
 
 class NativeInputs:
-    """The same inputs into a compiled message path (biped_ros.native_paths): each
+    """The same inputs into a compiled message path (biped_wire.paths): each
     message's bytes go to ``path.put(index, data)``; ``on_ready()`` acts on every frame the
     path completes (and says whether it acted). A message the path refuses is decoded by
     the reference (``Input.decode``) to say why, with the same ERROR as SyncedInputs."""
@@ -124,7 +124,7 @@ class NativeInputs:
                  on_ready: Callable[[], bool],
                  on_wait: Callable[[str], None] | None = None,
                  on_foreign: Callable[[str], None] | None = None) -> None:
-        from .native_paths import module
+        from biped_wire.paths import module
         self._m = module()
         self._node = node
         self.path = path

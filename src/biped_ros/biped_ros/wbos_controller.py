@@ -35,9 +35,10 @@ from biped_core.tasks import TASK_NAMES
 from biped_wire import names
 from biped_wire.cdr import (joint_state_template, odometry_template, read_joint_state,
                             read_multi_dof_trajectory, read_odometry, wrench_stamped_template)
+from biped_wire import paths
 from biped_wire.convert import CommandEncoder, NoPlan, StateDecoder, plan_message
 
-from . import native_paths, topics
+from . import topics
 from .diagnostics import LoopStats
 from .node_config import MessagePathConfig, ControllerNodeConfig
 from .managed import ManagedStackNode
@@ -88,13 +89,13 @@ class WbosControllerNode(ManagedStackNode):
                                                model.contact_frame_name),
                         topics.plan_subscription_qos(mode, streams))]
         # the state of tick k with the plan of tick k - 1: biped_core.stack's rule; with the
-        # compiled backend, the whole message path compiled (native_paths), else the reference
+        # compiled backend, the whole message path compiled (biped_wire.paths), else the reference
         self._path = None
         message_path = declare_config(self, MessagePathConfig).message_path
-        if native_paths.wanted(message_path, 'backend', config.backend):
-            self._native = native_paths.module()
-            self._path = native_paths.controller_path(model, config, commander, mode,
-                                                      self._introspection_every, STATUS_NAMES)
+        if paths.wanted(message_path, 'backend', config.backend):
+            self._native = paths.module()
+            self._path = paths.controller_path(model, config, commander, mode,
+                                               self._introspection_every, STATUS_NAMES)
             self.inputs = NativeInputs(self, self._path, inputs, self._tick_native,
                                        on_wait=self.loop_stats.warn,
                                        on_foreign=self.loop_stats.fault)
@@ -168,7 +169,7 @@ class WbosControllerNode(ManagedStackNode):
                 return acted
             acted = True
             if status != self._native.TICK_DONE:
-                path.reject(native_paths.explain_controller(
+                path.reject(paths.explain_controller(
                     path, status, len(self._model.joint_names), self._model.limits.effort_nm))
             if self.estopped and not self._estop_answered:
                 self._estop_answered = True

@@ -68,11 +68,17 @@ class Trace:
 
     def record_estimate(self, state: RobotState) -> None:
         """The floating base the controller was given this tick (the estimate)."""
+        self.record_estimate_values(state.base_position_world, state.base_quat_xyzw,
+                                    state.base_linear_velocity_body)
+
+    def record_estimate_values(self, position_world: np.ndarray, quat_xyzw: np.ndarray,
+                               velocity_body: np.ndarray) -> None:
+        """record_estimate of the three arrays."""
         k = self.estimate_ticks
         d = self._data
-        d['estimate_position_world'][k] = state.base_position_world
-        d['estimate_quat_xyzw'][k] = state.base_quat_xyzw
-        d['estimate_velocity_body'][k] = state.base_linear_velocity_body
+        d['estimate_position_world'][k] = position_world
+        d['estimate_quat_xyzw'][k] = quat_xyzw
+        d['estimate_velocity_body'][k] = velocity_body
         self.estimate_ticks += 1
 
     def record_internals(self, stance_is_left: bool, task_error: np.ndarray,
