@@ -415,7 +415,8 @@ def test_a_node_waiting_for_a_peer_names_the_topic(monkeypatch, path):
     from biped_cli.stack import load_stack_config
     from biped_core.model import RobotModel
     from biped_core.resources import default_urdf
-    from biped_wire import paths, synced
+    from biped_ros import synced
+    from biped_wire import paths
     from biped_wire.cdr import read_joint_state, read_odometry
     from biped_ros.synced import Input, NativeInputs, SyncedInputs
     from biped_ros.wbos_controller import STATUS_NAMES
