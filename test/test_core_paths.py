@@ -100,3 +100,11 @@ def test_the_compiled_cycle_records_the_estimate_it_was_given():
     trace = out.trace.arrays()
     error = np.abs(trace['estimate_position_world'] - trace['base_position_world']).max()
     assert 0.0 < error < 0.01        # an estimate: near the truth, not the truth
+
+
+def test_the_core_runner_follows_the_nodes_message_path():
+    """`biped walk --mode core --set message_path=python` runs the reference cycle, as the
+    nodes would; the default, the compiled one."""
+    assert STACK.core_message_path == 'compiled'
+    python = load_stack_config(default_config(), {'message_path': 'python'})
+    assert python.core_message_path == 'python'

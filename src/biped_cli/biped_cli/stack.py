@@ -45,6 +45,13 @@ class StackConfig:
         return None if self.estimator_node.sensing.ground_truth else self.estimator
 
     @property
+    def core_message_path(self) -> str:
+        """The core runner's cycle: ``compiled`` when every node of the control path runs
+        its compiled message path (the default), else ``python`` (the reference)."""
+        compiled = all(c.message_path == 'compiled' for c in self.message_paths.values())
+        return 'compiled' if compiled else 'python'
+
+    @property
     def controller(self) -> ControllerConfig:
         return self.walking.controller
 

@@ -114,7 +114,8 @@ def run(args: argparse.Namespace) -> int:
         return finish_dds(args, bridge, time.perf_counter() - wall_start, overrides, stack,
                           scenario, out, robot)
     loop = CoreLoop(robot.urdf, stack.sim, stack.walking, scenario,
-                    estimator=stack.estimator_in_loop, robot=robot.config)
+                    estimator=stack.estimator_in_loop, robot=robot.config,
+                    message_path=stack.core_message_path)
     freeze_heap()
     result = loop.run(on_progress=progress.update)
     wall = time.perf_counter() - wall_start

@@ -99,7 +99,8 @@ def run(args: argparse.Namespace) -> int:
     # the stack scaled to the robot (biped_cli.robots); the sweep's scenarios as given
     stack = robot_stack_config(robot, default_config(), {}, stack_overrides(args.overrides))
     plant = Plant(robot.urdf, stack.sim, stack.walking, stack.estimator_in_loop, robot.config,
-                  robot.similarity, tuple(robot.scenario_overrides({}).items()))
+                  robot.similarity, tuple(robot.scenario_overrides({}).items()),
+                  stack.core_message_path)
     if args.sweep == 'push':
         return run_push(args, push_config(args, stack.planner), plant)
     if args.sweep == 'margins':

@@ -31,6 +31,7 @@ class Plant:
     # file's own scenario keys
     similarity: Similarity | None = None
     scenario_parameters: tuple[tuple[str, Any], ...] = ()
+    message_path: str = 'compiled'          # the core runner's cycle (biped_sim.runner)
 
 
 SWEPT = ('push.impulse_Ns', 'terrain.obstacle_height_m')
@@ -50,5 +51,6 @@ def simulate(plant: Plant, scenario: ScenarioConfig) -> tuple[CoreLoop, RunResul
     """One run on a fresh CoreLoop (the loop too: the terrain schedule says when the box
     rose)."""
     loop = CoreLoop(plant.urdf_path, plant.sim, plant.walking, robot_scenario(plant, scenario),
-                    estimator=plant.estimator, robot=plant.robot)
+                    estimator=plant.estimator, robot=plant.robot,
+                    message_path=plant.message_path)
     return loop, loop.run()
