@@ -42,7 +42,7 @@ target_compile_options(_wbos PRIVATE -O2)
 # _paths: the nodes' message paths (CDR in, kernel, CDR out) for biped_ros; no ROS headers
 nanobind_add_module(_paths NB_STATIC src/paths_bindings.cpp src/messages.cpp
                     src/controller_path.cpp src/estimator_path.cpp src/planner_path.cpp
-                    src/driver_path.cpp)
+                    src/driver_path.cpp src/core_cycle.cpp)
 target_link_libraries(_paths PRIVATE biped_kernels)
 target_compile_options(_paths PRIVATE -O2)
 

@@ -11,6 +11,7 @@
 #include <pinocchio/config.hpp>
 
 #include "controller_path.hpp"
+#include "core_cycle.hpp"
 #include "driver_path.hpp"
 #include "estimator_path.hpp"
 #include "planner_path.hpp"
@@ -264,6 +265,48 @@ NB_MODULE(_paths, m) {
       .def_prop_ro("torque", [](nb::handle self) {
              return view(nb::cast<const CommandReader &>(self).torque(), self);
            });
+
+  m.attr("CYCLE_DONE") = static_cast<int>(CYCLE_DONE);
+  m.attr("CYCLE_START") = static_cast<int>(CYCLE_START);
+  m.attr("CYCLE_EXPLAIN_FRAME") = static_cast<int>(CYCLE_EXPLAIN_FRAME);
+  m.attr("CYCLE_INVALID") = static_cast<int>(CYCLE_INVALID);
+  m.attr("CYCLE_NO_PLAN") = static_cast<int>(CYCLE_NO_PLAN);
+  m.attr("CYCLE_EXPLAIN_CONTROL") = static_cast<int>(CYCLE_EXPLAIN_CONTROL);
+  m.attr("CYCLE_SAFE") = static_cast<int>(CYCLE_SAFE);
+  using In = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+  nb::class_<CoreCycle>(m, "CoreCycle")
+      .def(nb::init<SensorEncoder *, EstimatorPath *, PlannerPath *, ControllerPath *,
+                    CommandReader *, std::vector<int>>(),
+           nb::arg("encoder"), nb::arg("estimator").none(), nb::arg("planner"),
+           nb::arg("controller"), nb::arg("reader"), nb::arg("actuated"),
+           nb::keep_alive<1, 2>(), nb::keep_alive<1, 3>(), nb::keep_alive<1, 4>(),
+           nb::keep_alive<1, 5>(), nb::keep_alive<1, 6>())
+      .def("run", [](CoreCycle &c, std::int64_t stamp_ns, In quat, In gyro, In accel,
+                     In position, In velocity, In left, In right, nb::object odom,
+                     double vx, double vy) {
+             const std::size_t n = position.size();
+             if (quat.size() != 4 || gyro.size() != 3 || accel.size() != 3 ||
+                 velocity.size() != n || left.size() != 3 || right.size() != 3) {
+               throw nb::value_error("CoreCycle.run: wrong sizes (quat 4, gyro 3, accel 3, "
+                                     "joints n each, forces 3 each)");
+             }
+             std::string true_odom;
+             if (!odom.is_none()) {
+               const nb::bytes data = nb::cast<nb::bytes>(odom);
+               true_odom.assign(data.c_str(), data.size());
+             }
+             return c.run(stamp_ns, quat.data(), gyro.data(), accel.data(), position.data(),
+                          velocity.data(), left.data(), right.data(),
+                          odom.is_none() ? nullptr : &true_odom, vx, vy);
+           },
+           nb::arg("stamp_ns"), nb::arg("quat"), nb::arg("gyro"), nb::arg("accel"),
+           nb::arg("position"), nb::arg("velocity"), nb::arg("force_left"),
+           nb::arg("force_right"), nb::arg("odom").none(), nb::arg("command_vx"),
+           nb::arg("command_vy"), "One frame through the paths: a CYCLE_* stage.")
+      .def("finish", &CoreCycle::finish, nb::arg("command_vx"), nb::arg("command_vy"),
+           "The controller's stage after CYCLE_START: a CYCLE_* stage.")
+      .def_prop_ro("problem", &CoreCycle::problem)
+      .def_prop_ro("status", &CoreCycle::status);
 
   // The synchronizer on its own, items being their stamps: for test_native_paths.py to hold
   // it to biped_core.sync on any sequence of messages.

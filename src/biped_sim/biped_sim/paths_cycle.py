@@ -65,61 +65,67 @@ class PathsCycle:
         self.velocity = VelocityCommand(walking.planner.velocity)
         self._plan = plan_layout()
         self._kernel = Layout(native('controller backend').WBOS_OUT)
-        self._effort = np.zeros(self._n)
         self.estimated = False                 # the last cycle got as far as a state
+        # the paths' output buffers live as long as the paths, at fixed addresses: their
+        # views (and the views' slices) are taken once and read every cycle
+        state, plan = self._planner.state_values, self._planner.plan_values
+        self._estimate_views = (state[0:3], state[3:7], state[7:10])
+        self._plan_values, ankles = plan, self._planner.body_values
+        self._ankles = {Side.LEFT: ankles[6:9], Side.RIGHT: ankles[9:12]}
+        out, o = self._controller.kernel_values, self._kernel
+        self._kernel_values, self._task_error = out, out[o.error]
+        self._torque = self._commands.torque
+        self._cycle = m.CoreCycle(self._sensors, self._estimator_path, self._planner,
+                                  self._controller, self._commands,
+                                  [int(i) for i in model.actuated_index])
 
     def command(self, vx_mps: float, vy_mps: float, stamp_ns: int) -> None:
         """An operator's velocity command (as FootPlacementPlanner.command)."""
         self.velocity.request(vx_mps, vy_mps, stamp_ns)
 
     def cycle(self, frame: SensorFrame, true_base: RobotState | None = None) -> str:
-        """One frame through the paths: '' (``torque`` is the command) or why there is no
-        command (the estimate is invalid, the controller refused: its safe mode).
-        ``true_base``: the state to use instead of the estimate (no estimator)."""
-        m, sensors = self._m, self._sensors
+        """One frame through the paths: '' (``torque_nm`` is the command) or why there is
+        no command (the estimate is invalid, the controller refused: its safe mode).
+        ``true_base``: the state to use instead of the estimate (no estimator). One compiled
+        call (biped_native CoreCycle) but for what Python says in words, and the velocity
+        command, which is followed from the planner's first state on."""
+        m, velocity, stamp = self._m, self.velocity, frame.stamp_ns
+        started = self._planner.planning
+        command = velocity.update(stamp) if started else None
         forces = frame.foot_force_sole
-        sensors.encode(frame.stamp_ns, frame.imu_orientation_xyzw,
-                       frame.imu_angular_velocity_body, frame.imu_linear_acceleration_body,
-                       frame.joint_position_rad, frame.joint_velocity_radps, self._effort,
-                       forces[Side.LEFT], forces[Side.RIGHT])
-        joints, left, right = sensors.joints, sensors.contact(0), sensors.contact(1)
-        self.estimated = False
-        estimator = self._estimator_path
-        if estimator is None:
-            odom = self._truth.odometry(true_base)
-        else:
-            for stream, data in enumerate((sensors.imu, joints, left, right)):
-                estimator.put(stream, data)
-            if estimator.tick(True) != m.TICK_DONE:
-                estimator.reject(paths.explain_frame(estimator, estimator.stamp_ns, self._n,
-                                                     self._estimator))
-            if not estimator.valid:
-                return f'state estimate invalid: {estimator.cause}'
-            odom = estimator.odom
-        planner = self._planner
-        for stream, data in enumerate((joints, odom, left, right)):
-            planner.put(stream, data)
-        stamp = planner.next()
-        problem = planner.decode()
-        self.estimated = True
-        if problem:
-            return f'no plan: {problem}'
-        if not planner.planning:
-            self.velocity.limit_to_reach(planner.start_plan())
-        command = self.velocity.update(stamp)
-        controller = self._controller
-        controller.put(2, planner.plan(command.vx_mps, command.vy_mps))
-        controller.put(0, joints)
-        controller.put(1, odom)
-        status = controller.tick(True, '')
-        if status != m.TICK_DONE:
-            controller.reject(paths.explain_controller(controller, status, self._n,
-                                                       self._model.limits.effort_nm))
-        if controller.safe:
-            return controller.cause
-        self._commands.read(controller.command)
-        self._effort[self._model.actuated_index] = self._commands.torque
-        return ''
+        stage = self._cycle.run(
+            stamp, frame.imu_orientation_xyzw, frame.imu_angular_velocity_body,
+            frame.imu_linear_acceleration_body, frame.joint_position_rad,
+            frame.joint_velocity_radps, forces[Side.LEFT], forces[Side.RIGHT],
+            None if true_base is None else self._truth.odometry(true_base),
+            command.vx_mps if started else 0.0, command.vy_mps if started else 0.0)
+        self.estimated = stage not in (m.CYCLE_EXPLAIN_FRAME, m.CYCLE_INVALID)
+        if stage == m.CYCLE_DONE:
+            return ''
+        if stage == m.CYCLE_START:                 # the first state: it limits the command
+            velocity.limit_to_reach(self._planner.start_plan())
+            command = velocity.update(stamp)
+            stage = self._cycle.finish(command.vx_mps, command.vy_mps)
+            if stage == m.CYCLE_DONE:
+                return ''
+        return self._cause(stage)
+
+    def _cause(self, stage: int) -> str:
+        """The words of a stage that gave no command (the reference's where it explains)."""
+        m = self._m
+        estimator, controller = self._estimator_path, self._controller
+        if stage == m.CYCLE_EXPLAIN_FRAME:
+            estimator.reject(paths.explain_frame(estimator, estimator.stamp_ns, self._n,
+                                                 self._estimator))
+            stage = m.CYCLE_INVALID
+        if stage == m.CYCLE_INVALID:
+            return f'state estimate invalid: {estimator.cause}'
+        if stage == m.CYCLE_NO_PLAN:
+            return f'no plan: {self._cycle.problem}'
+        if stage == m.CYCLE_EXPLAIN_CONTROL:
+            controller.reject(paths.explain_controller(controller, self._cycle.status,
+                                                       self._n, self._model.limits.effort_nm))
+        return controller.cause
 
     @property
     def controller_kernel_s(self) -> float:
@@ -134,27 +140,25 @@ class PathsCycle:
     @property
     def torque_nm(self) -> np.ndarray:
         """The last command's torque (a fresh array: the simulator may queue it)."""
-        return np.array(self._commands.torque)
+        return self._torque.copy()
 
     def touchdown(self, time_s: float) -> Touchdown | None:
         """The touchdown of the last cycle's plan, if it had one."""
-        values, o = self._planner.plan_values, self._plan
+        values, o = self._plan_values, self._plan
         if not values[o.touchdown]:
             return None
         stance = Side.LEFT if values[o.stance_left] else Side.RIGHT
-        ankles = self._planner.body_values
-        foot = np.array(ankles[6:9] if stance is Side.LEFT else ankles[9:12])
-        return Touchdown(time_s, stance, float(values[o.last_swing]), foot)
+        return Touchdown(time_s, stance, float(values[o.last_swing]),
+                         self._ankles[stance].copy())
 
     def estimate(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The floating base of the last cycle's state (``estimated``: there was one):
         position, quaternion, linear velocity (body frame), as the planner decoded it."""
-        s = self._planner.state_values
-        return s[0:3], s[3:7], s[7:10]
+        return self._estimate_views
 
     def internals(self) -> tuple[bool, np.ndarray, bool, float]:
         """The controller's stance side (left?), task error, saturation and condition
         number of the last cycle."""
-        out, o = self._controller.kernel_values, self._kernel
-        return (self._controller.stance_is_left, out[o.error], bool(out[o.saturated]),
+        out, o = self._kernel_values, self._kernel
+        return (self._controller.stance_is_left, self._task_error, bool(out[o.saturated]),
                 float(out[o.cond]))
