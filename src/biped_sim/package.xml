@@ -10,6 +10,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>biped_core</exec_depend>
+  <exec_depend>biped_wire</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>mujoco</exec_depend>
