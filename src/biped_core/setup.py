@@ -13,7 +13,7 @@ setup(
         ('share/' + package_name, ['package.xml']),
         # urdf/ and config/ are symlinks to the workspace top level (the one source).
         ('share/' + package_name + '/urdf', glob('urdf/*.urdf')),
-        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config', glob('config/*.yaml') + glob('config/*.xml')),
         ('share/' + package_name + '/config/scenarios', glob('config/scenarios/*.yaml')),
         ('share/' + package_name + '/config/robots', glob('config/robots/*.yaml')),
     ],

@@ -49,3 +49,8 @@ def default_urdf() -> Path:
 
 def default_config() -> Path:
     return share_dir() / 'config' / 'biped.yaml'
+
+
+def fastdds_profile() -> Path:
+    """The stack's Fast DDS profile (config/fastdds.xml: docs/ros.md, "Transport")."""
+    return share_dir() / 'config' / 'fastdds.xml'

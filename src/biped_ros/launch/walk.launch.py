@@ -10,7 +10,8 @@ import os
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, EmitEvent, RegisterEventHandler
+from launch.actions import (DeclareLaunchArgument, EmitEvent, RegisterEventHandler,
+                            SetEnvironmentVariable)
 from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
@@ -18,7 +19,13 @@ from launch_ros.actions import Node
 
 
 def generate_launch_description():
-    params = os.path.join(get_package_share_directory('biped_core'), 'config', 'biped.yaml')
+    config = os.path.join(get_package_share_directory('biped_core'), 'config')
+    params = os.path.join(config, 'biped.yaml')
+    # the stack's Fast DDS profile (docs/ros.md, "Transport"), unless one is set
+    profile = [] if any(os.environ.get(v) for v in ('FASTRTPS_DEFAULT_PROFILES_FILE',
+                                                    'FASTDDS_DEFAULT_PROFILES_FILE')) else \
+        [SetEnvironmentVariable('FASTRTPS_DEFAULT_PROFILES_FILE',
+                                os.path.join(config, 'fastdds.xml'))]
     timing = LaunchConfiguration('timing_mode')
     common = {'timing_mode': timing}
     bridge = Node(package='biped_ros', executable='sim_bridge', name='sim_bridge',
@@ -28,6 +35,7 @@ def generate_launch_description():
                                'start_after': ['state_estimator', 'wbos_controller',
                                                'foot_placement_planner', 'recorder']}])
     return LaunchDescription([
+        *profile,
         DeclareLaunchArgument('duration_s', default_value='300.0'),
         DeclareLaunchArgument('timing_mode', default_value='lockstep'),
         DeclareLaunchArgument('bag_path', default_value=''),

@@ -28,6 +28,7 @@ import yaml
 
 from biped_core.errors import BipedError
 from biped_core.params import flatten
+from biped_core.resources import fastdds_profile
 from biped_ros.node_config import (FAILURE_PREFIX, HEADROOM_PREFIX, PROGRESS_PREFIX,
                                    RECORDING_FAILED, RESULT_PREFIX)
 from biped_ros.node_specs import NODES as SPECS, start_entries
@@ -158,10 +159,18 @@ def robot_params(robot: Robot) -> dict[str, Any]:
     return {f'robot.{k}': v for k, v in flatten(robot.config).items()}
 
 
+PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
+
+
 def node_env() -> dict[str, str]:
+    """The nodes' environment: this one, with the stack's Fast DDS profile
+    (config/fastdds.xml) where the middleware is Fast DDS and no profile is set."""
     env = dict(os.environ)
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     env.setdefault('PYTHONUNBUFFERED', '1')
+    fast_dds = env.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') == 'rmw_fastrtps_cpp'
+    if fast_dds and not any(env.get(name) for name in PROFILE_VARIABLES):
+        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(fastdds_profile())
     return env
 
 
