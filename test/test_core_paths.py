@@ -108,3 +108,15 @@ def test_the_core_runner_follows_the_nodes_message_path():
     assert STACK.core_message_path == 'compiled'
     python = load_stack_config(default_config(), {'message_path': 'python'})
     assert python.core_message_path == 'python'
+
+
+def test_a_frame_beyond_its_sensor_range_is_refused_in_the_references_words():
+    """The estimator path refuses it; the reference explains (SensorFrame.check's words)."""
+    stack = load_stack_config(default_config(), {'foot_force_range_n': 50.0})
+    faults = []
+    for message_path in ('python', 'compiled'):
+        loop = CoreLoop(default_urdf(), stack.sim, stack.walking,
+                        build(ScenarioConfig, {'duration_s': 1.0}), estimator=stack.estimator,
+                        message_path=message_path)
+        faults.append(loop.run().fault)
+    assert faults[0] == faults[1] and 'beyond the sensor range 50' in faults[1]
