@@ -25,7 +25,7 @@ from biped_core.model import RobotModel
 from biped_core.planner_compiled import kernel_params, plan_layout, planner_for
 from biped_core.side import Side
 from biped_core.state import RobotState
-from biped_core.velocity import CommandStatus
+from biped_core.velocity import CommandStatus, VelocityCommand
 from biped_core.sync import Frame, StampSync, TimingPolicy
 from biped_wire import names
 from biped_wire.cdr import (point_stamped_template, read_joint_state, read_odometry,
@@ -56,7 +56,6 @@ class FootPlacementPlannerNode(ManagedStackNode):
         self._model = RobotModel(urdf_path(node_cfg), model_error,
                                  declare_config(self, RobotConfig, prefix='robot.'))
         planner_config = declare_config(self, PlannerConfig)
-        self._planner = planner_for(self._model, planner_config)
         self._target_every = \
             declare_config(self, PlannerNodeConfig).introspection.publish_every
         self._ticks = 0
@@ -78,8 +77,7 @@ class FootPlacementPlannerNode(ManagedStackNode):
         if declare_config(self, MessagePathConfig).message_path == 'compiled':
             self._path = paths.planner_path(self._model, mode)
             if planner_config.planner_backend == 'compiled':
-                # the path's own kernel plans; self._planner keeps the velocity command
-                self._path.use_planner(kernel_params(planner_config))
+                self._path.use_planner(kernel_params(planner_config))   # the path plans
                 self._path_plans, self._plan_out = True, plan_layout()
             self.inputs = NativeInputs(self, self._path, inputs, self._tick_native,
                                        on_wait=self.loop_stats.warn,
@@ -89,6 +87,10 @@ class FootPlacementPlannerNode(ManagedStackNode):
                 self, StampSync(TimingPolicy(mode), ('joints', 'odom',
                                                      *(s.value for s in Side))),
                 inputs, self._tick, on_wait=self.loop_stats.warn, on_foreign=self.loop_stats.fault)
+        # the planner itself where the path does not plan; the velocity command either way
+        self._planner = None if self._path_plans else planner_for(self._model, planner_config)
+        self._velocity = VelocityCommand(planner_config.velocity) if self._planner is None \
+            else self._planner.velocity
         self._reference = SwingReferenceEncoder(self._model.contact_frame_name)
         self._state_ns = 0                  # stamp of the last state: a command's clock
         self._warned_turn = False
@@ -102,7 +104,7 @@ class FootPlacementPlannerNode(ManagedStackNode):
                                    'this robot has no hip yaw; it holds its heading '
                                    '(placement.heading_gain) and linear x, y stay in it')
         try:
-            self._planner.command(msg.linear.x, msg.linear.y, self._state_ns)
+            self._velocity.request(msg.linear.x, msg.linear.y, self._state_ns)
         except BipedError as exc:
             self.get_logger().error(f'rejected cmd_vel: {exc}', throttle_duration_sec=1.0)
             self.loop_stats.fault(f'rejected cmd_vel: {exc}')
@@ -158,7 +160,7 @@ class FootPlacementPlannerNode(ManagedStackNode):
     def _plan_native(self, stamp_ns: int, start: float) -> None:
         """The decoded frame planned by the path's compiled planner: the reference's bytes
         in one call; the velocity command followed here (biped_core.velocity)."""
-        path, velocity = self._path, self._planner.velocity
+        path, velocity = self._path, self._velocity
         self._state_ns = stamp_ns
         kernel = time.perf_counter()
         if not path.planning:
