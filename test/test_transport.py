@@ -48,3 +48,47 @@ def test_the_walks_nodes_get_the_profile_unless_one_is_set(monkeypatch):
     monkeypatch.delenv('FASTDDS_DEFAULT_PROFILES_FILE')
     monkeypatch.setenv('RMW_IMPLEMENTATION', 'rmw_cyclonedds_cpp')
     assert 'FASTRTPS_DEFAULT_PROFILES_FILE' not in node_env()
+
+
+def test_the_real_time_command_subscription_matches_every_commander():
+    """In real time /joint_commands are best effort (docs/realtime.md); the driver's
+    subscription is best effort too, so a reliable commander of another stack still matches
+    and is heard (and, not being the commander, rejected); in lock-step it is reliable."""
+    import time
+
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.qos import ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+
+    from biped_ros import topics
+    from biped_ros.topics import RELIABLE
+    assert topics.command_subscription_qos('lockstep').reliability == \
+        ReliabilityPolicy.RELIABLE
+    assert topics.command_qos('realtime').reliability == ReliabilityPolicy.BEST_EFFORT
+    context = Context()
+    rclpy.init(context=context, domain_id=96)
+    try:
+        node = rclpy.create_node('command_qos_probe', context=context, enable_rosout=False)
+        got: list[bytes] = []
+        sub = node.create_subscription(JointState, '/probe_commands', got.append,
+                                       topics.command_subscription_qos('realtime'), raw=True)
+        writers = {'best effort': topics.command_qos('realtime'), 'reliable': RELIABLE}
+        for what, qos in writers.items():
+            pub = node.create_publisher(JointState, '/probe_commands', qos)
+            deadline = time.monotonic() + 10.0
+            while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+                time.sleep(0.01)
+            assert pub.get_subscription_count() == 1, f'a {what} commander does not match'
+            got.clear()
+            pub.publish(JointState(name=['hip']))
+            deadline = time.monotonic() + 10.0
+            while not got and time.monotonic() < deadline:
+                if (taken := sub.handle.take_message(sub.msg_type, True)) is not None:
+                    got.append(taken[0])
+                time.sleep(0.001)
+            assert got, f'nothing received from a {what} commander'
+            node.destroy_publisher(pub)
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
