@@ -118,8 +118,7 @@ class DriverNode(StackNode):
     def subscribe_commands(self) -> None:
         """/joint_commands (hook: a driver that takes its commands otherwise)."""
         self.create_subscription(JointState, names.JOINT_COMMANDS, self._on_command,
-                                 topics.command_subscription_qos(self.node_config.timing_mode),
-                                 raw=True)
+                                 topics.command_subscription_qos(), raw=True)
 
     def realtime_timing(self, commander: str, **config: Any) -> Realtime:
         """The wall-clock timing of a robot: no lock-step warm-up (``config``: BridgeConfig

@@ -64,9 +64,8 @@ QOS: dict[str, str] = {
               'best_effort); subscriptions volatile',
     'plan': 'the swing reference: a stream, and subscribed as published (transient local '
             'in lock-step: the first plan, even if matched late)',
-    'command': '/joint_commands: lock-step reliable, keep last 100, published transient '
-               'local with separate processes; real time best effort, keep last 5 (sensor '
-               'data); subscriptions volatile',
+    'command': '/joint_commands: reliable, keep last 100; published transient local in '
+               'lock-step with separate processes',
     'event': 'a rare event (a touchdown, a push): reliable, volatile, keep last 100',
     'cmd_vel': 'as teleop publishes it: reliable, volatile, keep last 10',
     'latched': 'read once, also by a late joiner: reliable, transient local, keep last 1',

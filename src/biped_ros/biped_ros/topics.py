@@ -66,17 +66,13 @@ def plan_subscription_qos(timing_mode: str, lockstep_streams: str = 'reliable') 
 
 
 def command_qos(timing_mode: str, lockstep_streams: str = 'reliable') -> QoSProfile:
-    """QoS /joint_commands are published with. Lock-step: reliable (a lost command is a
-    stalled tick), with separate processes also transient local, as the streams (the
-    recorder gets the first ones). Real time: as the sensor streams, best effort, keep last
-    5, volatile: a command is due within its period, and a reliable writer's retransmission
-    would arrive after it; a command that does not arrive is a missed deadline the driver
-    counts, and its watchdog holds the robot safe. A reliable writer also costs every
-    publish its acknowledgement timers (Fast DDS's event thread woke 4.4 times a 1 ms tick
-    for them, preempting the control thread: docs/realtime.md)."""
-    if timing_mode != 'lockstep':
-        return qos_profile_sensor_data
-    return RELIABLE_LATCHED if lockstep_streams == 'reliable' else RELIABLE
+    """QoS /joint_commands are published with: always reliable (a lost command is a missed
+    tick); in lock-step with separate processes also transient local, as the streams (the
+    recorder gets the first ones); in real time volatile (a restarted driver must not get
+    old commands)."""
+    if timing_mode == 'lockstep' and lockstep_streams == 'reliable':
+        return RELIABLE_LATCHED
+    return RELIABLE
 
 
 # /cmd_vel as teleop and navigation publish it: reliable, volatile, keep last 10
@@ -85,12 +81,10 @@ CMD_VEL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                          durability=DurabilityPolicy.VOLATILE)
 
 
-def command_subscription_qos(timing_mode: str) -> QoSProfile:
-    """The driver's subscription to /joint_commands: volatile, so any commander's publisher
-    matches (and a foreign one is seen and rejected, not silently incompatible); reliable
-    in lock-step (nothing lost between processes), best effort in real time (a best-effort
-    subscription matches a reliable commander as well)."""
-    return RELIABLE if timing_mode == 'lockstep' else qos_profile_sensor_data
+def command_subscription_qos() -> QoSProfile:
+    """The driver's subscription to /joint_commands: reliable and volatile, so it matches
+    every commander (and a foreign one is seen and rejected, not silently incompatible)."""
+    return RELIABLE
 
 
 def event_qos() -> QoSProfile:
@@ -108,7 +102,7 @@ def profile(kind: str, timing_mode: str, lockstep_streams: str = 'reliable',
     if kind == 'plan':
         return stream_qos(timing_mode, lockstep_streams)
     if kind == 'command':
-        return (command_subscription_qos(timing_mode) if subscription else
+        return (command_subscription_qos() if subscription else
                 command_qos(timing_mode, lockstep_streams))
     fixed = {'event': event_qos(), 'cmd_vel': CMD_VEL_QOS, 'latched': LATCHED_ONCE,
              'tf': TF_QOS, 'tf_static': TF_STATIC_QOS, 'system': SYSTEM, 'latest': LATEST,
