@@ -143,6 +143,7 @@ recorder:
     flush_interval_s: 1.0            # what a SIGKILL can lose at most
     discovery_period_s: 0.05
     queue_depth: 1000
+    volatile_qos: best_effort        # a reliable writer keeps no acks for the recorder (docs/bags.md)
     batch_period_s: 0.005
     max_file_size_bytes: 0           # 0: one file; else split (rosbag2's --max-bag-size)
     max_file_duration_s: 0.0         # 0: no limit (rosbag2's --max-bag-duration)

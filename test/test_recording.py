@@ -140,3 +140,25 @@ def test_a_disk_another_process_fills_is_said_and_the_walk_goes_on(small_disk):
         (small_disk / 'filler').unlink()                 # room for the index, then recover
         reindex(bag)
     assert sum(Bag(bag).counts.values()) > 10_000
+
+
+def test_the_recorder_takes_volatile_topics_best_effort_and_latched_ones_reliable():
+    """``volatile_qos`` (docs/bags.md): best effort, the stack's default, leaves a reliable
+    writer no acknowledgement state for the recorder; a latched topic stays reliable and
+    transient local (a best-effort reader gets nothing published before it matched);
+    'offered' adapts as rosbag2 does."""
+    from rclpy.qos import DurabilityPolicy as D, QoSProfile, ReliabilityPolicy as R
+
+    from biped_ros.node_config import RecorderConfig
+    from biped_ros.recorder import subscription_qos
+    reliable = QoSProfile(depth=10, reliability=R.RELIABLE, durability=D.VOLATILE)
+    latched = QoSProfile(depth=1, reliability=R.RELIABLE, durability=D.TRANSIENT_LOCAL)
+    best_effort = QoSProfile(depth=5, reliability=R.BEST_EFFORT, durability=D.VOLATILE)
+    assert RecorderConfig().volatile_qos == 'best_effort'
+    got = subscription_qos([reliable], 1000, 'best_effort')
+    assert (got.reliability, got.durability, got.depth) == (R.BEST_EFFORT, D.VOLATILE, 1000)
+    got = subscription_qos([latched], 1000, 'best_effort')
+    assert (got.reliability, got.durability) == (R.RELIABLE, D.TRANSIENT_LOCAL)
+    assert subscription_qos([reliable], 1000, 'offered').reliability == R.RELIABLE
+    assert subscription_qos([reliable, best_effort], 1000, 'offered').reliability == \
+        R.BEST_EFFORT

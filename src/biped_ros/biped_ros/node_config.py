@@ -158,6 +158,12 @@ class RecorderConfig:
                                       'yet subscribed [s]', 0.001, 10.0)
     queue_depth: int = param(1000, 'subscription queue depth of best-effort topics (reliable '
                              'ones keep all samples)', 1, 100000)
+    volatile_qos: str = param('best_effort', 'best_effort: every volatile topic subscribed '
+                              'best effort whatever its publishers offer, so a reliable writer '
+                              'keeps no acknowledgement timers for the recorder on every '
+                              'publish (what the recorder misses its sequence numbers count); '
+                              'offered: reliable where every publisher is, as rosbag2 adapts. '
+                              'Latched topics stay reliable', choices=('offered', 'best_effort'))
     batch_period_s: float = param(0.005, 'after a wake-up, let messages queue this long before '
                                   'draining every queue (fewer wake-ups, less CPU) [s]',
                                   0.0, 0.1)

@@ -61,13 +61,17 @@ def bag_qos(profile) -> Qos:
                avoid_ros_namespace_conventions=profile.avoid_ros_namespace_conventions)
 
 
-def subscription_qos(offered: list, depth: int) -> QoSProfile:
+def subscription_qos(offered: list, depth: int, volatile_qos: str = 'offered') -> QoSProfile:
     """Reliable only if every publisher is (a reliable reader cannot match a best-effort
     writer); transient local only if every publisher is (to get latched samples). Reliable
     topics keep all samples: when the recorder falls behind, DDS flow control holds the
-    samples back instead of overwriting them (keep_last would drop the oldest)."""
-    reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+    samples back instead of overwriting them (keep_last would drop the oldest).
+    ``volatile_qos`` 'best_effort': a volatile topic best effort whatever its publishers
+    offer (RecorderConfig.volatile_qos); a latched one stays reliable (a best-effort reader
+    gets no sample published before it matched)."""
     latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+    reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered) and (
+        latched or volatile_qos == 'offered')
     return QoSProfile(depth=depth,
                       history=HistoryPolicy.KEEP_ALL if reliable else HistoryPolicy.KEEP_LAST,
                       reliability=ReliabilityPolicy.RELIABLE if reliable
@@ -132,7 +136,8 @@ class RecorderNode(Node):
             msg_type = message_class(type_name)
             offered = [i.qos_profile for i in infos]
             sub = self.create_subscription(msg_type, name, lambda _: None,
-                                           subscription_qos(offered, self._cfg.queue_depth),
+                                           subscription_qos(offered, self._cfg.queue_depth,
+                                                            self._cfg.volatile_qos),
                                            raw=True)
             index = -1 if self.bag is None else self.bag.add_topic(
                 TopicInfo(name, type_name, tuple(bag_qos(q) for q in offered[:1])))
