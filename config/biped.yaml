@@ -8,6 +8,7 @@
     robot_description_path: ''       # empty: the installed urdf/passive_foot_biped.urdf
     stats_path: ''                   # loop statistics (JSON) at exit; biped walk sets one per node
     message_path: compiled           # compiled (biped_native) | python (the reference)
+    compiled_ticks: true             # with compiled: ordinary ticks without Python (docs/realtime.md)
     # one quantity, one key: every node that reads it takes it from here (docs/parameters.md)
     contact_force_n: 20.0            # in contact above it: touchdown (planner), stance (estimator)
     safe_damping_nm_per_radps: 5.0   # safe mode tau = -d q_dot, drivers and controller

@@ -217,6 +217,104 @@ def test_a_compiled_stream_feeds_its_path_and_leaves_python_only_the_events(
         n.destroy_node()
 
 
+def test_compiled_ticks_publish_the_ordinary_ones_and_leave_python_the_rest(
+        context, robot, stack_config):
+    """NativeInputs.tick_compiled (biped_native._rcl.Ticker): a frame whose tick is ordinary
+    is ticked and its command published by compiled code, the same bytes the path gives
+    Python; Python gets the first tick (the statistics start there), each tick whose status
+    is due (its values are Python's), a tick with something to say (safe mode entered and
+    left: an invalid estimate) and, disabled, every tick; LoopStats counts them all."""
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import JointState
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+    from biped_wire import paths
+    from biped_ros.diagnostics import LoopStats, phase_of
+    from biped_ros.synced import Input, NativeInputs
+    from biped_ros.wbos_controller import STATUS_NAMES
+    from biped_wire.cdr import read_joint_state, read_odometry
+    from sample_messages import joints_bytes, odom_bytes, plan_bytes
+
+    m = paths.module()
+    path = paths.controller_path(robot, stack_config.controller, 'wbos_controller',
+                                 'realtime', 1000, STATUS_NAMES)
+    node = rclpy.create_node('ctl', context=context, enable_rosout=False)
+    stats = LoopStats(node, 'ctl', every=4)
+    command_pub = node.create_publisher(JointState, '/joint_commands', 100)
+    internals = [node.create_publisher(JointState, f'/internal_{k}', 10) for k in range(5)]
+    by_python: list[tuple[int, bool]] = []        # (stamp, entered or left safe mode)
+    expected: list[bytes] = []
+
+    def finish(status: int) -> bool:               # what the node's _tick_native does
+        by_python.append((path.stamp_ns, path.entered or path.left))
+        command_pub.publish(path.command)
+        stats.kernel(path.kernel_time_s)
+        stats.tick(path.compute_time_s)
+        return True
+
+    def on_ready() -> bool:
+        acted = False
+        while (status := path.tick(True, '')) != m.TICK_NONE:
+            acted = finish(status)
+        return acted
+    inputs = [Input(JointState, '/joint_states', 'joints', read_joint_state, 10),
+              Input(Odometry, '/odom', 'odom', read_odometry, 10),
+              Input(MultiDOFJointTrajectory, '/planner/swing_reference', 'plan',
+                    lambda d: d, 10)]
+    native = NativeInputs(node, path, inputs, on_ready)
+    ticker = native.tick_compiled([command_pub, *internals], finish)
+    stats.attach(ticker)
+    ticker.enabled = True
+    source = rclpy.create_node('src', context=context, enable_rosout=False)
+    pubs = {i.topic: source.create_publisher(i.msg_type, i.topic, 10) for i in inputs}
+    heard: list[bytes] = []
+    listener = rclpy.create_node('listener', context=context, enable_rosout=False)
+    listener.create_subscription(JointState, '/joint_commands', heard.append, 100, raw=True)
+    executor = TakeExecutor(context)
+    for n in (node, source, listener):
+        executor.add_node(n)
+    deadline = time.monotonic() + 10
+    while (min(p.get_subscription_count() for p in pubs.values()) < 1 or
+           command_pub.get_subscription_count() < 1) and time.monotonic() < deadline:
+        executor.spin_once(0.01)
+    twin = paths.controller_path(robot, stack_config.controller, 'wbos_controller',
+                                 'realtime', 1000, STATUS_NAMES)    # the same inputs, by hand
+    said: list[bool] = []                           # by the twin: entered or left safe mode
+
+    def publish(stamp_ns: int, valid: bool = True) -> None:
+        messages = [(2, plan_bytes(stamp_ns)), (0, joints_bytes(robot.joint_names, stamp_ns)),
+                    (1, odom_bytes(stamp_ns, valid=valid))]
+        for k, data in messages:
+            pubs[inputs[k].topic].publish(data)
+            if twin.put(k, data) == m.PUT_READY:
+                while twin.tick(True, '') != m.TICK_NONE:
+                    expected.append(twin.command)
+                    said.append(twin.entered or twin.left)
+        executor.spin_once(0.0)
+
+    count = 14           # stamps a third of the recovery time apart: left 3 ticks after 9
+    spacing_ns = -(-round(stack_config.controller.safety.recovery_time_s * 1e9) // 3)
+    for n in range(1, count):
+        publish(n * spacing_ns, valid=n != 9)        # 9: safe mode entered, later left
+        if n == count - 1:
+            ticker.enabled = False
+    publish(count * spacing_ns)                     # disabled: Python ticks it
+    deadline = time.monotonic() + 10
+    while len(heard) < count and time.monotonic() < deadline:
+        executor.spin_once(0.01)
+    assert heard == expected and len(heard) == count
+    assert said[8] and sum(said) == 2                # entered at 9, left once after it
+    # Python: the first tick, the due ones (a status every 4 from the node's phase: its
+    # values are Python's), safe mode entered and left, the disabled one; the Ticker the rest
+    first_due = 4 - phase_of('ctl', 4)
+    python = sorted({1, count} | {n for n in range(1, count + 1) if said[n - 1]} |
+                    {n for n in range(first_due, count + 1, 4)})
+    assert by_python == [(n * spacing_ns, said[n - 1]) for n in python], (by_python, python)
+    assert len(python) < count                      # the Ticker made the rest
+    assert stats.ticks == count and stats.summary()['ticks'] == count and ticker.count == 0
+    for n in (node, source, listener):
+        n.destroy_node()
+
+
 def test_deferred_work_runs_in_a_ticks_slack_and_never_waits_forever(context, monkeypatch):
     """TakeExecutor.later: one call a spin_until where LATER_S are left before the
     deadline; none in a tick without the room, unless it waited SERVICE_OVERDUE_S; a

@@ -14,6 +14,7 @@
 #include "core_cycle.hpp"
 #include "driver_path.hpp"
 #include "estimator_path.hpp"
+#include "fast_tick.hpp"
 #include "planner_path.hpp"
 
 namespace nb = nanobind;
@@ -44,6 +45,54 @@ nb::object sink(nb::handle self) {
                         reinterpret_cast<std::uintptr_t>(path));
 }
 
+// The ordinary ticks (fast_tick.hpp): what the nodes' _tick_native does when nothing is to
+// be said, the path's status otherwise (the node's Python then finishes that tick).
+void put_out(FastOut *out, const std::string &bytes) {
+  out->data[out->count] = bytes.data();
+  out->size[out->count] = bytes.size();
+  ++out->count;
+}
+
+int estimator_fast(void *p, FastOut *out) {
+  auto &path = *static_cast<EstimatorPath *>(p);
+  const int status = path.tick(true);
+  if (status == TICK_NONE) return FAST_NONE;
+  if (status != TICK_DONE || !path.cause().empty() || path.slipped(0) || path.slipped(1)) {
+    return status;
+  }
+  out->count = 0;
+  put_out(out, path.odom());
+  out->compute_s = path.compute_time_s();
+  out->kernel_s = path.kernel_time_s();
+  return FAST_DONE;
+}
+
+int controller_fast(void *p, FastOut *out) {
+  static const std::string no_refusal;
+  auto &path = *static_cast<ControllerPath *>(p);
+  const int status = path.tick(true, no_refusal);
+  if (status == TICK_NONE) return FAST_NONE;
+  if (status != TICK_DONE || path.entered() || path.left_safe()) return status;
+  out->count = 0;
+  put_out(out, path.command());
+  if (path.introspection_due()) {       // the Ticker's publishers: command, then these
+    for (const std::string *m : {&path.task_reference(), &path.task_state(), &path.com(),
+                                 &path.grf(), &path.status()}) {
+      put_out(out, *m);
+    }
+  }
+  out->compute_s = path.compute_time_s();
+  out->kernel_s = path.kernel_time_s();
+  return FAST_DONE;
+}
+
+template <class Path>
+nb::object fast(nb::handle self, FastTickFunction function) {
+  auto *path = &nb::cast<Path &>(self);
+  return nb::make_tuple(reinterpret_cast<std::uintptr_t>(function),
+                        reinterpret_cast<std::uintptr_t>(path));
+}
+
 template <class Path>
 nb::object waiting(const Path &p) {
   std::int64_t stamp;
@@ -69,6 +118,8 @@ NB_MODULE(_paths, m) {
   m.attr("EXPLAIN_REFERENCE") = static_cast<int>(EXPLAIN_REFERENCE);
   m.attr("EXPLAIN_TORQUE") = static_cast<int>(EXPLAIN_TORQUE);
   m.attr("EXPLAIN_FRAME") = static_cast<int>(EXPLAIN_FRAME);
+  m.attr("FAST_NONE") = static_cast<int>(FAST_NONE);
+  m.attr("FAST_DONE") = static_cast<int>(FAST_DONE);
 
   // Gains and EstimatorParams are _wbos's types (one registration: nanobind shares them)
   nb::module_::import_("biped_native._wbos");
@@ -95,6 +146,9 @@ NB_MODULE(_paths, m) {
       .def("configure", &ControllerPath::configure, nb::arg("gains"))
       .def_prop_ro("sink", [](nb::handle self) { return sink<ControllerPath>(self); },
                    "(put function, path) addresses for biped_native._rcl.Stream")
+      .def_prop_ro("fast_tick", [](nb::handle self) {
+             return fast<ControllerPath>(self, &controller_fast);
+           }, "(fast tick function, path) addresses for biped_native._rcl.Ticker")
       .def("put", [](ControllerPath &p, int stream, nb::bytes data) {
              return p.put(stream, data.c_str(), data.size());
            }, nb::arg("stream"), nb::arg("data"),
@@ -156,6 +210,9 @@ NB_MODULE(_paths, m) {
            nb::arg("params"), nb::arg("config"))
       .def_prop_ro("sink", [](nb::handle self) { return sink<EstimatorPath>(self); },
                    "(put function, path) addresses for biped_native._rcl.Stream")
+      .def_prop_ro("fast_tick", [](nb::handle self) {
+             return fast<EstimatorPath>(self, &estimator_fast);
+           }, "(fast tick function, path) addresses for biped_native._rcl.Ticker")
       .def("put", [](EstimatorPath &p, int stream, nb::bytes data) {
              return p.put(stream, data.c_str(), data.size());
            }, nb::arg("stream"), nb::arg("data"),

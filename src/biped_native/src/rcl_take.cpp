@@ -9,23 +9,38 @@
 // (biped_native._paths, its ``sink``): every message of the stream's one source goes to the
 // path without Python; the loop returns to Python only for what Python decides (a frame
 // ready to tick, a message the path refused, a message of another publisher).
+//
+// A Ticker makes a frame's ordinary tick compiled as well (fast_tick.hpp): the path ticks it
+// and the Ticker publishes its messages with rcl_publish_serialized_message, as rclpy's
+// publish of bytes does; Python sees only the ticks it must finish, and the times.
 #include <nanobind/nanobind.h>
 #include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
 
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <rcl/error_handling.h>
+#include <rcl/publisher.h>
 #include <rcl/subscription.h>
 #include <rcutils/allocator.h>
 #include <rmw/serialized_message.h>
 #include <rmw/types.h>
 
+#include "fast_tick.hpp"
+
 namespace nb = nanobind;
 
 namespace {
+
+std::string rcl_error() {
+  const std::string why = rcl_get_error_string().str;
+  rcl_reset_error();
+  return why;
+}
 
 // One serialized take from an rcl subscription into a buffer kept between takes: the
 // message info (the publisher's GID among it) with it. Taker and Stream are made of it.
@@ -48,9 +63,7 @@ class SerializedTake {
         reinterpret_cast<const rcl_subscription_t *>(subscription), &message_, info, nullptr);
     if (ret == RCL_RET_SUBSCRIPTION_TAKE_FAILED) return false;
     if (ret != RCL_RET_OK) {
-      const std::string why = rcl_get_error_string().str;
-      rcl_reset_error();
-      throw std::runtime_error("rcl_take_serialized_message failed: " + why);
+      throw std::runtime_error("rcl_take_serialized_message failed: " + rcl_error());
     }
     return true;
   }
@@ -80,7 +93,79 @@ class Taker {
 
 // What Stream::drain returns
 enum StreamEvent : int { STREAM_EMPTY = 0, STREAM_READY = 1, STREAM_REFUSED = 2,
-                         STREAM_SOURCE = 3 };
+                         STREAM_SOURCE = 3, STREAM_TICKED = 4 };
+
+// A node's ordinary ticks, compiled (fast_tick.hpp): shared by the node's streams. Python
+// sets ``enabled`` (the node may tick without Python: active, no emergency stop, nothing to
+// say since its last tick) and ``budget`` (the ticks before its statistics are due, which
+// Python builds), and takes the times of the ticks made here (``take_times``).
+class Ticker {
+ public:
+  // What run() returns
+  enum Result : int { CONTINUE = 0, READY = 1, TICKED = 2 };
+
+  Ticker(std::uintptr_t tick, std::uintptr_t path, std::vector<std::uintptr_t> publishers)
+      : tick_(reinterpret_cast<biped::FastTickFunction>(tick)),
+        path_(reinterpret_cast<void *>(path)), publishers_(std::move(publishers)) {}
+
+  // After a put completed a frame: tick every frame the path has while enabled and within
+  // the budget, publishing each ordinary tick's messages. CONTINUE: no frame is left;
+  // READY: Python ticks the rest (disabled, or the budget spent); TICKED: a frame was
+  // ticked whose outcome Python finishes (``status``: the path's tick status).
+  int run(int *status) {
+    while (true) {
+      if (!enabled || budget <= 0) return READY;
+      const int got = tick_(path_, &out_);
+      if (got == biped::FAST_NONE) return CONTINUE;
+      if (got != biped::FAST_DONE) {
+        *status = got;
+        return TICKED;
+      }
+      publish();
+      compute_s_.push_back(out_.compute_s);
+      kernel_s_.push_back(out_.kernel_s);
+      --budget;
+    }
+  }
+
+  std::size_t count() const { return compute_s_.size(); }
+  nb::object take_times() {
+    nb::object times = nb::make_tuple(compute_s_, kernel_s_);
+    compute_s_.clear();
+    kernel_s_.clear();
+    return times;
+  }
+
+  bool enabled = false;
+  long budget = 0;
+
+ private:
+  void publish() {
+    if (out_.count > static_cast<int>(publishers_.size())) {
+      throw std::runtime_error("a fast tick has " + std::to_string(out_.count) +
+                               " messages for " + std::to_string(publishers_.size()) +
+                               " publishers");
+    }
+    for (int k = 0; k < out_.count; ++k) {
+      rcl_serialized_message_t message = rmw_get_zero_initialized_serialized_message();
+      message.buffer = reinterpret_cast<std::uint8_t *>(const_cast<char *>(out_.data[k]));
+      message.buffer_length = out_.size[k];
+      message.buffer_capacity = out_.size[k];
+      message.allocator = rcutils_get_default_allocator();
+      const rcl_ret_t ret = rcl_publish_serialized_message(
+          reinterpret_cast<const rcl_publisher_t *>(publishers_[k]), &message, nullptr);
+      if (ret != RCL_RET_OK) {
+        throw std::runtime_error("rcl_publish_serialized_message failed: " + rcl_error());
+      }
+    }
+  }
+
+  biped::FastTickFunction tick_;
+  void *path_;
+  std::vector<std::uintptr_t> publishers_;
+  biped::FastOut out_;
+  std::vector<double> compute_s_, kernel_s_;
+};
 
 using PutFunction = int (*)(void *, int, const char *, std::size_t);
 
@@ -115,7 +200,12 @@ class Stream {
         data_.assign(bytes, take_.size());
         return STREAM_REFUSED;
       }
-      if (status_ == ready_) return STREAM_READY;
+      if (status_ == ready_) {
+        if (ticker_ == nullptr) return STREAM_READY;
+        const int ran = ticker_->run(&status_);
+        if (ran == Ticker::READY) return STREAM_READY;
+        if (ran == Ticker::TICKED) return STREAM_TICKED;
+      }
     }
     return STREAM_EMPTY;
   }
@@ -132,8 +222,11 @@ class Stream {
     }
     source_ = gid;
   }
+  // ``ticker`` (kept alive by its Python owner): the frames this stream completes
+  void set_ticker(Ticker *ticker) { ticker_ = ticker; }
 
  private:
+  Ticker *ticker_ = nullptr;
   PutFunction put_;
   void *path_;
   int index_, ready_;
@@ -156,6 +249,17 @@ NB_MODULE(_rcl, m) {
   m.attr("STREAM_READY") = static_cast<int>(STREAM_READY);
   m.attr("STREAM_REFUSED") = static_cast<int>(STREAM_REFUSED);
   m.attr("STREAM_SOURCE") = static_cast<int>(STREAM_SOURCE);
+  m.attr("STREAM_TICKED") = static_cast<int>(STREAM_TICKED);
+  nb::class_<Ticker>(m, "Ticker")
+      .def(nb::init<std::uintptr_t, std::uintptr_t, std::vector<std::uintptr_t>>(),
+           nb::arg("tick"), nb::arg("path"), nb::arg("publishers"),
+           "A path's fast tick (its ``fast_tick``) and the rcl_publisher_t of each of its "
+           "messages, in order (rclpy publishers' handle ``pointer``)")
+      .def_rw("enabled", &Ticker::enabled, "the node may tick without Python")
+      .def_rw("budget", &Ticker::budget, "ticks it may make before Python's next")
+      .def_prop_ro("count", &Ticker::count, "ticks made since the last take_times")
+      .def("take_times", &Ticker::take_times,
+           "(compute times, kernel times) [s] of the ticks made since the last call");
   nb::class_<Stream>(m, "Stream")
       .def(nb::init<std::uintptr_t, std::uintptr_t, int, int>(), nb::arg("put"),
            nb::arg("path"), nb::arg("index"), nb::arg("ready"))
@@ -167,5 +271,7 @@ NB_MODULE(_rcl, m) {
       .def_prop_ro("taken", &Stream::taken, "messages taken so far")
       .def("set_source", [](Stream &s, nb::bytes gid) {
              s.set_source(std::string(gid.c_str(), gid.size()));
-           }, nb::arg("gid"), "the publisher whose messages go to the path");
+           }, nb::arg("gid"), "the publisher whose messages go to the path")
+      .def("set_ticker", &Stream::set_ticker, nb::arg("ticker").none(), nb::keep_alive<1, 2>(),
+           "the Ticker that ticks the frames this stream completes (None: Python does)");
 }

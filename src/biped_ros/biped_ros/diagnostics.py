@@ -69,6 +69,7 @@ class LoopStats:
         self.faults = 0
         self.realtime = None            # biped_ros.realtime.Applied, set at start-up
         self._last_fault = ''
+        self._ticker = None             # ticks made in compiled code (attach)
 
     @property
     def last_fault(self) -> str:
@@ -78,14 +79,41 @@ class LoopStats:
     @property
     def due(self) -> bool:
         """The next tick publishes (build its values only then)."""
+        self._pull()
         return len(self._times) + 1 >= self._due_count
+
+    def attach(self, ticker) -> None:
+        """Ticks made in compiled code (biped_native._rcl.Ticker): their times are taken
+        before each of the node's own ticks and statuses, and the ticker may make the ticks
+        until the next status is due, whose values the node builds; none before the node's
+        first tick (the process's CPU time is counted from it)."""
+        self._ticker = ticker
+        ticker.budget = 0
+
+    def _pull(self) -> None:
+        ticker = self._ticker
+        if ticker is None or not ticker.count:
+            return
+        compute, kernel = ticker.take_times()
+        self.ticks += len(compute)
+        self._times.extend(compute)
+        self._all.extend(compute)
+        self._kernel.extend(kernel)
+        self.deadline_misses += sum(c > self._deadline_s for c in compute)
+
+    def _allow(self) -> None:
+        """The ticker's budget: the ticks before the next status is due."""
+        if self._ticker is not None:
+            self._ticker.budget = max(0, self._due_count - len(self._times) - 1)
 
     def kernel(self, seconds: float) -> None:
         """The kernel's time of this tick (the MuJoCo step, the compiled update or tick, the
         planner's update) [s]: what the tick would cost with no glue around it."""
+        self._pull()
         self._kernel.append(seconds)
 
     def tick(self, compute_s: float, values: dict[str, str] | None = None) -> None:
+        self._pull()
         if self._cpu_start is None:
             self._cpu_start = time.process_time()
         self.ticks += 1
@@ -95,6 +123,7 @@ class LoopStats:
             self.deadline_misses += 1
         if len(self._times) >= self._due_count:
             self._publish_later(values or {})
+        self._allow()
 
     def warn(self, message: str) -> None:
         """A WARN diagnostic (e.g. waiting for a peer)."""
@@ -117,6 +146,7 @@ class LoopStats:
                 times: list[float] | None = None) -> None:
         """A status now (``times``: the compute times it summarizes; default the ones since
         the last)."""
+        self._pull()
         own = times is None
         times = self._times if own else times
         times = np.array(times) if times else np.zeros(1)
@@ -133,9 +163,11 @@ class LoopStats:
         if own:
             self._times.clear()
             self._due_count = self._every
+            self._allow()
 
     def summary(self) -> dict:
         """The whole run: ticks, compute time percentiles [us], deadline misses, faults."""
+        self._pull()
         t = np.frombuffer(self._all, dtype=float) * 1e6 if self._all else np.zeros(1)
         k = np.frombuffer(self._kernel, dtype=float) * 1e6
         return {'node': self._name, 'ticks': self.ticks, 'pid': os.getpid(),

@@ -33,14 +33,28 @@ class ManagedStackNode(LifecycleNodeMixin, StackNode):
         self.node_cfg = declare_config(self, NodeConfig)
         self.stats_path = self.node_cfg.stats_path
         self.realtime = self.node_cfg.realtime
-        self.active = False
         self._publishing = False
+        self.active = False
         self.configure_error: BipedError | None = None
         if declare_config(self, LifecycleConfig).autostart:
             self.trigger_configure()
             if self.configure_error is not None:
                 raise self.configure_error
             self.trigger_activate()
+
+    @property
+    def active(self) -> bool:
+        """Whether the node acts (lifecycle active); every change reaches ``ticks_changed``."""
+        return self._active
+
+    @active.setter
+    def active(self, value: bool) -> None:
+        self._active = value
+        self.ticks_changed()
+
+    def ticks_changed(self) -> None:
+        """What decides whether a tick needs Python changed (hook: a node whose ordinary
+        ticks are compiled, biped_ros.synced.NativeInputs.tick_compiled, says so)."""
 
     # --- what a node implements -----------------------------------------------------------
     def configure(self) -> None:

@@ -46,6 +46,11 @@ class MessagePathConfig:
                               'the compiled backends); python: the reference (biped_wire.cdr, '
                               'biped_core.sync and the backends\' own code; docs/realtime.md)',
                               choices=('compiled', 'python'))
+    compiled_ticks: bool = param(True, 'with message_path compiled: a node\'s ordinary tick '
+                                 '(nothing to log, no fault, no change of mode) goes from its '
+                                 'streams through its path to its publishers in compiled code '
+                                 '(biped_native._rcl.Ticker); the rest, and every tick when '
+                                 'false, through the node\'s Python (docs/realtime.md)')
 
 
 @dataclass(frozen=True)

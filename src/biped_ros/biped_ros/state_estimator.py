@@ -120,7 +120,9 @@ class StateEstimatorNode(ManagedStackNode):
                           read_wrench_stamped, sub_qos) for side in Side)]
         # message_path compiled: the whole message path in biped_native (biped_wire.paths)
         self._path = None
-        message_path = declare_config(self, MessagePathConfig).message_path
+        path_cfg = declare_config(self, MessagePathConfig)
+        message_path = path_cfg.message_path
+        self._compiled_ticks = path_cfg.compiled_ticks
         if paths.wanted(message_path, 'kalman_backend', config.kalman_backend):
             self._native = paths.module()
             self._path = paths.estimator_path(model, self._estimator, mode)
@@ -139,6 +141,16 @@ class StateEstimatorNode(ManagedStackNode):
         self._description = self.create_publisher(String, names.ROBOT_DESCRIPTION,
                                                   topics.LATCHED_ONCE)
         self._description.publish(String(data=urdf_path(self.node_cfg).read_text()))
+        if getattr(self, '_path', None) is not None and self._compiled_ticks:
+            self.loop_stats.attach(self.inputs.tick_compiled([self._odom_pub],
+                                                             self._tick_native))
+
+    def ticks_changed(self) -> None:
+        """A tick needs no Python while active with a valid estimate (the change of either
+        is said by Python)."""
+        ticker = getattr(getattr(self, 'inputs', None), 'ticker', None)
+        if ticker is not None:
+            ticker.enabled = self._publishing and self.active and not self._cause
 
     def _relay(self, data: bytes) -> None:
         if self.active:
@@ -157,18 +169,20 @@ class StateEstimatorNode(ManagedStackNode):
                    {'valid': str(estimate.valid), 'nis': f'{estimate.nis:.2f}',
                     'slips': str(self._slips), 'cause': estimate.cause} if stats.due else None)
 
-    def _tick_native(self) -> bool:
+    def _tick_native(self, status: int | None = None) -> bool:
         """Every frame the compiled path has: the same steps as _tick (the reference
-        explains a frame it refuses). Returns whether it acted on one."""
+        explains a frame it refuses); ``status``: of a frame the compiled tick ticked
+        (NativeInputs.tick_compiled), finished here. Returns whether it acted on one."""
         path, acted = self._path, False
         while True:
-            if not self._publishing:                # configured, never activated yet
-                if not path.skip():
+            if status is None:
+                if not self._publishing:            # configured, never activated yet
+                    if not path.skip():
+                        return acted
+                    continue
+                status = path.tick(self.active)
+                if status == self._native.TICK_NONE:
                     return acted
-                continue
-            status = path.tick(self.active)
-            if status == self._native.TICK_NONE:
-                return acted
             acted = True
             if status != self._native.TICK_DONE:
                 path.reject(paths.explain_frame(path, path.stamp_ns,
@@ -182,6 +196,8 @@ class StateEstimatorNode(ManagedStackNode):
             stats.tick(path.compute_time_s, None if not stats.due else {
                 'valid': str(path.valid), 'nis': f'{path.nis:.2f}', 'slips': str(self._slips),
                 'cause': path.cause})
+            self.ticks_changed()
+            status = None
 
     def _estimate(self, frame: Frame) -> Estimate:
         msgs = frame.items

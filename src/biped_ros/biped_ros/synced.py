@@ -140,6 +140,22 @@ class NativeInputs:
                            for k in range(len(subs))]
         for k, sub in enumerate(subs):
             sub.biped_stream = (self, k)
+        self.ticker = None
+        self._on_ticked: Callable[[int], bool] | None = None
+
+    def tick_compiled(self, publishers: Sequence, on_ticked: Callable[[int], bool]):
+        """The path's ordinary ticks made in compiled code (biped_native._rcl.Ticker): each
+        frame a stream completes is ticked by the path's ``fast_tick``, and its messages go
+        to ``publishers`` (rclpy publishers, in the path's order) without Python; a tick whose
+        outcome needs Python comes to ``on_ticked(status)``, which finishes it as the node's
+        own tick would. The node sets the ticker's ``enabled``; its LoopStats the budget
+        (LoopStats.attach). Returns the ticker."""
+        function, path = self.path.fast_tick
+        self.ticker = self._rcl.Ticker(function, path, [p.handle.pointer for p in publishers])
+        self._on_ticked = on_ticked
+        for stream in self._streams_c:
+            stream.set_ticker(self.ticker)
+        return self.ticker
 
     def drain(self, index: int, subscription) -> int:
         """Input ``index``'s queued messages (``subscription``'s) through the compiled take
@@ -149,6 +165,8 @@ class NativeInputs:
         while (event := stream.drain(subscription.handle.pointer)) != rcl.STREAM_EMPTY:
             if event == rcl.STREAM_READY:
                 self._wait.note(self._on_ready(), self._waiting_for)
+            elif event == rcl.STREAM_TICKED:
+                self._wait.note(self._on_ticked(stream.status), self._waiting_for)
             elif event == rcl.STREAM_REFUSED:
                 self._refused(self._inputs[index], stream.status, stream.data)
             else:                     # the first message, or one of another publisher
@@ -158,7 +176,8 @@ class NativeInputs:
                     self.receive(index, stream.data)
         taken = stream.taken - before
         if taken:
-            self._wait.note(False, self._waiting_for)
+            ticker = self.ticker
+            self._wait.note(ticker is not None and ticker.count > 0, self._waiting_for)
         return taken
 
     def receive(self, index: int, data: bytes) -> None:

@@ -57,8 +57,26 @@ class WbosControllerNode(ManagedStackNode):
     every state with the safe command."""
 
     def __init__(self) -> None:
-        self.estopped = ''
+        self._estopped = ''
         super().__init__('wbos_controller')
+
+    @property
+    def estopped(self) -> str:
+        """Why the emergency stop holds the safe command ('' when it does not)."""
+        return self._estopped
+
+    @estopped.setter
+    def estopped(self, why: str) -> None:
+        self._estopped = why
+        self.ticks_changed()
+
+    def ticks_changed(self) -> None:
+        """A tick needs no Python while active, with no emergency stop and no added delay
+        (a change of safe mode is said by Python)."""
+        ticker = getattr(getattr(self, 'inputs', None), 'ticker', None)
+        if ticker is not None:
+            ticker.enabled = self._publishing and self.active and not self._estopped \
+                and not self._added_delay_s
 
     def configure(self) -> None:
         node_cfg = self.node_cfg
@@ -91,7 +109,9 @@ class WbosControllerNode(ManagedStackNode):
         # the state of tick k with the plan of tick k - 1: biped_core.stack's rule; with the
         # compiled backend, the whole message path compiled (biped_wire.paths), else the reference
         self._path = None
-        message_path = declare_config(self, MessagePathConfig).message_path
+        path_cfg = declare_config(self, MessagePathConfig)
+        message_path = path_cfg.message_path
+        self._compiled_ticks = path_cfg.compiled_ticks
         if paths.wanted(message_path, 'backend', config.backend):
             self._native = paths.module()
             self._path = paths.controller_path(model, config, commander, mode,
@@ -126,6 +146,9 @@ class WbosControllerNode(ManagedStackNode):
         self._status_pub = self.create_publisher(JointState, names.STATUS, qos)
         self._internals_pubs = (self._task_ref_pub, self._task_pub, self._com_pub,
                                 self._grf_pub, self._status_pub)
+        if self._path is not None and self._compiled_ticks:     # the path's message order
+            self.loop_stats.attach(self.inputs.tick_compiled(
+                [self._command_pub, *self._internals_pubs], self._tick_native))
 
     def _emergency_stop(self, request: Trigger.Request, response: Trigger.Response
                         ) -> Trigger.Response:
@@ -155,18 +178,20 @@ class WbosControllerNode(ManagedStackNode):
         return self._command.encode(self._last_stamp_ns,
                                     self._guard.safe_torque(self._last_velocity))
 
-    def _tick_native(self) -> bool:
+    def _tick_native(self, status: int | None = None) -> bool:
         """Every frame the compiled path has: the same steps as _tick, compiled (the
-        reference explains what it refuses). Returns whether it acted on one."""
+        reference explains what it refuses); ``status``: of a frame the compiled tick ticked
+        (NativeInputs.tick_compiled), finished here. Returns whether it acted on one."""
         path, acted = self._path, False
         while True:
-            if not self._publishing:                # configured, never activated yet
-                if not path.skip():
+            if status is None:
+                if not self._publishing:            # configured, never activated yet
+                    if not path.skip():
+                        return acted
+                    continue
+                status = path.tick(self.active, self.estopped)
+                if status == self._native.TICK_NONE:
                     return acted
-                continue
-            status = path.tick(self.active, self.estopped)
-            if status == self._native.TICK_NONE:
-                return acted
             acted = True
             if status != self._native.TICK_DONE:
                 path.reject(paths.explain_controller(
@@ -192,6 +217,7 @@ class WbosControllerNode(ManagedStackNode):
             stats.tick(path.compute_time_s, None if not stats.due else {
                 'stance': ('left' if path.stance_is_left else 'right') if path.computed
                 else '', 'safe_mode': str(path.safe), 'cause': path.cause})
+            status = None
 
     def _delay(self, start: float) -> None:
         """``added_delay_s``: busy until then (a controller made slow on purpose)."""
