@@ -189,13 +189,19 @@ class TakeExecutor:
 
     def _serve(self, now: float) -> None:
         """Answer every pending service request; every ``others_period_s`` the QoS events,
-        and one callback of the rest where there is a rest (rclpy's executor: one a poll)."""
-        self._refresh()
+        and one callback of the rest where there is a rest (rclpy's executor: one a poll).
+        The nodes' entities are listed again after a request was served (a lifecycle
+        transition subscribes and publishes) and every ``others_period_s``: listing them
+        walks every entity of every node, a poll's largest part when done at each."""
+        served = False
         for service in self._service_wait.ready(self._service_list):
             while serve(service):
-                pass
+                served = True
+        if served:
+            self._refresh()
         self._next_service_poll = now + self._service_period_s
         if now >= self._next_others_poll:
+            self._refresh()
             self._event_wait.serve(self._event_list)
             if self._rclpy_needed:
                 self._others.spin_once(timeout_sec=0.0)
