@@ -40,7 +40,7 @@ STEPS = [
     ('message_cost', ['message_cost.py', '--count', '5000']),
     ('middleware_cost', ['middleware_cost.py']),
     ('realtime', ['realtime.py']),
-    ('make_walk', ['make_walk.py', '--repeats', '2']),
+    ('make_walk', ['make_walk.py', '--repeats', '3']),
     ('cpu_per_node', ['cpu_per_node.py', '--duration', '15', '--compose', 'auto']),
     ('viewing_cost', ['viewing_cost.py', '--duration', '15', '--repeats', '5']),
     ('recorder', ['recorder.py', '--duration', '20', '--repeats', '4']),
@@ -70,6 +70,12 @@ SMOKE = {                       # the same steps, seconds long (CI: it runs, not
     'two_hosts': ['--duration', '1', '--repeats', '1'],
     'sweep_scaling': ['--directions', '1', '--phases', '1'],
 }
+
+
+def median_run(make: dict) -> dict:
+    """The run of ``make_walk.json`` whose wall time is the median (the lower of two)."""
+    runs = sorted(make['runs'], key=lambda r: r['wall_s'])
+    return runs[(len(runs) - 1) // 2]
 
 
 def run_steps(results: Path, smoke: bool, resume_at: str | None = None,
@@ -183,7 +189,7 @@ def table(r: dict[str, dict]) -> list[Row]:
          lock['real_time_factor'] >= 1.5 and lock['lost'] == 0,
          lock['real_time_factor'] >= 3.0,
          'one thread runs the whole control path; every message also goes to the recorder '
-         'in another process, reliably (bench/message_cost.py)'),
+         'in another process (bench/message_cost.py)'),
         ('core runner tick (sensing + estimator + stack + physics, trace on) / its kernels '
          '(MuJoCo step, compiled WBOS, compiled estimator), medians',
          (f"{against['tick_over_kernels']:.2f} ({against['tick_median_us']:.0f} us against "
@@ -191,10 +197,13 @@ def table(r: dict[str, dict]) -> list[Row]:
          '<= 2', '<= 1.5', bool(against and against['tick_over_kernels'] <= 2),
          bool(against and against['tick_over_kernels'] <= 1.5),
          f'per tick [us, medians]: {per_tick}'),
-        (f"`make walk` ({make['duration_s']:.0f} s) wall time" if make else '`make walk`',
-         (f"{make['median_wall_s']:.1f} s (start-up {make['runs'][0]['startup_s']:.1f}, walk "
-          f"{make['runs'][0]['walk_s']:.1f}, report {make['runs'][0]['report_s']:.1f} s)"
-          if make else 'not measured'), '<= 25 s', '<= 15 s',
+        (f"`make walk` ({make['duration_s']:.0f} s) wall time, median of "
+         f"{len(make['runs'])}" if make else '`make walk`',
+         (f"{make['median_wall_s']:.1f} s (runs " + ', '.join(
+             f"{r['wall_s']:.1f}" for r in make['runs']) + f"; the median one: start-up "
+          f"{median_run(make)['startup_s']:.1f}, walk {median_run(make)['walk_s']:.1f}, "
+          f"report {median_run(make)['report_s']:.1f} s)" if make else 'not measured'),
+         '<= 25 s', '<= 15 s',
          bool(make and make['median_wall_s'] <= 25), bool(make and make['median_wall_s'] <= 15),
          'the report renders a video and figures from the bag'),
         (f"separate processes (composed none), realtime {separate['sim_time_s']:.0f} s: missed, "
