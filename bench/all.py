@@ -72,10 +72,14 @@ SMOKE = {                       # the same steps, seconds long (CI: it runs, not
 }
 
 
-def median_run(make: dict) -> dict:
-    """The run of ``make_walk.json`` whose wall time is the median (the lower of two)."""
+def make_walk_value(make: dict) -> str:
+    """``make_walk.json``: the median, every run, and the split of the median run (the
+    lower of two)."""
     runs = sorted(make['runs'], key=lambda r: r['wall_s'])
-    return runs[(len(runs) - 1) // 2]
+    mid = runs[(len(runs) - 1) // 2]
+    walls = ', '.join(f"{r['wall_s']:.1f}" for r in make['runs'])
+    return (f"{make['median_wall_s']:.1f} s (runs {walls}; the median one: start-up "
+            f"{mid['startup_s']:.1f}, walk {mid['walk_s']:.1f}, report {mid['report_s']:.1f} s)")
 
 
 def run_steps(results: Path, smoke: bool, resume_at: str | None = None,
@@ -199,10 +203,7 @@ def table(r: dict[str, dict]) -> list[Row]:
          f'per tick [us, medians]: {per_tick}'),
         (f"`make walk` ({make['duration_s']:.0f} s) wall time, median of "
          f"{len(make['runs'])}" if make else '`make walk`',
-         (f"{make['median_wall_s']:.1f} s (runs " + ', '.join(
-             f"{r['wall_s']:.1f}" for r in make['runs']) + f"; the median one: start-up "
-          f"{median_run(make)['startup_s']:.1f}, walk {median_run(make)['walk_s']:.1f}, "
-          f"report {median_run(make)['report_s']:.1f} s)" if make else 'not measured'),
+         make_walk_value(make) if make else 'not measured',
          '<= 25 s', '<= 15 s',
          bool(make and make['median_wall_s'] <= 25), bool(make and make['median_wall_s'] <= 15),
          'the report renders a video and figures from the bag'),
