@@ -1,10 +1,11 @@
 """recorder node: the stack's topics into a rosbag2-compatible MCAP bag (docs/bags.md).
 
-Subscribes each topic of ``topics`` as soon as a publisher appears, with the publishers'
-reliability and durability (as rosbag2 adapts its QoS), keeps the serialized CDR bytes, and
-writes them with biped_bag. Log time is the receive time on the node's clock: simulation
-time from ``/clock`` with ``use_sim_time`` (taken from the recorded /clock messages
-themselves), system time otherwise; publish time is the DDS source timestamp.
+Subscribes each topic of ``topics`` as soon as a publisher appears (a latched one reliable and
+transient local, a volatile one best effort, or as its publishers offer: ``volatile_qos``,
+:func:`subscription_qos`), keeps the serialized CDR bytes, and writes them with biped_bag.
+Log time is the receive time on the node's clock: simulation time from ``/clock`` with
+``use_sim_time`` (taken from the recorded /clock messages themselves), system time
+otherwise; publish time is the DDS source timestamp.
 
 Messages are taken straight from the subscriptions' queues with one wait set, draining each
 ready queue completely: rclpy's executors call one Python callback per message and only the
