@@ -24,6 +24,7 @@ from collections import OrderedDict
 from geometry_msgs.msg import Point, PointStamped, TransformStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker, MarkerArray
@@ -49,7 +50,15 @@ except ImportError as exc:       # a ROS 2 from PyPI without `make setup`'s tf2_
                       'apt install ros-jazzy-tf2-msgs') from exc
 
 POLLS_PER_PERIOD = 4      # wake-ups per /tf period (lock-step runs faster than the clock)
-JOINT_HISTORY = 64        # joint states kept to pair with a base pose of the same stamp
+# the 1 kHz states robot_tf reads: what queues while its process waits for the CPU (the
+# recorder shares it). 256 states are 0.26 s of real time, 58 ms of a lock-step walk at 4.4x
+# real time; with 32 a lock-step walk lost half of its trees (test_viewing.py)
+STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=256,
+                       reliability=ReliabilityPolicy.BEST_EFFORT,
+                       durability=DurabilityPolicy.VOLATILE)
+# joint states kept to pair with a base pose of the same stamp: more than a queue of them
+# (a drain takes every queued joint state before the base poses)
+JOINT_HISTORY = 512
 COLOURS = {'target': (1.0, 0.55, 0.0), 'com': (0.1, 0.4, 1.0), 'support': (0.1, 0.75, 0.2)}
 
 
@@ -86,10 +95,10 @@ class RobotTf(Node):
         self._static.publish(TfTemplate([(e.parent, e.child) for e in static]).serialize(
             0, [(e.translation_m, e.rotation_xyzw) for e in static]))
         sub = self.create_subscription
-        sub(JointState, names.JOINT_STATES, self._on_joints, LATEST, raw=True)
-        sub(Odometry, names.ODOM, self._on_odom, LATEST, raw=True)
+        sub(JointState, names.JOINT_STATES, self._on_joints, STATE_QOS, raw=True)
+        sub(Odometry, names.ODOM, self._on_odom, STATE_QOS, raw=True)
         if self.cfg.truth_prefix:
-            sub(Odometry, names.SIM_ODOM, self._on_truth, LATEST, raw=True)
+            sub(Odometry, names.SIM_ODOM, self._on_truth, STATE_QOS, raw=True)
         if self.marker_period_ns:
             sub(PointStamped, names.FOOT_TARGET, self._keep('_target'), LATEST, raw=True)
             sub(Odometry, names.COM, self._keep('_com'), LATEST, raw=True)
