@@ -26,7 +26,24 @@ from .params import declare_config
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
 
 
+class TickCondition:
+    """A node attribute that decides whether its ticks need Python (lifecycle active, an
+    emergency stop): every change reaches the node's ``ticks_changed``."""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self._attribute = '_' + name
+
+    def __get__(self, node, owner: type | None = None):
+        return self if node is None else getattr(node, self._attribute)
+
+    def __set__(self, node, value) -> None:
+        setattr(node, self._attribute, value)
+        node.ticks_changed()
+
+
 class ManagedStackNode(LifecycleNodeMixin, StackNode):
+    active = TickCondition()          # lifecycle active: the node acts
+
     def __init__(self, name: str) -> None:
         StackNode.__init__(self, name)
         LifecycleNodeMixin.__init__(self, enable_communication_interface=True)
@@ -42,19 +59,17 @@ class ManagedStackNode(LifecycleNodeMixin, StackNode):
                 raise self.configure_error
             self.trigger_activate()
 
-    @property
-    def active(self) -> bool:
-        """Whether the node acts (lifecycle active); every change reaches ``ticks_changed``."""
-        return self._active
-
-    @active.setter
-    def active(self, value: bool) -> None:
-        self._active = value
-        self.ticks_changed()
-
     def ticks_changed(self) -> None:
-        """What decides whether a tick needs Python changed (hook: a node whose ordinary
-        ticks are compiled, biped_ros.synced.NativeInputs.tick_compiled, says so)."""
+        """What decides whether a tick needs Python changed: a node whose ordinary ticks
+        are compiled (biped_ros.synced.NativeInputs.tick_compiled) enables them while
+        :meth:`compiled_ticks_allowed`."""
+        ticker = getattr(getattr(self, 'inputs', None), 'ticker', None)
+        if ticker is not None:
+            ticker.enabled = self._publishing and self.active and self.compiled_ticks_allowed()
+
+    def compiled_ticks_allowed(self) -> bool:
+        """Whether, publishing and active, the node's ticks may go without Python (hook)."""
+        return True
 
     # --- what a node implements -----------------------------------------------------------
     def configure(self) -> None:

@@ -101,6 +101,7 @@ class StateEstimatorNode(ManagedStackNode):
         self.loop_stats = LoopStats(self, names.ESTIMATOR_NODE)
         sub_qos = topics.stream_subscription_qos(mode, node_cfg.lockstep_streams)
         self.ground_truth = own.sensing.ground_truth
+        self._path = None
         if self.ground_truth:
             self.get_logger().warning('sensing.ground_truth: /odom relays the simulator\'s '
                                       'true base state (/sim/odom); not for a robot')
@@ -119,7 +120,6 @@ class StateEstimatorNode(ManagedStackNode):
                   *(Input(WrenchStamped, names.FOOT_CONTACT[side], side.value,
                           read_wrench_stamped, sub_qos) for side in Side)]
         # message_path compiled: the whole message path in biped_native (biped_wire.paths)
-        self._path = None
         path_cfg = declare_config(self, MessagePathConfig)
         message_path = path_cfg.message_path
         self._compiled_ticks = path_cfg.compiled_ticks
@@ -141,16 +141,13 @@ class StateEstimatorNode(ManagedStackNode):
         self._description = self.create_publisher(String, names.ROBOT_DESCRIPTION,
                                                   topics.LATCHED_ONCE)
         self._description.publish(String(data=urdf_path(self.node_cfg).read_text()))
-        if getattr(self, '_path', None) is not None and self._compiled_ticks:
+        if self._path is not None and self._compiled_ticks:
             self.loop_stats.attach(self.inputs.tick_compiled([self._odom_pub],
                                                              self._tick_native))
 
-    def ticks_changed(self) -> None:
-        """A tick needs no Python while active with a valid estimate (the change of either
-        is said by Python)."""
-        ticker = getattr(getattr(self, 'inputs', None), 'ticker', None)
-        if ticker is not None:
-            ticker.enabled = self._publishing and self.active and not self._cause
+    def compiled_ticks_allowed(self) -> bool:
+        """While the estimate is valid (its change is said by Python)."""
+        return not self._cause
 
     def _relay(self, data: bytes) -> None:
         if self.active:
@@ -196,7 +193,6 @@ class StateEstimatorNode(ManagedStackNode):
             stats.tick(path.compute_time_s, None if not stats.due else {
                 'valid': str(path.valid), 'nis': f'{path.nis:.2f}', 'slips': str(self._slips),
                 'cause': path.cause})
-            self.ticks_changed()
             status = None
 
     def _estimate(self, frame: Frame) -> Estimate:
@@ -229,7 +225,9 @@ class StateEstimatorNode(ManagedStackNode):
         elif not kind and self._cause:
             self.get_logger().info(f'estimate valid again at stamp {stamp_ns}')
             self.loop_stats.publish({'valid': 'True'})
-        self._cause = kind
+        if kind != self._cause:
+            self._cause = kind
+            self.ticks_changed()
 
 
 def main(args: list[str] | None = None) -> int:

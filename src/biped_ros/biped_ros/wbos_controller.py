@@ -41,7 +41,7 @@ from biped_wire.convert import CommandEncoder, NoPlan, StateDecoder, plan_messag
 from . import topics
 from .diagnostics import LoopStats
 from .node_config import MessagePathConfig, ControllerNodeConfig
-from .managed import ManagedStackNode
+from .managed import ManagedStackNode, TickCondition
 from .node_tools import run_node, spin_events, urdf_path
 from .params import allow_runtime_changes, declare_config
 from .synced import Input, NativeInputs, SyncedInputs
@@ -56,27 +56,16 @@ class WbosControllerNode(ManagedStackNode):
     """A managed node (biped_ros.managed): inactive, or after an emergency stop, it answers
     every state with the safe command."""
 
+    estopped = TickCondition()        # why the emergency stop holds the safe command ('')
+
     def __init__(self) -> None:
-        self._estopped = ''
+        self.estopped = ''
         super().__init__('wbos_controller')
 
-    @property
-    def estopped(self) -> str:
-        """Why the emergency stop holds the safe command ('' when it does not)."""
-        return self._estopped
-
-    @estopped.setter
-    def estopped(self, why: str) -> None:
-        self._estopped = why
-        self.ticks_changed()
-
-    def ticks_changed(self) -> None:
-        """A tick needs no Python while active, with no emergency stop and no added delay
-        (a change of safe mode is said by Python)."""
-        ticker = getattr(getattr(self, 'inputs', None), 'ticker', None)
-        if ticker is not None:
-            ticker.enabled = self._publishing and self.active and not self._estopped \
-                and not self._added_delay_s
+    def compiled_ticks_allowed(self) -> bool:
+        """With no emergency stop and no added delay (a change of safe mode is said by
+        Python)."""
+        return not self.estopped and not self._added_delay_s
 
     def configure(self) -> None:
         node_cfg = self.node_cfg
