@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -42,13 +43,15 @@ def test_sigint_stops_a_walk_started_ignoring_it(tmp_path: Path):
     """A shell's background job (`biped walk ... &`) starts with SIGINT ignored: `kill -INT`
     still stops the run (exit 130, "interrupted"), it does not walk on to the end."""
     walk = subprocess.Popen(
-        [sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'core', '--duration', '300',
+        [sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'core', '--duration', '1000',
          '--out', str(tmp_path), '--no-figures'], stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE, text=True,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     try:
         deadline, seen = time.monotonic() + 60, ''
-        while ' 1/300 ' not in seen:      # the progress bar at 1 s simulated: the walk runs
+        # the progress bar past 0 s simulated: the walk runs (tqdm redraws at most every 0.1 s
+        # of wall clock, so at 20x real time it may skip 1/1000 and show 2/1000 first)
+        while not re.search(r' [1-9][0-9]*/1000 ', seen):
             seen = seen[-20:] + walk.stderr.read(1)
             assert time.monotonic() < deadline and walk.poll() is None, seen
         walk.send_signal(signal.SIGINT)
