@@ -345,3 +345,109 @@ def test_deferred_work_runs_in_a_ticks_slack_and_never_waits_forever(context, mo
     assert published == [100 - phase_of('slack', 100)]
     assert phase_of('sim_bridge', 1000) != phase_of('wbos_controller', 1000)
     node.destroy_node()
+
+
+def _planner_run(compiled_ticks: bool, frames: int, commands: dict[int, float]):
+    """A planner node (compiled path and planner; its command ramps 0.025 m/s a frame) fed
+    ``frames`` states 10 ms apart, one at a time, the feet loaded in turn every 30 (a
+    touchdown each time), and /cmd_vel linear.x ``commands[k]`` before frame k: what it
+    published on each topic, the stamps Python ticked, and the node's tick count."""
+    from geometry_msgs.msg import (PointStamped, TransformStamped, Twist, Vector3,
+                                   WrenchStamped)
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import JointState
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+    from biped_core.side import Side
+    from biped_ros import topics
+    from biped_ros.foot_placement_planner import FootPlacementPlannerNode
+    from biped_wire import names
+    from sample_messages import joints_bytes, odom_bytes
+    rclpy.init(domain_id=next(_domains), args=[
+        '--ros-args', '-p', f'compiled_ticks:={str(compiled_ticks).lower()}',
+        '-p', 'timing_mode:=lockstep', '-p', 'velocity.max_accel_mps2:=2.5'])
+    try:
+        node = FootPlacementPlannerNode()
+        source = rclpy.create_node('states', enable_rosout=False)
+        qos = topics.stream_qos('lockstep', 'reliable')
+        joints = source.create_publisher(JointState, names.JOINT_STATES, qos)
+        odom = source.create_publisher(Odometry, names.ODOM, qos)
+        feet = [source.create_publisher(WrenchStamped, names.FOOT_CONTACT[side], qos)
+                for side in Side]
+        cmd_vel = source.create_publisher(Twist, names.CMD_VEL, topics.CMD_VEL_QOS)
+        heard: dict[str, list[bytes]] = {}
+        for msg_type, topic in ((MultiDOFJointTrajectory, names.SWING_REFERENCE),
+                                (PointStamped, names.FOOT_TARGET),
+                                (TransformStamped, names.TOUCHDOWN)):
+            heard[topic] = []
+            source.create_subscription(
+                msg_type, topic, heard[topic].append,
+                topics.event_qos() if topic == names.TOUCHDOWN else qos, raw=True)
+        executor = TakeExecutor()
+        for n in (node, source):
+            executor.add_node(n)
+        by_python: list[int] = []
+        python_tick = node.loop_stats.tick
+
+        def tick(*args, **kwargs):
+            by_python.append(node._path.stamp_ns)
+            python_tick(*args, **kwargs)
+        node.loop_stats.tick = tick
+        deadline = time.monotonic() + 10
+        while (min(p.get_subscription_count() for p in (joints, odom, *feet, cmd_vel)) < 1 or
+               node._reference_pub.get_subscription_count() < 1) and \
+                time.monotonic() < deadline:
+            executor.spin_once(0.01)
+        names_ = node._model.joint_names            # knees bent: a step can reach
+        bent = [0.8 if 'knee' in n else -0.4 if 'pitch' in n else 0.0 for n in names_]
+        for k in range(frames):
+            if k in commands:
+                cmd_vel.publish(Twist(linear=Vector3(x=commands[k])))
+                while node._velocity.request_mps != (commands[k], 0.0):
+                    assert time.monotonic() < deadline
+                    executor.spin_once(0.01)
+            stamp = (k + 1) * 10_000_000
+            joints.publish(joints_bytes(names_, stamp, position=bent))
+            odom.publish(odom_bytes(stamp))
+            loaded = (k // 30) % 2        # 0: the right foot (the first swing is the left)
+            for side, pub in enumerate(feet):
+                wrench = WrenchStamped()
+                wrench.header.stamp.sec, wrench.header.stamp.nanosec = divmod(stamp, 10 ** 9)
+                wrench.wrench.force.z = 300.0 if side == 1 - loaded else 0.0
+                pub.publish(wrench)
+            deadline = time.monotonic() + 10
+            while len(heard[names.SWING_REFERENCE]) < k + 1:
+                assert time.monotonic() < deadline, f'no reference for frame {k}'
+                executor.spin_once(0.01)
+        ticks = node.loop_stats.summary()['ticks']
+        node.destroy_node()
+        source.destroy_node()
+    finally:
+        rclpy.shutdown()
+    return heard, by_python, ticks
+
+
+def test_the_planners_compiled_ticks_publish_what_its_python_ticks_publish():
+    """The planner node with compiled ticks (a steady velocity command held by its path):
+    the same references, foot targets and touchdowns, byte for byte, as with every tick in
+    Python, through ramps, a repeated request, a stale one and a clipped one; Python makes
+    the first tick, every touchdown and every tick whose command ramps, the Ticker the
+    steady ones."""
+    from biped_ros.diagnostics import phase_of
+    from biped_wire import names
+    frames = 340
+    commands = {20: 0.3, 150: 0.1, 185: 0.1, 250: 0.9}      # 0.9: clipped to the limit
+    reference, python_all, _ = _planner_run(False, frames, commands)
+    heard, by_python, ticks = _planner_run(True, frames, commands)
+    assert heard == reference
+    touchdowns = heard[names.TOUCHDOWN]
+    assert len(touchdowns) >= 10 and heard[names.FOOT_TARGET]
+    assert python_all == [(k + 1) * 10_000_000 for k in range(frames)]
+    assert ticks == frames
+    python = {s // 10_000_000 - 1 for s in by_python}       # frame numbers
+    due = 1000 - phase_of('foot_placement_planner', 1000) - 1   # its statistics (a frame)
+    assert {0, *range(30, frames, 30)} <= python            # the first tick, the touchdowns
+    assert set(range(20, 31)) <= python                     # ramping up to 0.3 m/s
+    assert set(range(70, 80)) <= python                     # stale at 70: ramping down
+    steady = {5, 10, 15, 40, 50, 100, 110, 135, 140, 145, 195, 200, 205, 215, 220} - {due}
+    assert not python & steady, sorted(python & steady)     # at 0 (none, stale) or 0.3, 0.1
+    assert len(python) < frames // 3, sorted(python)

@@ -74,6 +74,34 @@ def test_a_stale_command_ramps_to_a_stop():
     assert not cmd.update(1001 * MS).stale
 
 
+def test_steady_says_what_update_returns_until_the_request_goes_stale():
+    """steady(): None while the command ramps; once it is at its target, the command every
+    later update returns, with the stamp where the request goes stale (none without a
+    request, and none once stale); followed(): the ramp's clock goes on from a stamp
+    planned without update (a compiled tick)."""
+    cmd = follower(max_accel_mps2=1.0, timeout_s=0.5)
+    assert cmd.steady() is None                              # no update yet
+    cmd.update(0)
+    held = cmd.steady()
+    assert (held.vx_mps, held.vy_mps, held.received_ns) == (0.0, 0.0, None)
+    cmd.request(0.1, 0.0, 0)
+    assert cmd.update(50 * MS).vx_mps == pytest.approx(0.05) and cmd.steady() is None
+    cmd.update(100 * MS)
+    held = cmd.steady()
+    assert (held.vx_mps, held.received_ns, held.timeout_ns) == (0.1, 0, 0.5e9)
+    for stamp in range(150 * MS, 501 * MS, 50 * MS):         # steady up to the bound
+        assert cmd.update(stamp).vx_mps == 0.1
+    assert not cmd.update(500 * MS).stale and cmd.update(500 * MS + 1).stale
+    assert cmd.steady() is None                              # stale: it ramps down
+    cmd.update(700 * MS)
+    assert cmd.update(700 * MS).vx_mps == 0.0 and cmd.steady().received_ns is None
+    cmd.followed(800 * MS)                   # planned to 800 ms elsewhere, steady at 0
+    cmd.request(0.3, 0.0, 800 * MS)
+    assert cmd.update(850 * MS).vx_mps == pytest.approx(0.05)     # 1 m/s^2 x 50 ms, not x 150
+    cmd.followed(820 * MS)                   # never back in time
+    assert cmd.update(900 * MS).vx_mps == pytest.approx(0.1)
+
+
 @pytest.mark.parametrize('vx,vy,field', [(math.nan, 0.0, 'linear.x'),
                                          (0.0, math.inf, 'linear.y')])
 def test_a_non_finite_command_is_rejected_naming_the_field(vx, vy, field):

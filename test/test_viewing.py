@@ -89,7 +89,24 @@ def walk_with_tf(tmp_path_factory):
     return out, heard
 
 
+def trees(messages) -> tuple[dict, dict]:
+    """/tf messages as the trees of each moment: stamp -> {child: (parent, SE3)}, the
+    estimate's and the truth's (sim/ frames)."""
+    estimate, truth = {}, {}
+    for m in messages:
+        for t in m.transforms:
+            tree = truth if t.child_frame_id.startswith('sim/') else estimate
+            tree.setdefault(stamp_ns(t.header.stamp), {})[t.child_frame_id] = \
+                (t.header.frame_id, se3(t.transform))
+    return estimate, truth
+
+
 def test_tf_puts_the_feet_where_the_recorded_state_puts_them(walk_with_tf, urdf_path):
+    """Every /tf tree, as recorded (100 Hz of state time: at least half of them in the bag)
+    and as an independent tf2_ros-QoS subscriber heard it (a sample: at several times real
+    time, a Python listener sharing two CPUs with the stack keeps what it can), puts the
+    feet where the recorded state of that stamp does."""
+    from rclpy.serialization import deserialize_message
     from biped_bag.reader import Bag
     from biped_wire.cdr import read_joint_state, read_odometry
     out, heard = walk_with_tf
@@ -97,15 +114,10 @@ def test_tf_puts_the_feet_where_the_recorded_state_puts_them(walk_with_tf, urdf_
     static = {t.child_frame_id: (t.header.frame_id, se3(t.transform))
               for m in heard['static'] for t in m.transforms}
     assert set(FEET) <= set(static) and {'sim/l_sole', 'sim/r_sole'} <= set(static)
-    estimate = {}                  # stamp -> the tree of that moment (no sim/ frames)
-    truth = {}
-    for m in heard['tf']:
-        for t in m.transforms:
-            tree = truth if t.child_frame_id.startswith('sim/') else estimate
-            tree.setdefault(stamp_ns(t.header.stamp), {})[t.child_frame_id] = \
-                (t.header.frame_id, se3(t.transform))
-    assert len(estimate) > 200 and len(truth) > 200       # 100 Hz of 4 s, each tree
     bag = Bag(out / 'bag')
+    recorded = trees(deserialize_message(m.data, tf2_msgs.TFMessage)
+                     for m in bag.messages(['/tf']))
+    listened = trees(heard['tf'])
 
     def decoded(topic: str, read) -> dict:
         return {d.stamp_ns: d for d in (read(m.data) for m in bag.messages([topic]))}
@@ -123,18 +135,19 @@ def test_tf_puts_the_feet_where_the_recorded_state_puts_them(walk_with_tf, urdf_
         pin.framesForwardKinematics(model, data, q)
         return {f: data.oMf[model.getFrameId(f)].translation.copy() for f in FEET}
 
-    checked = 0
-    for tree, state, prefix in ((estimate, odom, ''), (truth, true, 'sim/')):
-        stamps = sorted(s for s in tree if s in state and s in joints)
-        assert len(stamps) > 200, (len(stamps), len(tree))
-        for stamp in stamps[::10]:
-            edges = {**static, **tree[stamp]}
-            expected = feet(state[stamp], joints[stamp])
-            for foot in FEET:
-                got = frame_pose(edges, prefix + foot).translation
-                assert np.linalg.norm(got - expected[foot]) < 1e-3, (stamp, foot, got)
-                checked += 1
-    assert checked > 80
+    for (estimate, truth), least, every in ((recorded, 200, 10), (listened, 40, 2)):
+        checked = 0
+        for tree, state, prefix in ((estimate, odom, ''), (truth, true, 'sim/')):
+            stamps = sorted(s for s in tree if s in state and s in joints)
+            assert len(stamps) > least, (len(stamps), len(tree), least)
+            for stamp in stamps[::every]:
+                edges = {**static, **tree[stamp]}
+                expected = feet(state[stamp], joints[stamp])
+                for foot in FEET:
+                    got = frame_pose(edges, prefix + foot).translation
+                    assert np.linalg.norm(got - expected[foot]) < 1e-3, (stamp, foot, got)
+                    checked += 1
+        assert checked > 80
 
 
 def test_a_walk_bag_has_the_tree_and_an_independent_reader_decodes_it(walk_with_tf):

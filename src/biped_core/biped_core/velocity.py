@@ -9,7 +9,9 @@ What the planner follows, each tick, from the last request:
              whose steps stay in the reachable space of eq. (10) (reported when it clips)
     timeout  a request older than ``timeout_s`` (state stamps) counts as a stop
     ramp     toward it at ``max_accel_mps2`` per axis
-Time comes from the stamps passed in only.
+Time comes from the stamps passed in only. Once the command followed has reached its target
+it is steady: every later update returns it unchanged until the request goes stale, which a
+compiled tick can follow without calling update (:meth:`steady`, :meth:`followed`).
 """
 from __future__ import annotations
 
@@ -18,6 +20,15 @@ from dataclasses import dataclass
 
 from .config import VelocityConfig
 from .errors import StateError
+
+
+@dataclass(frozen=True, slots=True)
+class Steady:
+    """The command update() returns at every stamp until the request goes stale."""
+    vx_mps: float
+    vy_mps: float
+    received_ns: int | None     # the request's stamp; None: it never goes stale (none, or stale)
+    timeout_ns: float           # stale at a stamp more than this after received_ns
 
 
 @dataclass(frozen=True, slots=True)
@@ -39,6 +50,11 @@ class VelocityCommand:
         self._vx = self._vy = 0.0
         self._last_ns: int | None = None
         self._status: CommandStatus | None = None
+
+    @property
+    def request_mps(self) -> tuple[float, float]:
+        """The last request as sent (linear x, y) [m/s]."""
+        return self._raw
 
     def limit_to_reach(self, speed_mps: float) -> None:
         """The largest speed whose steps the reachable space of eq. (10) allows [m/s]."""
@@ -73,6 +89,26 @@ class VelocityCommand:
             notes.append(f'linear.y {vy:+.3f} -> {ly:+.3f} m/s (allowed [{-sideways:+.3f}, '
                          f'{sideways:+.3f}])')
         self._requested, self._clipped = (lx, ly), '; '.join(notes)
+
+    def steady(self) -> Steady | None:
+        """After :meth:`update`: the command it will return unchanged at every later stamp
+        until the request goes stale (while no request or limit comes), or None while it
+        ramps."""
+        status = self._status
+        if status is None:
+            return None
+        received = self._received_ns
+        target = (0.0, 0.0) if status.stale or received is None else self._requested
+        if (self._vx, self._vy) != target:
+            return None
+        return Steady(self._vx, self._vy, None if status.stale else received,
+                      self._cfg.timeout_s * 1e9)
+
+    def followed(self, stamp_ns: int) -> None:
+        """The steady command was followed through ``stamp_ns`` without update() (a compiled
+        tick): the ramp's clock goes on from there."""
+        if self._last_ns is None or stamp_ns > self._last_ns:
+            self._last_ns = stamp_ns
 
     def update(self, stamp_ns: int) -> CommandStatus:
         """The command to follow at ``stamp_ns``."""

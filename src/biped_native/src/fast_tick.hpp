@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstddef>
+#include <string>
 
 namespace biped {
 
@@ -18,6 +19,12 @@ struct FastOut {
   const char *data[FAST_MAX_OUT] = {};    // order (valid until the path's next tick)
   std::size_t size[FAST_MAX_OUT] = {};
   double compute_s = 0.0, kernel_s = 0.0;  // the tick's times, for the node's statistics
+
+  void put(const std::string &bytes) {     // the next message (FAST_MAX_OUT at most)
+    data[count] = bytes.data();
+    size[count] = bytes.size();
+    ++count;
+  }
 };
 
 // FAST_NONE: no frame; FAST_DONE: ticked, ``out`` to publish; else the path's tick status

@@ -47,12 +47,6 @@ nb::object sink(nb::handle self) {
 
 // The ordinary ticks (fast_tick.hpp): what the nodes' _tick_native does when nothing is to
 // be said, the path's status otherwise (the node's Python then finishes that tick).
-void put_out(FastOut *out, const std::string &bytes) {
-  out->data[out->count] = bytes.data();
-  out->size[out->count] = bytes.size();
-  ++out->count;
-}
-
 int estimator_fast(void *p, FastOut *out) {
   auto &path = *static_cast<EstimatorPath *>(p);
   const int status = path.tick(true);
@@ -61,7 +55,7 @@ int estimator_fast(void *p, FastOut *out) {
     return status;
   }
   out->count = 0;
-  put_out(out, path.odom());
+  out->put(path.odom());
   out->compute_s = path.compute_time_s();
   out->kernel_s = path.kernel_time_s();
   return FAST_DONE;
@@ -74,16 +68,20 @@ int controller_fast(void *p, FastOut *out) {
   if (status == TICK_NONE) return FAST_NONE;
   if (status != TICK_DONE || path.entered() || path.left_safe()) return status;
   out->count = 0;
-  put_out(out, path.command());
+  out->put(path.command());
   if (path.introspection_due()) {       // the Ticker's publishers: command, then these
     for (const std::string *m : {&path.task_reference(), &path.task_state(), &path.com(),
                                  &path.grf(), &path.status()}) {
-      put_out(out, *m);
+      out->put(*m);
     }
   }
   out->compute_s = path.compute_time_s();
   out->kernel_s = path.kernel_time_s();
   return FAST_DONE;
+}
+
+int planner_fast(void *p, FastOut *out) {
+  return static_cast<PlannerPath *>(p)->fast_tick(out);
 }
 
 template <class Path>
@@ -240,7 +238,11 @@ NB_MODULE(_paths, m) {
       .def_rw("joint_names", &PlannerPathConfig::joint_names)
       .def_rw("actuated", &PlannerPathConfig::actuated)
       .def_rw("swing_names", &PlannerPathConfig::swing_names)
-      .def_rw("lockstep", &PlannerPathConfig::lockstep);
+      .def_rw("lockstep", &PlannerPathConfig::lockstep)
+      .def_rw("target_every", &PlannerPathConfig::target_every);
+  m.attr("PLAN_TICK_UNDECODED") = static_cast<int>(PLAN_TICK_UNDECODED);
+  m.attr("PLAN_TICK_UNPLANNED") = static_cast<int>(PLAN_TICK_UNPLANNED);
+  m.attr("PLAN_TICK_TOUCHDOWN") = static_cast<int>(PLAN_TICK_TOUCHDOWN);
 
   nb::class_<PlannerPath>(m, "PlannerPath")
       .def(nb::init<const std::string &, int, int, PlannerPathConfig>(), nb::arg("model_text"),
@@ -274,6 +276,23 @@ NB_MODULE(_paths, m) {
              return as_bytes(p.foot_target(point));
            }, nb::arg("point"))
       .def("waiting_for", [](const PlannerPath &p) { return waiting(p); })
+      .def_prop_ro("fast_tick", [](nb::handle self) {
+             return fast<PlannerPath>(self, &planner_fast);
+           }, "(fast tick function, path) addresses for biped_native._rcl.Ticker")
+      .def("hold_command", &PlannerPath::hold_command, nb::arg("vx"), nb::arg("vy"),
+           nb::arg("bounded"), nb::arg("received_ns"), nb::arg("timeout_ns"),
+           "The velocity command steady at (vx, vy) until its request goes stale "
+           "(bounded: a stamp more than timeout_ns after received_ns): the fast tick plans.")
+      .def("release_command", &PlannerPath::release_command)
+      .def("planned_reference", [](const PlannerPath &p) {
+             return as_bytes(p.planned_reference());
+           }, "The last plan's reference bytes (plan()'s).")
+      .def_prop_ro("holds_command", &PlannerPath::holds_command)
+      .def_prop_ro("target_due", &PlannerPath::target_due)
+      .def_prop_ro("plans", &PlannerPath::plans)
+      .def_prop_ro("planned_stamp_ns", &PlannerPath::planned_stamp_ns)
+      .def_prop_ro("fast_time_s", &PlannerPath::fast_time_s)
+      .def_prop_ro("plan_time_s", &PlannerPath::plan_time_s)
       .def_prop_ro("stamp_ns", &PlannerPath::stamp_ns)
       .def_prop_ro("kinematics_time_s", &PlannerPath::kinematics_time_s)
       .def_prop_ro("stale", &PlannerPath::stale)

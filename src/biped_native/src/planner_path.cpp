@@ -32,6 +32,10 @@ PlannerPath::PlannerPath(const std::string &model_text, int left_ankle_frame,
   target_at_ = w.doubles(3, false);
   target_.bytes = w.take();
   state_.assign(13 + 2 * cfg_.joint_names.size() + 6, 0.0);
+  if (cfg_.target_every < 1) {
+    throw std::invalid_argument("PlannerPathConfig.target_every = " +
+                                std::to_string(cfg_.target_every) + ": at least 1");
+  }
 }
 
 int PlannerPath::put(int stream, const char *data, std::size_t size) {
@@ -143,15 +147,53 @@ const std::string &PlannerPath::plan(double command_vx, double command_vy) {
   if (!planning()) throw std::logic_error("PlannerPath.plan before start_plan");
   const std::size_t n = cfg_.joint_names.size();
   const double *s = state_.data(), *b = body_.data();
+  const double k0 = now_s();
   planner_->update(stamp_, s + 3, s[13 + 2 * n + 2], s[13 + 2 * n + 5], three(b),
                    three(b + 3), three(b + 6), three(b + 9), three(s), command_vx, command_vy,
                    plan_.data());
+  plan_s_ = now_s() - k0;
+  ++plans_;
+  planned_ns_ = stamp_;
   // the node's max(0, round(swing_time_s * 1e9)): Python rounds half to even, as nearbyint
   const double swing_ns = std::nearbyint(plan_[PLAN_SWING_TIME] * 1e9);
   const Vec3 position(plan_[PLAN_POSITION], plan_[PLAN_POSITION + 1], plan_[PLAN_POSITION + 2]);
   const Vec3 velocity(plan_[PLAN_VELOCITY], plan_[PLAN_VELOCITY + 1], plan_[PLAN_VELOCITY + 2]);
   return reference(plan_[PLAN_STANCE_LEFT] != 0.0, position, velocity,
                    swing_ns > 0.0 ? static_cast<std::int64_t>(swing_ns) : 0);
+}
+
+void PlannerPath::hold_command(double vx, double vy, bool bounded, std::int64_t received_ns,
+                               double timeout_ns) {
+  hold_ = true;
+  hold_vx_ = vx;
+  hold_vy_ = vy;
+  hold_bounded_ = bounded;
+  hold_received_ns_ = received_ns;
+  hold_timeout_ns_ = timeout_ns;
+}
+
+int PlannerPath::fast_tick(FastOut *out) {
+  if (next() < 0) return FAST_NONE;
+  const double t0 = now_s();
+  out->count = 0;
+  if (!decode().empty()) return PLAN_TICK_UNDECODED;     // the string is rebuilt for Python
+  // velocity.update's staleness, exactly: (stamp - received) > timeout_s * 1e9
+  if (!planning() || !hold_ ||
+      (hold_bounded_ && static_cast<double>(stamp_ - hold_received_ns_) > hold_timeout_ns_)) {
+    fast_s_ = now_s() - t0;
+    return PLAN_TICK_UNPLANNED;
+  }
+  const std::string &reference = plan(hold_vx_, hold_vy_);
+  fast_s_ = now_s() - t0;
+  if (plan_[PLAN_TOUCHDOWN] != 0.0) return PLAN_TICK_TOUCHDOWN;
+  out->put(reference);
+  if (target_due()) {
+    out->put(foot_target(Vec3(plan_[PLAN_TARGET], plan_[PLAN_TARGET + 1],
+                              plan_[PLAN_TARGET + 2])));
+  }
+  out->compute_s = fast_s_;
+  out->kernel_s = plan_s_;
+  return FAST_DONE;
 }
 
 const std::string &PlannerPath::no_plan() {

@@ -18,6 +18,7 @@
 #include <pinocchio/multibody/model.hpp>
 
 #include "controller_path.hpp"
+#include "fast_tick.hpp"
 #include "messages.hpp"
 #include "planner_kernel.hpp"
 #include "stamp_sync.hpp"
@@ -29,6 +30,14 @@ struct PlannerPathConfig {
   std::vector<int> actuated;
   std::vector<std::string> swing_names;     // left, right: the frame a plan names its swing by
   bool lockstep = true;
+  int target_every = 1;                     // the foot target with every n-th plan
+};
+
+// What the planner's ordinary tick (fast_tick.hpp) leaves to the node's Python: the frame
+// could not be decoded (decode() says why); it is decoded but not planned (the first plan,
+// or the velocity command is not steady at its stamp); it is planned and is a touchdown.
+enum PlanTick : int {
+  PLAN_TICK_UNDECODED = 1, PLAN_TICK_UNPLANNED = 2, PLAN_TICK_TOUCHDOWN = 3
 };
 
 class PlannerPath {
@@ -56,6 +65,28 @@ class PlannerPath {
   const std::array<double, PLAN_SIZE> &plan_values() const { return plan_; }
   const std::string &no_plan();
   const std::string &foot_target(const Vec3 &point);
+  // the reference of the last plan (plan()'s bytes)
+  const std::string &planned_reference() const {
+    return reference_[plan_[PLAN_STANCE_LEFT] != 0.0 ? 1 : 0].bytes;
+  }
+  // The velocity command (biped_core.velocity) is steady at (vx, vy) [m/s] until a stamp
+  // more than ``timeout_ns`` after ``received_ns`` (``bounded``; else at every stamp): the
+  // ordinary tick plans with it; release_command() until Python says so again.
+  void hold_command(double vx, double vy, bool bounded, std::int64_t received_ns,
+                    double timeout_ns);
+  void release_command() { hold_ = false; }
+  bool holds_command() const { return hold_; }
+  // The ordinary tick: the next frame decoded and planned with the held command when it
+  // needs nothing of Python (FAST_NONE: no frame; FAST_DONE: ``out`` has the reference and,
+  // when due, the foot target; else a PlanTick).
+  int fast_tick(FastOut *out);
+  bool target_due() const { return plans_ % cfg_.target_every == 0; }
+  long plans() const { return plans_; }
+  // the stamp of the last plan made (-1: none yet), the time the last fast tick took and
+  // its plan's share [s]
+  std::int64_t planned_stamp_ns() const { return planned_ns_; }
+  double fast_time_s() const { return fast_s_; }
+  double plan_time_s() const { return plan_s_; }
   std::int64_t stamp_ns() const { return stamp_; }
   // base position (3), quat (4), linear and angular velocity (3 + 3), joint positions and
   // velocities (n + n), forces left (3) and right (3)
@@ -95,6 +126,12 @@ class PlannerPath {
   std::array<double, 12> body_{};
   std::int64_t stamp_ = 0;
   double kinematics_s_ = 0.0;
+  bool hold_ = false, hold_bounded_ = false;
+  double hold_vx_ = 0.0, hold_vy_ = 0.0, hold_timeout_ns_ = 0.0;
+  std::int64_t hold_received_ns_ = 0;
+  long plans_ = 0;
+  std::int64_t planned_ns_ = -1;
+  double fast_s_ = 0.0, plan_s_ = 0.0;
 };
 
 }  // namespace biped

@@ -4,6 +4,10 @@ Subscribes /joint_states, /odom, /foot_contact/{left,right} and /cmd_vel (linear
 the heading frame; angular z is ignored: no hip yaw); publishes /planner/swing_reference
 (stamped with the state it answers), /planner/foot_target (rho of eq. 9) and
 /planner/touchdown (pose of the sole that just landed, at each contact event).
+
+With the compiled path and planner, a tick that needs nothing of Python (a steady velocity
+command, no touchdown, statistics not due) is made and published in compiled code
+(compiled_ticks; biped_ros.synced.NativeInputs.tick_compiled); this node finishes the rest.
 """
 from __future__ import annotations
 
@@ -58,7 +62,7 @@ class FootPlacementPlannerNode(ManagedStackNode):
         planner_config = declare_config(self, PlannerConfig)
         self._target_every = \
             declare_config(self, PlannerNodeConfig).introspection.publish_every
-        self._ticks = 0
+        self._ticks = 0                     # the Python planner's plans (the path counts its own)
         self._touchdowns = 0
         self._decoder = StateDecoder(self._model.joint_names)
         mode = node_cfg.timing_mode
@@ -73,12 +77,15 @@ class FootPlacementPlannerNode(ManagedStackNode):
         # compiled) the planner in biped_native (biped_wire.paths), the velocity command here;
         # python: the reference
         self._path = None
-        self._path_plans = False
-        if declare_config(self, MessagePathConfig).message_path == 'compiled':
-            self._path = paths.planner_path(self._model, mode)
+        self._path_plans = self._compiled_ticks = False
+        path_cfg = declare_config(self, MessagePathConfig)
+        if path_cfg.message_path == 'compiled':
+            self._native = paths.module()
+            self._path = paths.planner_path(self._model, mode, self._target_every)
             if planner_config.planner_backend == 'compiled':
                 self._path.use_planner(kernel_params(planner_config))   # the path plans
                 self._path_plans, self._plan_out = True, plan_layout()
+                self._compiled_ticks = path_cfg.compiled_ticks
             self.inputs = NativeInputs(self, self._path, inputs, self._tick_native,
                                        on_wait=self.loop_stats.warn,
                                        on_foreign=self.loop_stats.fault)
@@ -103,11 +110,15 @@ class FootPlacementPlannerNode(ManagedStackNode):
             self.get_logger().warn(f'cmd_vel angular.z = {msg.angular.z:g} rad/s ignored: '
                                    'this robot has no hip yaw; it holds its heading '
                                    '(placement.heading_gain) and linear x, y stay in it')
+        path = self._path if self._path_plans else None
         try:
-            self._velocity.request(msg.linear.x, msg.linear.y, self._state_ns)
+            self._velocity.request(msg.linear.x, msg.linear.y, self._state_ns if path is None
+                                   else max(path.planned_stamp_ns, 0))
         except BipedError as exc:
             self.get_logger().error(f'rejected cmd_vel: {exc}', throttle_duration_sec=1.0)
             self.loop_stats.fault(f'rejected cmd_vel: {exc}')
+        if path is not None:              # the next plan goes by Python: it holds it again
+            path.release_command()
 
     def create_publishers(self) -> None:
         qos = topics.stream_qos(self.node_cfg.timing_mode, self.node_cfg.lockstep_streams)
@@ -117,6 +128,9 @@ class FootPlacementPlannerNode(ManagedStackNode):
         self._target_pub = self.create_publisher(PointStamped, names.FOOT_TARGET, qos)
         self._touchdown_pub = self.create_publisher(TransformStamped, names.TOUCHDOWN,
                                                     topics.event_qos())
+        if self._compiled_ticks:                  # the path's message order
+            self.loop_stats.attach(self.inputs.tick_compiled(
+                [self._reference_pub, self._target_pub], self._tick_native))
 
     def _tick(self, frame: Frame) -> None:
         if not self._publishing:                    # configured, never activated yet
@@ -134,40 +148,60 @@ class FootPlacementPlannerNode(ManagedStackNode):
             return
         self._plan(state, None, start)
 
-    def _tick_native(self) -> bool:
+    def _tick_native(self, status: int | None = None) -> bool:
         """Every frame the compiled path has (decoded and its kinematics computed there),
-        planned here. Returns whether it acted on one."""
-        path, acted = self._path, False
-        while (stamp := path.next()) >= 0:
-            acted = True
-            if not self._publishing:                # configured, never activated yet
-                continue
-            if not self.active:
-                self._reference_pub.publish(path.no_plan())
-                continue
-            start = time.perf_counter()
-            problem = path.decode()
+        planned here; ``status``: of a frame the compiled tick took (NativeInputs.
+        tick_compiled), finished here. Returns whether it acted on one."""
+        path, acted, m = self._path, False, self._native
+        while True:
+            planned = False
+            if status is None:
+                if (stamp := path.next()) < 0:
+                    return acted
+                acted = True
+                if not self._publishing:            # configured, never activated yet
+                    continue
+                if not self.active:
+                    self._reference_pub.publish(path.no_plan())
+                    continue
+                start = time.perf_counter()
+                problem = path.decode()
+            else:                   # decoded, and at a touchdown planned, by the compiled tick
+                acted, stamp = True, path.stamp_ns
+                start = time.perf_counter() - path.fast_time_s
+                problem = path.decode() if status == m.PLAN_TICK_UNDECODED else ''
+                planned, status = status == m.PLAN_TICK_TOUCHDOWN, None
             if problem:
                 self._no_plan(stamp, problem, path.no_plan())
-                continue
-            if self._path_plans:
-                self._plan_native(stamp, start)
+            elif self._path_plans:
+                self._plan_native(stamp, start, planned)
             else:
                 self._plan(*paths.planner_inputs(path, len(self._model.joint_names)),
                            start)
-        return acted
 
-    def _plan_native(self, stamp_ns: int, start: float) -> None:
-        """The decoded frame planned by the path's compiled planner: the reference's bytes
-        in one call; the velocity command followed here (biped_core.velocity)."""
+    def _plan_native(self, stamp_ns: int, start: float, planned: bool) -> None:
+        """The decoded frame planned by the path's compiled planner (``planned``: already,
+        by the compiled tick with the command it holds): the reference's bytes in one call;
+        the velocity command followed here (biped_core.velocity), and held by the path while
+        it is steady."""
         path, velocity = self._path, self._velocity
-        self._state_ns = stamp_ns
         kernel = time.perf_counter()
+        if (last := path.planned_stamp_ns) >= 0:
+            velocity.followed(last)                 # the compiled ticks followed it to there
         if not path.planning:
             velocity.limit_to_reach(path.start_plan())
         command = velocity.update(stamp_ns)
-        reference = path.plan(command.vx_mps, command.vy_mps)
-        self.loop_stats.kernel(time.perf_counter() - kernel)
+        if planned:                         # with the held command: the one update returns
+            reference, kernel_s = path.planned_reference(), path.plan_time_s
+        else:
+            reference = path.plan(command.vx_mps, command.vy_mps)
+            kernel_s = time.perf_counter() - kernel
+        if (steady := velocity.steady()) is None:
+            path.release_command()
+        else:
+            path.hold_command(steady.vx_mps, steady.vy_mps, steady.received_ns is not None,
+                              steady.received_ns or 0, steady.timeout_ns)
+        self.loop_stats.kernel(kernel_s)
         elapsed = time.perf_counter() - start
         self._reference_pub.publish(reference)
         o = self._plan_out
@@ -175,7 +209,8 @@ class FootPlacementPlannerNode(ManagedStackNode):
         stance = Side.LEFT if values[o.stance_left] else Side.RIGHT
         ankles = path.body_values
         self._publish_extras(stamp_ns, bool(values[o.touchdown]), values[o.target], stance,
-                             ankles[6:9] if stance is Side.LEFT else ankles[9:12])
+                             ankles[6:9] if stance is Side.LEFT else ankles[9:12],
+                             path.target_due)
         self._follow_up(command, stance, int(values[o.step_index]), elapsed)
 
     def _no_plan(self, stamp_ns: int, cause: str, no_plan: bytes) -> None:
@@ -206,8 +241,10 @@ class FootPlacementPlannerNode(ManagedStackNode):
         else:
             self._reference_pub.publish(self._reference.encode(plan.reference(),
                                                                plan.swing_time_s))
+        self._ticks += 1
         self._publish_extras(plan.stamp_ns, plan.touchdown, plan.foot_target_world,
-                             plan.stance_side, plan.stance_foot_world)
+                             plan.stance_side, plan.stance_foot_world,
+                             self._ticks % self._target_every == 0)
         self._follow_up(plan.command, plan.stance_side, plan.step_index, elapsed)
 
     def _follow_up(self, command: CommandStatus, stance: Side, step_index: int,
@@ -229,10 +266,10 @@ class FootPlacementPlannerNode(ManagedStackNode):
                        + (' (stale)' if command.stale else '')})
 
     def _publish_extras(self, stamp_ns: int, touchdown: bool, target_world, stance: Side,
-                        stance_foot_world: np.ndarray) -> None:
-        """The foot target every ``publish_every`` ticks, and each touchdown."""
-        self._ticks += 1
-        if self._ticks % self._target_every == 0:
+                        stance_foot_world: np.ndarray, target_due: bool) -> None:
+        """The foot target every ``publish_every`` plans (``target_due``), and each
+        touchdown."""
+        if target_due:
             if self._path is not None:
                 self._target_pub.publish(self._path.foot_target(np.asarray(target_world)))
             else:

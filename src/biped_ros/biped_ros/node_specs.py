@@ -270,8 +270,8 @@ SHARED: dict[str, str] = {
 # declared by several nodes, each its own value
 PER_NODE: dict[str, str] = {
     'message_path': 'each node of the control path chooses its own',
-    'compiled_ticks': 'each node of the control path chooses its own (the estimator\'s and the '
-                      'controller\'s ticks)',
+    'compiled_ticks': 'each node of the control path chooses its own (the estimator\'s, the '
+                      'controller\'s and the planner\'s ticks)',
     'introspection.publish_every': 'the controller\'s and the planner\'s internals, each its own '
                                    '(one --set decimates both)',
 }

@@ -100,9 +100,11 @@ def estimator_path(model: RobotModel, estimator: StateEstimator, timing_mode: st
                            model.contact_frame_id[Side.RIGHT], estimator.native_params(), cfg)
 
 
-def planner_path(model: RobotModel, timing_mode: str):
+def planner_path(model: RobotModel, timing_mode: str, target_every: int = 1):
+    """``target_every``: the foot target with every n-th plan (the fast tick's)."""
     m = module()
     cfg = m.PlannerPathConfig()
+    cfg.target_every = target_every
     cfg.joint_names = list(model.joint_names)
     cfg.actuated = [int(i) for i in model.actuated_index]
     cfg.lockstep = timing_mode == 'lockstep'
