@@ -152,7 +152,7 @@ def test_a_compiled_stream_feeds_its_path_and_leaves_python_only_the_events(
     (biped_native._rcl.Stream): the first message of each source goes through Python (the
     source is learned), every later one of that source goes to the path without Python; a
     second publisher's message is dropped and counted, a malformed one refused and explained
-    by the reference."""
+    by the reference; a subscription destroyed leaves the loop."""
     from geometry_msgs.msg import PoseStamped  # noqa: F401  (the message packages load)
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import JointState
@@ -213,6 +213,14 @@ def test_a_compiled_stream_feeds_its_path_and_leaves_python_only_the_events(
     pubs['/odom'].publish(b'garbage')
     executor.spin_once(0.0)
     assert refused == [('/odom', m.PUT_MALFORMED)]
+    # a subscription destroyed: the compiled loop over the streams never takes from it again
+    # (its rcl subscription is gone), the others go on
+    odom_sub = next(s for s in node.subscriptions if s.topic_name == '/odom')
+    assert node.destroy_subscription(odom_sub)
+    pubs['/planner/swing_reference'].publish(plan_bytes(5_000_000))
+    pubs['/odom'].publish(odom_bytes(5_000_000))
+    executor.spin_once(0.0)
+    assert len(executor._streams) == 2 and native.stream(2).taken == 4   # the plans
     for n in (node, source, other):
         n.destroy_node()
 

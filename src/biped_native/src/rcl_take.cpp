@@ -236,6 +236,61 @@ class Stream {
   SerializedTake take_;
 };
 
+// The streams of a process in one compiled loop (biped_ros.executor.TakeExecutor.drain):
+// each stream drained in turn, from where the last event left off, returning to Python
+// only for an event. The subscriptions must outlive the set: the executor builds a new
+// one whenever its nodes' subscriptions change, before it drains again.
+class StreamSet {
+ public:
+  // ``stream`` (kept alive by the set's Python object) taking from the rcl_subscription_t
+  // ``subscription``, its events for ``group`` (0-63: the stream's owner); its index
+  int add(Stream *stream, std::uintptr_t subscription, int group) {
+    if (group < 0 || group > 63) {
+      throw std::invalid_argument("StreamSet.add: group " + std::to_string(group) +
+                                  " is not in 0-63");
+    }
+    streams_.push_back(stream);
+    subscriptions_.push_back(subscription);
+    groups_.push_back(group);
+    taken_.push_back(stream->taken());
+    return static_cast<int>(streams_.size()) - 1;
+  }
+  // The next event of any stream (a STREAM_* code, ``index`` its stream's), or
+  // STREAM_EMPTY once every stream is empty; ``took`` then has a bit for each group whose
+  // streams took a message since the last STREAM_EMPTY.
+  int drain() {
+    while (cursor_ < streams_.size()) {
+      Stream *stream = streams_[cursor_];
+      const int event = stream->drain(subscriptions_[cursor_]);
+      if (stream->taken() != taken_[cursor_]) {
+        taken_[cursor_] = stream->taken();
+        took_ |= std::uint64_t{1} << groups_[cursor_];
+      }
+      if (event != STREAM_EMPTY) {
+        index_ = static_cast<int>(cursor_);
+        return event;
+      }
+      ++cursor_;
+    }
+    cursor_ = 0;
+    last_took_ = took_;
+    took_ = 0;
+    return STREAM_EMPTY;
+  }
+  int index() const { return index_; }
+  std::uint64_t took() const { return last_took_; }
+  std::size_t size() const { return streams_.size(); }
+
+ private:
+  std::vector<Stream *> streams_;
+  std::vector<std::uintptr_t> subscriptions_;
+  std::vector<int> groups_;
+  std::vector<std::uint64_t> taken_;
+  std::size_t cursor_ = 0;
+  int index_ = -1;
+  std::uint64_t took_ = 0, last_took_ = 0;
+};
+
 }  // namespace
 
 NB_MODULE(_rcl, m) {
@@ -274,4 +329,15 @@ NB_MODULE(_rcl, m) {
            }, nb::arg("gid"), "the publisher whose messages go to the path")
       .def("set_ticker", &Stream::set_ticker, nb::arg("ticker").none(), nb::keep_alive<1, 2>(),
            "the Ticker that ticks the frames this stream completes (None: Python does)");
+  nb::class_<StreamSet>(m, "StreamSet")
+      .def(nb::init<>())
+      .def("add", &StreamSet::add, nb::arg("stream"), nb::arg("subscription_pointer"),
+           nb::arg("group"), nb::keep_alive<1, 2>(),
+           "a stream and its rcl_subscription_t (which must outlive the set); its index")
+      .def("drain", &StreamSet::drain,
+           "the next event of any stream (STREAM_*; index: its stream), or STREAM_EMPTY")
+      .def_prop_ro("index", &StreamSet::index, "the stream of the last event")
+      .def_prop_ro("took", &StreamSet::took,
+                   "after STREAM_EMPTY: a bit for each group whose streams took a message")
+      .def("__len__", &StreamSet::size);
 }

@@ -64,7 +64,7 @@ class TakeExecutor:
         self._context = context or get_default_context()
         self._nodes: list[Node] = []
         self._subs: list = []
-        self._plan: list = []           # (subscription, compiled stream, state stream) each
+        self._plan: list = []           # (subscription, state stream) of the others
         self._wait = SubscriptionWait(self._context)
         self._service_list: list[Service] = []
         self._service_wait = ServiceWait(self._context)
@@ -77,11 +77,22 @@ class TakeExecutor:
         self._next_service_poll = 0.0
         self._next_others_poll = 0.0
         self._taker = None              # biped_native._rcl's take, for state streams
+        self._streams = None            # the compiled streams in one loop (_rcl.StreamSet)
+        self._stream_owners: list = []  # (NativeInputs, its input) by the set's index
+        self._groups: list = []         # the NativeInputs by the set's group
+        self._empty = None              # _rcl.STREAM_EMPTY
         self._later: deque[tuple[float, Callable[[], None]]] = deque()
 
     def add_node(self, node: Node) -> bool:
         """Spin ``node``; its ``biped_later`` is :meth:`later` (biped_ros.diagnostics)."""
         node.biped_later = self.later
+        destroy = node.destroy_subscription
+
+        def destroy_subscription(subscription, _destroy=destroy) -> bool:
+            self._subs = []              # the compiled set holds its rcl subscription:
+            self._streams = None         # listed again before the next drain
+            return _destroy(subscription)
+        node.destroy_subscription = destroy_subscription
         self._nodes.append(node)
         self._others.add_node(node)
         self._refresh()
@@ -97,24 +108,60 @@ class TakeExecutor:
             any(True for _ in node.timers) or any(True for _ in node.guards)
             or any(True for _ in node.clients) for node in self._nodes)
         subs = [s for node in self._nodes for s in node.subscriptions]
-        if [id(s) for s in subs] != [id(s) for s in self._subs]:
+        if self._streams is None or [id(s) for s in subs] != [id(s) for s in self._subs]:
             self._subs = subs
-            self._plan = [(sub, getattr(sub, 'biped_stream', None),
-                           getattr(sub, 'biped_sources', None)) for sub in subs]
-            if self._taker is None and any(p[2] is not None for p in self._plan):
+            self._plan = []
+            native = []
+            for sub in subs:
+                stream = getattr(sub, 'biped_stream', None)
+                if stream is not None:
+                    native.append((sub, stream))
+                else:
+                    self._plan.append((sub, getattr(sub, 'biped_sources', None)))
+            if self._taker is None and any(p[1] is not None for p in self._plan):
                 from .sources import taker
                 self._taker = taker()
+            self._compile_streams(native)
+
+    def _compile_streams(self, native: list) -> None:
+        """The compiled message paths' streams (biped_ros.synced.NativeInputs) in one
+        compiled loop, in the nodes' order."""
+        self._stream_owners, self._groups = [], []
+        if not native:
+            self._streams = ()
+            return
+        from .sources import rcl_module
+        rcl = rcl_module()
+        self._empty, streams = rcl.STREAM_EMPTY, rcl.StreamSet()
+        for sub, (inputs, k) in native:
+            if inputs not in self._groups:
+                self._groups.append(inputs)
+            streams.add(inputs.stream(k), sub.handle.pointer, self._groups.index(inputs))
+            self._stream_owners.append((inputs, k))
+        self._streams = streams
 
     def drain(self) -> int:
         """Take every queued message of every subscription and run its callback. A state
         stream (biped_ros.sources) is taken with the publisher it came from, and only its
-        source's messages reach the callback; one into a compiled message path goes there
-        in one compiled loop (biped_ros.synced.NativeInputs.drain)."""
+        source's messages reach the callback; the streams into compiled message paths are
+        drained first, all in one compiled loop (biped_native._rcl.StreamSet) that returns
+        here only for an event (biped_ros.synced.NativeInputs.on_event)."""
         taken = 0
-        for sub, native, streams in self._plan:
-            if native is not None:
-                taken += native[0].drain(native[1], sub)
-                continue
+        if self._streams is None:
+            self._refresh()
+        if self._streams:
+            streams, owners, empty = self._streams, self._stream_owners, self._empty
+            while (event := streams.drain()) != empty:
+                inputs, k = owners[streams.index]
+                inputs.on_event(k, event)
+                if self._streams is not streams:        # a subscription was destroyed
+                    return taken + 1
+            if took := streams.took:
+                for group, inputs in enumerate(self._groups):
+                    if took >> group & 1:
+                        inputs.after_take()
+                        taken += 1
+        for sub, streams in self._plan:
             callback = sub.callback
             if streams is not None:
                 sources, topic = streams

@@ -157,28 +157,34 @@ class NativeInputs:
             stream.set_ticker(self.ticker)
         return self.ticker
 
-    def drain(self, index: int, subscription) -> int:
-        """Input ``index``'s queued messages (``subscription``'s) through the compiled take
-        loop; returns how many it took."""
+    def stream(self, index: int):
+        """Input ``index``'s compiled stream (biped_native._rcl.Stream), which the executor
+        drains (biped_ros.executor.TakeExecutor.drain) and whose events come to
+        :meth:`on_event`."""
+        return self._streams_c[index]
+
+    def on_event(self, index: int, event: int) -> None:
+        """An event of input ``index``'s stream: a frame ready (Python ticks it), a frame
+        the compiled tick left to Python, a refusal, a message of a publisher not yet
+        accepted (the first one, or another)."""
         stream, rcl = self._streams_c[index], self._rcl
-        before = stream.taken
-        while (event := stream.drain(subscription.handle.pointer)) != rcl.STREAM_EMPTY:
-            if event == rcl.STREAM_READY:
-                self._wait.note(self._on_ready(), self._waiting_for)
-            elif event == rcl.STREAM_TICKED:
-                self._wait.note(self._on_ticked(stream.status), self._waiting_for)
-            elif event == rcl.STREAM_REFUSED:
-                self._refused(self._inputs[index], stream.status, stream.data)
-            else:                     # the first message, or one of another publisher
-                gid = stream.gid
-                if self.sources.accept(self._inputs[index].topic, gid):
-                    stream.set_source(gid)
-                    self.receive(index, stream.data)
-        taken = stream.taken - before
-        if taken:
-            ticker = self.ticker
-            self._wait.note(ticker is not None and ticker.count > 0, self._waiting_for)
-        return taken
+        if event == rcl.STREAM_READY:
+            self._wait.note(self._on_ready(), self._waiting_for)
+        elif event == rcl.STREAM_TICKED:
+            self._wait.note(self._on_ticked(stream.status), self._waiting_for)
+        elif event == rcl.STREAM_REFUSED:
+            self._refused(self._inputs[index], stream.status, stream.data)
+        else:                     # the first message, or one of another publisher
+            gid = stream.gid
+            if self.sources.accept(self._inputs[index].topic, gid):
+                stream.set_source(gid)
+                self.receive(index, stream.data)
+
+    def after_take(self) -> None:
+        """After a drain that took messages of these inputs: whether the compiled tick
+        acted on one (what waits too long is said)."""
+        ticker = self.ticker
+        self._wait.note(ticker is not None and ticker.count > 0, self._waiting_for)
 
     def receive(self, index: int, data: bytes) -> None:
         status = self.path.put(index, data)
