@@ -5,9 +5,11 @@ delivered through rclpy's EventsExecutor, and between two nodes of one process F
 delivers synchronously (`bench/message_cost.py`, `bench/middleware_cost.py`; the figures in
 docs/benchmarks.md). So :class:`TakeExecutor` drains each subscription's queue
 of its nodes, calling the subscription's callback with the (raw) message, and waits on one
-wait set of them when nothing has come. The services (parameters, lifecycle, the emergency
-stop) are polled every ``service_period_s`` through a wait set of their own
-(biped_ros.waitset.ServiceWait), the publishers' and subscriptions' QoS event handlers every
+wait set of them when nothing has come. The urgent services (a node marks them
+``biped_urgent``: the emergency stop) are polled every ``service_period_s`` through a wait
+set of their own (biped_ros.waitset.ServiceWait), the routine ones (parameters, lifecycle)
+every ``routine_period_s`` through another (a poll of the container's 44 costs about 170 us
+here), the publishers' and subscriptions' QoS event handlers every
 ``others_period_s`` through another (EventWait); an inner rclpy executor serves what is left
 (timers, guard conditions, clients, other waitables), at that period too, where a node has
 any (the stack's nodes have none): one poll of rclpy's executor builds a wait set of every
@@ -38,7 +40,8 @@ from rclpy.event_handler import EventHandler
 
 from .waitset import EventWait, ServiceWait, SubscriptionWait, serve
 
-SERVICE_PERIOD_S = 0.01
+SERVICE_PERIOD_S = 0.01     # the urgent services (the emergency stop)
+ROUTINE_PERIOD_S = 0.05     # the routine ones (parameters, lifecycle transitions)
 OTHERS_PERIOD_S = 1.0       # QoS events (incompatible QoS, type); timers, guard conditions
 SERVICE_POLL_S = 0.0006     # spin_until polls the services when this much time is left ...
 SERVICE_OVERDUE_S = 0.1     # ... or, whatever is left, once they wait this long
@@ -59,14 +62,19 @@ class _Others(SingleThreadedExecutor):
 class TakeExecutor:
     def __init__(self, context: Context | None = None,
                  service_period_s: float = SERVICE_PERIOD_S,
-                 others_period_s: float = OTHERS_PERIOD_S) -> None:
+                 others_period_s: float = OTHERS_PERIOD_S,
+                 routine_period_s: float = ROUTINE_PERIOD_S) -> None:
         from rclpy.utilities import get_default_context
         self._context = context or get_default_context()
         self._nodes: list[Node] = []
         self._subs: list = []
         self._plan: list = []           # (subscription, state stream) of the others
         self._wait = SubscriptionWait(self._context)
-        self._service_list: list[Service] = []
+        self._service_list: list[Service] = []       # the urgent services
+        self._routine_list: list[Service] = []       # ... and the others
+        self._routine_wait = ServiceWait(self._context)
+        self._routine_period_s = max(routine_period_s, service_period_s)
+        self._next_routine_poll = 0.0
         self._service_wait = ServiceWait(self._context)
         self._event_list: list[EventHandler] = []
         self._event_wait = EventWait(self._context)
@@ -101,7 +109,9 @@ class TakeExecutor:
     def _refresh(self) -> None:
         """Every subscription and service of the nodes (the recorder and others add them as
         they go)."""
-        self._service_list = [s for node in self._nodes for s in node.services]
+        services = [s for node in self._nodes for s in node.services]
+        self._service_list = [s for s in services if getattr(s, 'biped_urgent', False)]
+        self._routine_list = [s for s in services if not getattr(s, 'biped_urgent', False)]
         waitables = [w for node in self._nodes for w in node.waitables]
         self._event_list = [w for w in waitables if isinstance(w, EventHandler)]
         self._rclpy_needed = len(self._event_list) < len(waitables) or any(
@@ -241,7 +251,11 @@ class TakeExecutor:
         transition subscribes and publishes) and every ``others_period_s``: listing them
         walks every entity of every node, a poll's largest part when done at each."""
         served = False
-        for service in self._service_wait.ready(self._service_list):
+        ready = self._service_wait.ready(self._service_list)
+        if now >= self._next_routine_poll:
+            ready += self._routine_wait.ready(self._routine_list)
+            self._next_routine_poll = now + self._routine_period_s
+        for service in ready:
             while serve(service):
                 served = True
         if served:
