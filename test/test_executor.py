@@ -504,3 +504,58 @@ def test_the_planners_compiled_ticks_publish_what_its_python_ticks_publish():
     steady = {5, 10, 15, 40, 50, 100, 110, 135, 140, 145, 195, 200, 205, 215, 220} - {due}
     assert not python & steady, sorted(python & steady)     # at 0 (none, stale) or 0.3, 0.1
     assert len(python) < frames // 3, sorted(python)
+
+
+def test_a_drivers_compiled_state_publish_sends_what_the_reference_sends(context, robot):
+    """StatePublisher compiled (biped_native's encoder, published by _rcl.Outbox in one
+    call): /imu, /joint_states, both contacts and, when asked, /clock, the same bytes in the
+    same order as the Python encoder and rclpy's publishes."""
+    import numpy as np
+    from rosgraph_msgs.msg import Clock
+    from geometry_msgs.msg import WrenchStamped
+    from sensor_msgs.msg import Imu, JointState
+    from biped_core.sensors import SensorFrame
+    from biped_core.side import Side
+    from biped_ros.driver_io import StatePublisher
+    from biped_wire import names
+    node = rclpy.create_node('driver', context=context, enable_rosout=False)
+    listener = rclpy.create_node('listener', context=context, enable_rosout=False)
+    heard: list[tuple[str, bytes]] = []
+    topics = [(Imu, names.IMU), (JointState, names.JOINT_STATES),
+              *((WrenchStamped, names.FOOT_CONTACT[s]) for s in Side), (Clock, names.CLOCK)]
+    for msg_type, topic in topics:
+        listener.create_subscription(msg_type, topic, lambda m, t=topic: heard.append((t, m)),
+                                     10, raw=True)
+    sole = {s: f'{s.value[0]}_sole' for s in Side}
+    n = len(robot.joint_names)
+    publishers = {compiled: StatePublisher(node, robot.joint_names, sole, 'realtime',
+                                           compiled=compiled, qos=10)
+                  for compiled in (True, False)}
+    executor = TakeExecutor(context)
+    for nd in (node, listener):
+        executor.add_node(nd)
+    deadline = time.monotonic() + 10
+    while min(p.joints.get_subscription_count() for p in publishers.values()) < 1 or \
+            min(p.clock.get_subscription_count() for p in publishers.values()) < 1:
+        assert time.monotonic() < deadline
+        executor.spin_once(0.01)
+    rng = np.random.default_rng(3)
+    sent: dict[bool, list] = {}
+    for compiled, publisher in publishers.items():
+        got = []
+        for k, clock in enumerate((True, False)):
+            frame = SensorFrame(1_000_000 * (k + 1), rng.normal(size=4), rng.normal(size=3),
+                                rng.normal(size=3), rng.normal(size=n), rng.normal(size=n),
+                                {s: rng.normal(size=3) for s in Side})
+            joints = publisher.publish(frame, rng.normal(size=n), clock)
+            executor.spin_once(0.0)
+            got.append(joints)
+        rng = np.random.default_rng(3)                  # the same frames for the other
+        sent[compiled], heard[:] = (got, list(heard)), []
+    (joints_c, wire_c), (joints_p, wire_p) = sent[True], sent[False]
+    state = [names.IMU, names.JOINT_STATES, *(names.FOOT_CONTACT[s] for s in Side)]
+    assert [t for t, _ in wire_c] == [*state, names.CLOCK, *state]
+    assert wire_c == wire_p and joints_c == joints_p
+    assert joints_c == [d for t, d in wire_c if t == names.JOINT_STATES]   # the digest's
+    for nd in (node, listener):
+        nd.destroy_node()

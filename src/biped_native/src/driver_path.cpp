@@ -20,6 +20,7 @@ void SensorEncoder::encode(std::int64_t stamp_ns, const double *quat, const doub
                            const double *accel, const double *position, const double *velocity,
                            const double *effort, const double *force_left,
                            const double *force_right) {
+  stamp_ns_ = stamp_ns;
   imu_.set_stamp(stamp_ns);
   imu_.put(imu_.orientation_at, quat, 4);
   imu_.put(imu_.angular_at, gyro, 3);
@@ -35,6 +36,16 @@ void SensorEncoder::encode(std::int64_t stamp_ns, const double *quat, const doub
     contact_[s].set_stamp(stamp_ns);
     contact_[s].put(contact_[s].wrench_at, wrench, 6);
   }
+}
+
+void sensor_outbox(void *encoder, int flags, FastOut *out) {
+  auto &e = *static_cast<SensorEncoder *>(encoder);
+  out->count = 0;
+  out->put(e.imu());
+  out->put(e.joints());
+  out->put(e.contact(0));
+  out->put(e.contact(1));
+  if (flags & SENSOR_CLOCK) out->put(e.clock(e.stamp_ns()));
 }
 
 const std::string &SensorEncoder::clock(std::int64_t stamp_ns) {

@@ -12,6 +12,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "fast_tick.hpp"
 #include "messages.hpp"
 
 namespace biped {
@@ -30,6 +31,7 @@ class SensorEncoder {
   const std::string &contact(int side) const { return contact_[side].bytes; }
   const std::string &clock(std::int64_t stamp_ns);
   std::size_t joint_count() const { return n_; }
+  std::int64_t stamp_ns() const { return stamp_ns_; }   // of the last encode
 
  private:
   std::size_t n_;
@@ -37,7 +39,13 @@ class SensorEncoder {
   msg::JointStateTemplate joints_;
   std::array<msg::WrenchTemplate, 2> contact_;
   cdr::Template clock_;
+  std::int64_t stamp_ns_ = 0;
 };
+
+// The outbox of a SensorEncoder (fast_tick.hpp OutboxFunction): /imu, /joint_states, the
+// left and the right contact of its last encode, and /clock with SENSOR_CLOCK.
+constexpr int SENSOR_CLOCK = 1;
+void sensor_outbox(void *encoder, int flags, FastOut *out);
 
 class CommandReader {
  public:

@@ -32,4 +32,8 @@ enum FastResult : int { FAST_NONE = -100, FAST_DONE = -101 };
 
 using FastTickFunction = int (*)(void *path, FastOut *out);
 
+// A compiled encoder's messages of its last encode, to publish with rcl in one call
+// (_rcl.Outbox): ``flags`` say which optional ones are wanted (the encoder's own bits).
+using OutboxFunction = void (*)(void *encoder, int flags, FastOut *out);
+
 }  // namespace biped

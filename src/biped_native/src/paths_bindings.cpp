@@ -329,7 +329,14 @@ NB_MODULE(_paths, m) {
            }, nb::arg("side"))
       .def("clock", [](SensorEncoder &e, std::int64_t stamp_ns) {
              return as_bytes(e.clock(stamp_ns));
-           }, nb::arg("stamp_ns"));
+           }, nb::arg("stamp_ns"))
+      .def_prop_ro("outbox", [](nb::handle self) {
+             return nb::make_tuple(reinterpret_cast<std::uintptr_t>(&sensor_outbox),
+                                   reinterpret_cast<std::uintptr_t>(
+                                       &nb::cast<SensorEncoder &>(self)));
+           }, "(function, encoder) addresses for biped_native._rcl.Outbox: /imu, "
+              "/joint_states, the contacts and, with SENSOR_CLOCK, /clock");
+  m.attr("SENSOR_CLOCK") = SENSOR_CLOCK;
 
   nb::class_<CommandReader>(m, "CommandReader")
       .def(nb::init<std::vector<std::string>>(), nb::arg("actuated_names"))

@@ -99,6 +99,27 @@ enum StreamEvent : int { STREAM_EMPTY = 0, STREAM_READY = 1, STREAM_REFUSED = 2,
 // sets ``enabled`` (the node may tick without Python: active, no emergency stop, nothing to
 // say since its last tick) and ``budget`` (the ticks before its statistics are due, which
 // Python builds), and takes the times of the ticks made here (``take_times``).
+// ``out``'s messages, each with the publisher of its place (rcl_publisher_t addresses)
+void publish_all(const biped::FastOut &out, const std::vector<std::uintptr_t> &publishers) {
+  if (out.count > static_cast<int>(publishers.size())) {
+    throw std::runtime_error("a compiled encoder has " + std::to_string(out.count) +
+                             " messages for " + std::to_string(publishers.size()) +
+                             " publishers");
+  }
+  for (int k = 0; k < out.count; ++k) {
+    rcl_serialized_message_t message = rmw_get_zero_initialized_serialized_message();
+    message.buffer = reinterpret_cast<std::uint8_t *>(const_cast<char *>(out.data[k]));
+    message.buffer_length = out.size[k];
+    message.buffer_capacity = out.size[k];
+    message.allocator = rcutils_get_default_allocator();
+    const rcl_ret_t ret = rcl_publish_serialized_message(
+        reinterpret_cast<const rcl_publisher_t *>(publishers[k]), &message, nullptr);
+    if (ret != RCL_RET_OK) {
+      throw std::runtime_error("rcl_publish_serialized_message failed: " + rcl_error());
+    }
+  }
+}
+
 class Ticker {
  public:
   // What run() returns
@@ -121,7 +142,7 @@ class Ticker {
         *status = got;
         return TICKED;
       }
-      publish();
+      publish_all(out_, publishers_);
       compute_s_.push_back(out_.compute_s);
       kernel_s_.push_back(out_.kernel_s);
       --budget;
@@ -140,31 +161,31 @@ class Ticker {
   long budget = 0;
 
  private:
-  void publish() {
-    if (out_.count > static_cast<int>(publishers_.size())) {
-      throw std::runtime_error("a fast tick has " + std::to_string(out_.count) +
-                               " messages for " + std::to_string(publishers_.size()) +
-                               " publishers");
-    }
-    for (int k = 0; k < out_.count; ++k) {
-      rcl_serialized_message_t message = rmw_get_zero_initialized_serialized_message();
-      message.buffer = reinterpret_cast<std::uint8_t *>(const_cast<char *>(out_.data[k]));
-      message.buffer_length = out_.size[k];
-      message.buffer_capacity = out_.size[k];
-      message.allocator = rcutils_get_default_allocator();
-      const rcl_ret_t ret = rcl_publish_serialized_message(
-          reinterpret_cast<const rcl_publisher_t *>(publishers_[k]), &message, nullptr);
-      if (ret != RCL_RET_OK) {
-        throw std::runtime_error("rcl_publish_serialized_message failed: " + rcl_error());
-      }
-    }
-  }
-
   biped::FastTickFunction tick_;
   void *path_;
   std::vector<std::uintptr_t> publishers_;
   biped::FastOut out_;
   std::vector<double> compute_s_, kernel_s_;
+};
+
+// A compiled encoder's messages published with rcl in one call (the driver's sensor
+// topics: biped_ros.driver_io.StatePublisher), in the order of ``publishers``.
+class Outbox {
+ public:
+  Outbox(std::uintptr_t function, std::uintptr_t encoder, std::vector<std::uintptr_t> publishers)
+      : function_(reinterpret_cast<biped::OutboxFunction>(function)),
+        encoder_(reinterpret_cast<void *>(encoder)), publishers_(std::move(publishers)) {}
+
+  void publish(int flags) {
+    function_(encoder_, flags, &out_);
+    publish_all(out_, publishers_);
+  }
+
+ private:
+  biped::OutboxFunction function_;
+  void *encoder_;
+  std::vector<std::uintptr_t> publishers_;
+  biped::FastOut out_;
 };
 
 using PutFunction = int (*)(void *, int, const char *, std::size_t);
@@ -315,6 +336,13 @@ NB_MODULE(_rcl, m) {
       .def_prop_ro("count", &Ticker::count, "ticks made since the last take_times")
       .def("take_times", &Ticker::take_times,
            "(compute times, kernel times) [s] of the ticks made since the last call");
+  nb::class_<Outbox>(m, "Outbox")
+      .def(nb::init<std::uintptr_t, std::uintptr_t, std::vector<std::uintptr_t>>(),
+           nb::arg("function"), nb::arg("encoder"), nb::arg("publishers"),
+           "A compiled encoder's messages (its ``outbox``) and the rcl_publisher_t of each, "
+           "in order (rclpy publishers' handle ``pointer``); keep the encoder alive")
+      .def("publish", &Outbox::publish, nb::arg("flags"),
+           "publish the messages of the encoder's last encode (``flags``: its optional ones)");
   nb::class_<Stream>(m, "Stream")
       .def(nb::init<std::uintptr_t, std::uintptr_t, int, int>(), nb::arg("put"),
            nb::arg("path"), nb::arg("index"), nb::arg("ready"))

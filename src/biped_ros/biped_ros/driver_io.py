@@ -47,11 +47,17 @@ class StatePublisher:
         self._encoder = StateEncoder(joint_names, sole_frames)
         self._imu = imu_template(names.BASE_FRAME)
         self._clock = clock_template()
-        self._native = None
-        if compiled:
+        self._native = self._outbox = None
+        if compiled:           # encoded and published in one compiled call (_rcl.Outbox)
             from biped_wire.paths import module
-            self._native = module().SensorEncoder(list(joint_names), names.BASE_FRAME,
-                                                  *(sole_frames[s] for s in Side))
+            from .sources import rcl_module
+            m = module()
+            self._native = m.SensorEncoder(list(joint_names), names.BASE_FRAME,
+                                           *(sole_frames[s] for s in Side))
+            self._clock_flag = m.SENSOR_CLOCK
+            self._outbox = rcl_module().Outbox(*self._native.outbox, [
+                p.handle.pointer for p in (self.imu, self.joints, self.contacts[Side.LEFT],
+                                           self.contacts[Side.RIGHT], self.clock)])
 
     def publish(self, frame: SensorFrame, effort_nm: np.ndarray, clock: bool = True) -> bytes:
         """Publish the sensors of one tick; returns the /joint_states bytes (for a digest).
@@ -78,14 +84,8 @@ class StatePublisher:
         enc.encode(frame.stamp_ns, frame.imu_orientation_xyzw, frame.imu_angular_velocity_body,
                    frame.imu_linear_acceleration_body, frame.joint_position_rad,
                    frame.joint_velocity_radps, effort_nm, forces[Side.LEFT], forces[Side.RIGHT])
-        self.imu.publish(enc.imu)
-        joints = enc.joints
-        self.joints.publish(joints)
-        self.contacts[Side.LEFT].publish(enc.contact(0))
-        self.contacts[Side.RIGHT].publish(enc.contact(1))
-        if clock:
-            self.clock.publish(enc.clock(frame.stamp_ns))
-        return joints
+        self._outbox.publish(self._clock_flag if clock else 0)
+        return enc.joints
 
     def flush(self, timeout_s: float = 2.0) -> None:
         """Wait until every reliable subscriber (a recorder) has acknowledged."""
