@@ -509,7 +509,8 @@ def test_the_planners_compiled_ticks_publish_what_its_python_ticks_publish():
 def test_a_drivers_compiled_state_publish_sends_what_the_reference_sends(context, robot):
     """StatePublisher compiled (biped_native's encoder, published by _rcl.Outbox in one
     call): /imu, /joint_states, both contacts and, when asked, /clock, the same bytes in the
-    same order as the Python encoder and rclpy's publishes."""
+    same order as the Python encoder and rclpy's publishes; a publisher the driver replaces
+    is used, not the outbox's."""
     import numpy as np
     from rosgraph_msgs.msg import Clock
     from geometry_msgs.msg import WrenchStamped
@@ -557,5 +558,14 @@ def test_a_drivers_compiled_state_publish_sends_what_the_reference_sends(context
     assert [t for t, _ in wire_c] == [*state, names.CLOCK, *state]
     assert wire_c == wire_p and joints_c == joints_p
     assert joints_c == [d for t, d in wire_c if t == names.JOINT_STATES]   # the digest's
+    # a publisher replaced by the driver (one that publishes nothing), the original destroyed:
+    # the outbox is not used with it, the others still publish
+    compiled = publishers[True]
+    node.destroy_publisher(compiled.imu)
+    compiled.imu = type('Silent', (), {'publish': lambda self, data: None})()
+    compiled.publish(SensorFrame(9_000_000, *(rng.normal(size=k) for k in (4, 3, 3, n, n)),
+                                 {s: rng.normal(size=3) for s in Side}), np.zeros(n), True)
+    executor.spin_once(0.0)
+    assert [t for t, _ in heard] == [*state[1:], names.CLOCK]
     for nd in (node, listener):
         nd.destroy_node()

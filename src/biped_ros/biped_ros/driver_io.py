@@ -55,9 +55,13 @@ class StatePublisher:
             self._native = m.SensorEncoder(list(joint_names), names.BASE_FRAME,
                                            *(sole_frames[s] for s in Side))
             self._clock_flag = m.SENSOR_CLOCK
+            self._outbox_publishers = self._publishers()
             self._outbox = rcl_module().Outbox(*self._native.outbox, [
-                p.handle.pointer for p in (self.imu, self.joints, self.contacts[Side.LEFT],
-                                           self.contacts[Side.RIGHT], self.clock)])
+                p.handle.pointer for p in self._outbox_publishers])
+
+    def _publishers(self) -> tuple:
+        return (self.imu, self.joints, self.contacts[Side.LEFT], self.contacts[Side.RIGHT],
+                self.clock)
 
     def publish(self, frame: SensorFrame, effort_nm: np.ndarray, clock: bool = True) -> bytes:
         """Publish the sensors of one tick; returns the /joint_states bytes (for a digest).
@@ -84,8 +88,21 @@ class StatePublisher:
         enc.encode(frame.stamp_ns, frame.imu_orientation_xyzw, frame.imu_angular_velocity_body,
                    frame.imu_linear_acceleration_body, frame.joint_position_rad,
                    frame.joint_velocity_radps, effort_nm, forces[Side.LEFT], forces[Side.RIGHT])
-        self._outbox.publish(self._clock_flag if clock else 0)
-        return enc.joints
+        o = self._outbox_publishers
+        if self.imu is o[0] and self.joints is o[1] and self.contacts[Side.LEFT] is o[2] \
+                and self.contacts[Side.RIGHT] is o[3] and self.clock is o[4]:
+            self._outbox.publish(self._clock_flag if clock else 0)
+            return enc.joints
+        # a publisher was replaced (a driver's own, or one that publishes nothing): the
+        # outbox holds the ones it was made with, so each goes through its publisher here
+        self.imu.publish(enc.imu)
+        joints = enc.joints
+        self.joints.publish(joints)
+        self.contacts[Side.LEFT].publish(enc.contact(0))
+        self.contacts[Side.RIGHT].publish(enc.contact(1))
+        if clock:
+            self.clock.publish(enc.clock(frame.stamp_ns))
+        return joints
 
     def flush(self, timeout_s: float = 2.0) -> None:
         """Wait until every reliable subscriber (a recorder) has acknowledged."""

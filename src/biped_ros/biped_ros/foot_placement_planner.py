@@ -185,23 +185,20 @@ class FootPlacementPlannerNode(ManagedStackNode):
         the velocity command followed here (biped_core.velocity), and held by the path while
         it is steady."""
         path, velocity = self._path, self._velocity
-        kernel = time.perf_counter()
         if (last := path.planned_stamp_ns) >= 0:
             velocity.followed(last)                 # the compiled ticks followed it to there
         if not path.planning:
             velocity.limit_to_reach(path.start_plan())
         command = velocity.update(stamp_ns)
-        if planned:                         # with the held command: the one update returns
-            reference, kernel_s = path.planned_reference(), path.plan_time_s
-        else:
-            reference = path.plan(command.vx_mps, command.vy_mps)
-            kernel_s = time.perf_counter() - kernel
+        # planned: by the compiled tick, with the held command (the one update returns)
+        reference = path.planned_reference() if planned else \
+            path.plan(command.vx_mps, command.vy_mps)
         if (steady := velocity.steady()) is None:
             path.release_command()
         else:
             path.hold_command(steady.vx_mps, steady.vy_mps, steady.received_ns is not None,
                               steady.received_ns or 0, steady.timeout_ns)
-        self.loop_stats.kernel(kernel_s)
+        self.loop_stats.kernel(path.plan_time_s)     # the planner's update, timed by the path
         elapsed = time.perf_counter() - start
         self._reference_pub.publish(reference)
         o = self._plan_out
