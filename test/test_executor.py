@@ -78,89 +78,89 @@ def test_a_shut_down_context_ends_the_spin():
         executor.spin_once(0.01)
 
 
-def test_services_are_answered_through_their_own_wait_set():
+@pytest.fixture
+def two_contexts():
+    """A server's and a client's context on one domain (a client in the server's own
+    context would be served by the executor under test)."""
+    domain = next(_domains)
+    server_ctx, client_ctx = Context(), Context()
+    rclpy.init(context=server_ctx, domain_id=domain)
+    rclpy.init(context=client_ctx, domain_id=domain)
+    yield server_ctx, client_ctx
+    rclpy.shutdown(context=server_ctx)
+    rclpy.shutdown(context=client_ctx)
+
+
+def test_services_are_answered_through_their_own_wait_set(two_contexts):
     """The services are served at every service poll, apart from rclpy's executor (set
     here never to poll): every pending request is answered, by the callback, in one poll."""
     from rclpy.executors import SingleThreadedExecutor
     from std_srvs.srv import Trigger
-    domain = next(_domains)
-    server_ctx, client_ctx = Context(), Context()
-    rclpy.init(context=server_ctx, domain_id=domain)
-    rclpy.init(context=client_ctx, domain_id=domain)
-    try:
-        server = rclpy.create_node('server', context=server_ctx, enable_rosout=False)
-        calls: list[int] = []
+    server_ctx, client_ctx = two_contexts
+    server = rclpy.create_node('server', context=server_ctx, enable_rosout=False)
+    calls: list[int] = []
 
-        def answer(_request, response):
-            calls.append(len(calls))
-            response.success, response.message = True, f'call {len(calls)}'
-            return response
-        server.create_service(Trigger, '/poke', answer)
-        executor = TakeExecutor(server_ctx, service_period_s=0.0, others_period_s=1e9)
-        executor.add_node(server)
-        executor._next_others_poll = float('inf')      # rclpy's executor never polls
-        client_node = rclpy.create_node('client', context=client_ctx, enable_rosout=False)
-        client = client_node.create_client(Trigger, '/poke')
-        client_side = SingleThreadedExecutor(context=client_ctx)
-        client_side.add_node(client_node)
-        assert client.wait_for_service(timeout_sec=10.0)
-        futures = [client.call_async(Trigger.Request()) for _ in range(3)]
-        deadline = time.monotonic() + 10.0
-        while not all(f.done() for f in futures) and time.monotonic() < deadline:
-            executor.spin_once(0.005)
-            client_side.spin_once(timeout_sec=0.005)
-        assert sorted(f.result().message for f in futures) == ['call 1', 'call 2', 'call 3']
-        assert calls == [0, 1, 2]
-        server.destroy_node()
-        client_node.destroy_node()
-    finally:
-        rclpy.shutdown(context=server_ctx)
-        rclpy.shutdown(context=client_ctx)
+    def answer(_request, response):
+        calls.append(len(calls))
+        response.success, response.message = True, f'call {len(calls)}'
+        return response
+    server.create_service(Trigger, '/poke', answer)
+    executor = TakeExecutor(server_ctx, service_period_s=0.0, others_period_s=1e9)
+    executor.add_node(server)
+    executor._next_others_poll = float('inf')      # rclpy's executor never polls
+    client_node = rclpy.create_node('client', context=client_ctx, enable_rosout=False)
+    client = client_node.create_client(Trigger, '/poke')
+    client_side = SingleThreadedExecutor(context=client_ctx)
+    client_side.add_node(client_node)
+    assert client.wait_for_service(timeout_sec=10.0)
+    futures = [client.call_async(Trigger.Request()) for _ in range(3)]
+    deadline = time.monotonic() + 10.0
+    while not all(f.done() for f in futures) and time.monotonic() < deadline:
+        executor.spin_once(0.005)
+        client_side.spin_once(timeout_sec=0.005)
+    assert sorted(f.result().message for f in futures) == ['call 1', 'call 2', 'call 3']
+    assert calls == [0, 1, 2]
+    server.destroy_node()
+    client_node.destroy_node()
 
 
-def test_an_urgent_service_is_polled_at_every_poll_and_the_routine_ones_at_their_period():
+def test_an_urgent_service_is_polled_at_every_poll_and_the_routine_ones_at_their_period(
+        two_contexts):
     """A service marked ``biped_urgent`` (the emergency stop) is answered at the next
     service poll; the routine ones (parameters, lifecycle) wait for their own period."""
     from rclpy.executors import SingleThreadedExecutor
     from std_srvs.srv import Trigger
-    domain = next(_domains)
-    server_ctx, client_ctx = Context(), Context()
-    rclpy.init(context=server_ctx, domain_id=domain)
-    rclpy.init(context=client_ctx, domain_id=domain)
-    try:
-        server = rclpy.create_node('server', context=server_ctx, enable_rosout=False)
+    server_ctx, client_ctx = two_contexts
+    server = rclpy.create_node('server', context=server_ctx, enable_rosout=False)
 
-        def answer(_request, response):
-            response.success = True
-            return response
-        server.create_service(Trigger, '/urgent', answer).biped_urgent = True
-        server.create_service(Trigger, '/routine', answer)
-        executor = TakeExecutor(server_ctx, service_period_s=0.0, others_period_s=1e9,
-                                routine_period_s=1e9)
-        executor.add_node(server)
-        executor.spin_once(0.0)                 # the first poll (the routine ones too)
-        client_node = rclpy.create_node('client', context=client_ctx, enable_rosout=False)
-        clients = {n: client_node.create_client(Trigger, n) for n in ('/urgent', '/routine')}
-        client_side = SingleThreadedExecutor(context=client_ctx)
-        client_side.add_node(client_node)
-        assert all(c.wait_for_service(timeout_sec=10.0) for c in clients.values())
-        futures = {n: c.call_async(Trigger.Request()) for n, c in clients.items()}
+    def answer(_request, response):
+        response.success = True
+        return response
+    server.create_service(Trigger, '/urgent', answer).biped_urgent = True
+    server.create_service(Trigger, '/routine', answer)
+    executor = TakeExecutor(server_ctx, service_period_s=0.0, others_period_s=1e9,
+                            routine_period_s=1e9)
+    executor.add_node(server)
+    executor.spin_once(0.0)                 # the first poll (the routine ones too)
+    client_node = rclpy.create_node('client', context=client_ctx, enable_rosout=False)
+    clients = {n: client_node.create_client(Trigger, n) for n in ('/urgent', '/routine')}
+    client_side = SingleThreadedExecutor(context=client_ctx)
+    client_side.add_node(client_node)
+    assert all(c.wait_for_service(timeout_sec=10.0) for c in clients.values())
+    futures = {n: c.call_async(Trigger.Request()) for n, c in clients.items()}
 
-        def spin(seconds: float) -> None:
-            end = time.monotonic() + seconds
-            while time.monotonic() < end and not all(f.done() for f in futures.values()):
-                executor.spin_once(0.005)
-                client_side.spin_once(timeout_sec=0.005)
-        spin(2.0)
-        assert futures['/urgent'].done() and not futures['/routine'].done()
-        executor._next_routine_poll = 0.0       # the routine period is over
-        spin(10.0)
-        assert futures['/routine'].done() and futures['/routine'].result().success
-        server.destroy_node()
-        client_node.destroy_node()
-    finally:
-        rclpy.shutdown(context=server_ctx)
-        rclpy.shutdown(context=client_ctx)
+    def spin(seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end and not all(f.done() for f in futures.values()):
+            executor.spin_once(0.005)
+            client_side.spin_once(timeout_sec=0.005)
+    spin(2.0)
+    assert futures['/urgent'].done() and not futures['/routine'].done()
+    executor._next_routine_poll = 0.0       # the routine period is over
+    spin(10.0)
+    assert futures['/routine'].done() and futures['/routine'].result().success
+    server.destroy_node()
+    client_node.destroy_node()
 
 
 def test_a_qos_event_reaches_its_callback_without_rclpy_s_executor():

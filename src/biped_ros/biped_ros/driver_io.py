@@ -6,6 +6,8 @@ driver takes them (:class:`CommandIntake`). A driver publishes no /odom: the
 state_estimator does, from these."""
 from __future__ import annotations
 
+import operator
+
 from typing import Callable, Mapping
 
 import numpy as np
@@ -88,21 +90,17 @@ class StatePublisher:
         enc.encode(frame.stamp_ns, frame.imu_orientation_xyzw, frame.imu_angular_velocity_body,
                    frame.imu_linear_acceleration_body, frame.joint_position_rad,
                    frame.joint_velocity_radps, effort_nm, forces[Side.LEFT], forces[Side.RIGHT])
-        o = self._outbox_publishers
-        if self.imu is o[0] and self.joints is o[1] and self.contacts[Side.LEFT] is o[2] \
-                and self.contacts[Side.RIGHT] is o[3] and self.clock is o[4]:
+        current = self._publishers()
+        if all(map(operator.is_, current, self._outbox_publishers)):
             self._outbox.publish(self._clock_flag if clock else 0)
             return enc.joints
         # a publisher was replaced (a driver's own, or one that publishes nothing): the
         # outbox holds the ones it was made with, so each goes through its publisher here
-        self.imu.publish(enc.imu)
-        joints = enc.joints
-        self.joints.publish(joints)
-        self.contacts[Side.LEFT].publish(enc.contact(0))
-        self.contacts[Side.RIGHT].publish(enc.contact(1))
-        if clock:
-            self.clock.publish(enc.clock(frame.stamp_ns))
-        return joints
+        messages = (enc.imu, enc.joints, enc.contact(0), enc.contact(1),
+                    *((enc.clock(frame.stamp_ns),) if clock else ()))
+        for publisher, data in zip(current, messages):
+            publisher.publish(data)
+        return messages[1]
 
     def flush(self, timeout_s: float = 2.0) -> None:
         """Wait until every reliable subscriber (a recorder) has acknowledged."""
