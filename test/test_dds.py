@@ -65,8 +65,8 @@ def test_separate_processes_walk_20_s_on_the_estimate_in_lockstep_as_the_core_ru
     assert '/odom' in nodes['wbos_controller']['subscriptions']
     # each node's topics and QoS, as run, are its node specification's (biped_ros.node_specs)
     for name in ('sim_bridge', 'state_estimator', 'wbos_controller', 'foot_placement_planner'):
-        assert not spec_deviations(name, nodes[name], {'estimate'}, 'lockstep'), \
-            spec_deviations(name, nodes[name], {'estimate'}, 'lockstep')
+        assert not spec_deviations(name, nodes[name], {'estimate', 'paced'}, 'lockstep'), \
+            spec_deviations(name, nodes[name], {'estimate', 'paced'}, 'lockstep')
     dds = np.load(tmp_path / 'dds' / 'bridge_result.npz')
     core_result = core_run(20.0)
     core = core_result.trace.arrays()

@@ -75,6 +75,9 @@ def test_an_incomplete_bag_exits_3_and_counts_what_it_lost():
                          'missed_before_start': 0})
     assert exit_code(r) == RECORDING_INCOMPLETE
     assert 'bag INCOMPLETE: 15227 messages lost' in summary_line(r, Path('r.json'))
+    r['recorder']['lost_by_topic'] = {'/imu': 15_000, '/odom': 227}
+    assert ('bag INCOMPLETE: 15227 messages lost (/imu 15000, /odom 227), 0 before it '
+            'started') in summary_line(r, Path('r.json'))
     full = report(recorder=None, recording={'failed': True, 'cause': 'disk full'})
     assert exit_code(full) == RECORDING_INCOMPLETE
     assert 'the recording stopped (disk full)' in summary_line(full, Path('r.json'))

@@ -6,8 +6,10 @@ import itertools
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -162,3 +164,50 @@ def test_the_recorder_takes_volatile_topics_best_effort_and_latched_ones_reliabl
     assert subscription_qos([reliable], 1000, 'offered').reliability == R.RELIABLE
     assert subscription_qos([reliable, best_effort], 1000, 'offered').reliability == \
         R.BEST_EFFORT
+
+
+def child_pid(parent: int, module: str) -> int:
+    """The pid of ``parent``'s child process running ``python -m module``."""
+    for cmdline in Path('/proc').glob('[0-9]*/cmdline'):
+        try:
+            argv = cmdline.read_bytes().split(b'\0')
+            ppid = int((cmdline.parent / 'stat').read_text().rsplit(')', 1)[1].split()[1])
+        except (OSError, ValueError, IndexError):
+            continue
+        if ppid == parent and module.encode() in argv:
+            return int(cmdline.parent.name)
+    raise AssertionError(f'no child of {parent} runs {module}')
+
+
+@pytest.mark.parametrize('lag_s', [0.2, 0.0], ids=['paced', 'not_paced'])
+def test_a_lockstep_walk_waits_for_a_stalled_recorder_so_its_bag_loses_nothing(tmp_path, lag_s):
+    """The recorder stopped (SIGSTOP) for 0.8 s of a lock-step walk, as a loaded computer
+    stalls a process: the simulator waits for it (biped_ros.recorder_pace) and the bag is
+    complete. Not paced (recorder_lag_s 0), the same stall loses thousands of samples,
+    which the bag counts, the summary line says, and the exit code (3) agrees."""
+    out = tmp_path / 'w'
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(next(_domains)),
+           'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+    walk = subprocess.Popen([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
+                             '--duration', '10.0', '--out', str(out), '--no-figures',
+                             '--no-progress', '--set', f'recorder_lag_s={lag_s}'], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for_progress(walk, out, 2.0)
+    recorder = child_pid(walk.pid, 'biped_ros.recorder')
+    os.kill(recorder, signal.SIGSTOP)
+    time.sleep(0.8)              # under Fast DDS's 1 s health check of a port (docs/ros.md)
+    os.kill(recorder, signal.SIGCONT)
+    stdout, stderr = walk.communicate(timeout=300)
+    report = json.loads((out / 'report.json').read_text())
+    summary = next(line for line in stdout.splitlines() if ' -> ' in line)
+    pace = json.loads((out / 'bridge_result.json').read_text())['recorder_pace']
+    if lag_s:
+        assert walk.returncode == 0, stdout + stderr
+        assert report['recorder']['complete'] and report['recorder']['lost'] == 0, summary
+        assert 'bag complete' in summary, summary
+        assert pace['recorder_heard'] and not pace['gave_up'], pace
+        assert pace['waits'] >= 1 and pace['waited_s'] >= 0.5, pace
+    else:
+        assert walk.returncode == 3, stdout + stderr
+        assert report['recorder']['lost'] > 1000, report['recorder']
+        assert 'bag INCOMPLETE' in summary and '/joint_states' in summary, summary

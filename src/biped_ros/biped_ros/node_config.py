@@ -123,6 +123,13 @@ class BridgeConfig:
                              'tick); 1 = every tick', 1, 1000)
     clock_every: int = param(10, 'publish /clock every N ticks (as a simulator\'s /clock '
                              'publish rate below its physics rate; 1 = every tick)', 1, 1000)
+    recorder_lag_s: float = param(
+        0.2, 'lock-step: before a tick, wait while the recorder (/recorder/progress) is more '
+        'than this much simulated time behind, so its queues never overflow and the bag '
+        'loses nothing (biped_ros.recorder_pace); 0 = never wait', 0.0, 10.0)
+    recorder_timeout_s: float = param(
+        5.0, 'lock-step: a recorder that stays behind this long is no longer waited for '
+        '(a warning; its bag counts what it missed) [s]', 0.1, 600.0)
 
 
 @dataclass(frozen=True)

@@ -76,6 +76,8 @@ QOS: dict[str, str] = {
               'between polls)',
     'ros2_control': "ros2_control's SystemDefaultsQoS: reliable, volatile, keep last 10",
     'offered': 'what the topic\'s publishers offer (the recorder matches each)',
+    'progress': 'the recorder\'s progress: reliable, volatile, keep last 1 (the newest '
+                'always arrives)',
 }
 # when a topic is there ('' always)
 CONDITIONS: dict[str, str] = {
@@ -85,6 +87,8 @@ CONDITIONS: dict[str, str] = {
     'truth': 'robot_tf draws the simulator\'s true robot too (truth_prefix set)',
     'markers': 'robot_tf draws markers (marker_rate_hz above 0)',
     'published': 'once the topic has a publisher (the recorder subscribes then)',
+    'paced': 'lock-step with recorder_lag_s above 0: the simulator keeps within that of the '
+             'recorder (biped_ros.recorder_pace)',
 }
 
 
@@ -146,7 +150,8 @@ NODES: dict[str, NodeSpec] = {spec.name: spec for spec in (
     NodeSpec('sim_bridge', 'sim_bridge',
              (_NODE, Section(SimConfig), Section(BridgeConfig, shipped=False),
               _DRIVER_SAFETY, _SCENARIO, _ROBOT, _MESSAGES),
-             subscribes=_t('command', names.JOINT_COMMANDS),
+             subscribes=(*_t('command', names.JOINT_COMMANDS),
+                         *_t('progress', names.RECORDER_PROGRESS, when='paced')),
              publishes=(*_t('stream', *_SENSED, names.SIM_ODOM, names.SIM_COM),
                         *_t('system', names.CLOCK, names.DIAGNOSTICS),
                         *_t('event', names.SIM_PUSH), *_t('latched', names.SIM_SCENARIO),
@@ -179,7 +184,7 @@ NODES: dict[str, NodeSpec] = {spec.name: spec for spec in (
     NodeSpec('recorder', 'recorder', (Section(RecorderConfig), Section(RealtimeConfig,
                                                                        'realtime.')),
              subscribes=_t('offered', *RECORDED_TOPICS, when='published'),
-             publishes=_DIAGNOSTICS),
+             publishes=(*_DIAGNOSTICS, *_t('progress', names.RECORDER_PROGRESS))),
     NodeSpec('robot_tf', 'robot_tf', (_NODE, Section(RobotTfConfig), _ROBOT),
              subscribes=(*_t('latest', names.JOINT_STATES, names.ODOM),
                          *_t('latest', names.SIM_ODOM, when='truth'),

@@ -32,6 +32,7 @@ from pathlib import Path
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
 
 from biped_bag.counter import TopicCount, totals
 from biped_bag.metadata import TopicInfo
@@ -40,10 +41,12 @@ from biped_bag.writer import BagWriter, free_bytes
 from biped_core.errors import BagError, DiskFullError
 
 from biped_wire import names
+from . import topics
 from .msgtypes import message_class
 from .node_config import FAILURE_PREFIX, RECORDING_FAILED, RealtimeConfig, RecorderConfig
 from .node_tools import run_node
 from .params import declare_config
+from .recorder_pace import DONE_NS, clock_message
 from .waitset import SubscriptionWait
 
 _CLOCK = struct.Struct('<iI')     # rosgraph_msgs/Clock after the 4-byte CDR header
@@ -101,6 +104,9 @@ class RecorderNode(Node):
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
         self.failed = ''                      # why the recording stopped early, if it did
         self._diagnostics = self.create_publisher(DiagnosticArray, names.DIAGNOSTICS, 10)
+        # how far it has taken: a lock-step simulator keeps within reach (biped_ros.recorder_pace)
+        self._progress = self.create_publisher(Clock, names.RECORDER_PROGRESS, topics.PROGRESS)
+        self._progress_ns = 0
         self._pending = list(dict.fromkeys(self._cfg.topics))
         self._recorded: dict[str, _Recorded] = {}
         self._clock_ns = 0
@@ -210,6 +216,12 @@ class RecorderNode(Node):
                     self.drain(rec)
             except DiskFullError as exc:
                 self._stop_recording(exc)
+            if self._clock_ns > self._progress_ns:
+                self._say_progress(self._clock_ns)
+
+    def _say_progress(self, stamp_ns: int) -> None:
+        self._progress_ns = stamp_ns
+        self._progress.publish(clock_message(stamp_ns))
 
     def _stop_recording(self, exc: DiskFullError) -> None:
         """The disk is full: close the bag with what it has, drop every subscription, say so
@@ -233,6 +245,7 @@ class RecorderNode(Node):
         self.failed = (f'{exc}; {kept}; {free_bytes(path.parent)} bytes free under '
                        f'{path.parent} (the control nodes keep running)')
         self.get_logger().error(f'recording stopped: {self.failed}')
+        self._say_progress(DONE_NS)             # nobody waits for this recorder any more
         status = DiagnosticStatus(level=DiagnosticStatus.ERROR, name='recorder',
                                   message=f'recording stopped: {exc}',
                                   values=[KeyValue(key='bag', value=str(path))])

@@ -39,6 +39,7 @@ from .node_config import HEADROOM_PREFIX, PROGRESS_PREFIX, RESULT_PREFIX, Bridge
 from .node_tools import run_node, urdf_path
 from .operator import OperatorPublisher
 from .params import declare_config
+from .recorder_pace import RecorderPace
 from .sim_truth import SimTruthPublisher
 
 PROGRESS_TICKS = 1000        # a progress line (and a check of the command's publishers)
@@ -108,6 +109,9 @@ class SimBridgeNode(DriverNode):
         self.attach(SimHardware(self, self.sim), period_s, timing,
                     topics.stream_qos(mode, self._lockstep_streams))
         self._command_graph = CommandGraph(self.safety.authority)
+        self._pace = (RecorderPace(self, self._cfg.recorder_lag_s, self._cfg.recorder_timeout_s)
+                      if mode == 'lockstep' and self._cfg.recorder_lag_s > 0.0 else None)
+        self._spin = None
         self._joint_digest = hashlib.sha256()    # of every /joint_states payload, in order
         self.sim.plant.step = timed(self.loop_stats.kernel, self.sim.plant.step)  # MuJoCo
         # each whole second (the nodes' statistics come at phases of their own: LoopStats)
@@ -127,12 +131,18 @@ class SimBridgeNode(DriverNode):
         print(f'{HEADROOM_PREFIX} {text}', flush=True)
 
     # --- the driver loop's hooks (biped_ros.driver_node) ------------------------------------
+    def sense_and_publish(self) -> SensorFrame:
+        if self._pace is not None:       # before the tick's clock starts (its latency)
+            self._pace.wait(self._spin, self.sim.plant.stamp_ns)
+        return super().sense_and_publish()
+
     def publish_state(self, frame: SensorFrame) -> None:
         clock = self.sim.plant.tick % self._cfg.clock_every == 0
         self.truth_out.publish_base(self.sim.truth, self.sim.plant.tick)  # first: a relay
         self._joint_digest.update(self.state_out.publish(frame, self.effort_nm, clock))
 
     def before_start(self, spin) -> None:
+        self._spin = spin
         self.wait_for_peers(spin)
         if self._truth_read_live():
             self.truth_out.base_every = 1
@@ -199,7 +209,8 @@ class SimBridgeNode(DriverNode):
                  'safety': {'events': self.safety_log,
                             'safe_at_end': self.safety.supervisor.safe,
                             'rejected_commands': dict(authority.rejected),
-                            'foreign_publishers': sorted(self._command_graph.foreign)}}
+                            'foreign_publishers': sorted(self._command_graph.foreign)},
+                 'recorder_pace': None if self._pace is None else self._pace.summary()}
         summary = {**summarize(result), **extra}
         # the result first on stdout: whoever started the run has it even when the disk is
         # full; then the files (the trace is what a report without a bag is drawn from)

@@ -75,6 +75,11 @@ def command_qos(timing_mode: str, lockstep_streams: str = 'reliable') -> QoSProf
     return RELIABLE
 
 
+# the recorder's progress (biped_ros.recorder_pace): whoever waits for it gets the newest
+PROGRESS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
 # /cmd_vel as teleop and navigation publish it: reliable, volatile, keep last 10
 CMD_VEL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                          reliability=ReliabilityPolicy.RELIABLE,
@@ -106,7 +111,7 @@ def profile(kind: str, timing_mode: str, lockstep_streams: str = 'reliable',
                 command_qos(timing_mode, lockstep_streams))
     fixed = {'event': event_qos(), 'cmd_vel': CMD_VEL_QOS, 'latched': LATCHED_ONCE,
              'tf': TF_QOS, 'tf_static': TF_STATIC_QOS, 'system': SYSTEM, 'latest': LATEST,
-             'ros2_control': ROS2_CONTROL, 'offered': None}
+             'ros2_control': ROS2_CONTROL, 'progress': PROGRESS, 'offered': None}
     if kind not in fixed:
         raise KeyError(f'QoS kind {kind!r}: one of stream, plan, command, {", ".join(fixed)}')
     return fixed[kind]

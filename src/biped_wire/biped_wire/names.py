@@ -30,6 +30,7 @@ SIM_SCENARIO = '/sim/scenario'
 TF = '/tf'
 TF_STATIC = '/tf_static'
 MARKERS = '/viz/markers'
+RECORDER_PROGRESS = '/recorder/progress'
 
 # what a run records by default: every topic above but the operator's pushes to the simulator
 RECORDED_TOPICS = (

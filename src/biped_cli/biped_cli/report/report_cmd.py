@@ -53,8 +53,11 @@ def recorder_summary(bag: Bag) -> dict[str, Any] | None:
     if not text:
         return None
     data = json.loads(text)
-    return {k: data[k] for k in ('received', 'lost', 'missed_before_start', 'complete',
-                                 'checked_topics', 'unchecked_topics')}
+    lost = {name: count['lost'] for name, count in data.get('topics', {}).items()
+            if count.get('lost')}
+    return {**{k: data[k] for k in ('received', 'lost', 'missed_before_start', 'complete',
+                                    'checked_topics', 'unchecked_topics')},
+            'lost_by_topic': dict(sorted(lost.items(), key=lambda item: -item[1]))}
 
 
 def snapshot_times(run: BagRun) -> list[float]:

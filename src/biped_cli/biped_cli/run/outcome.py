@@ -114,8 +114,11 @@ def summary_line(report: dict[str, Any], path: Path) -> str:
         if (report.get('recording') or {}).get('failed'):
             parts.append('bag INCOMPLETE: the recording stopped (disk full)')
         else:
-            parts.append(f'bag INCOMPLETE: {recorder.get("lost")} messages lost, '
-                         f'{recorder.get("missed_before_start")} before it started')
+            where = ', '.join(f'{topic} {n}' for topic, n in
+                              (recorder.get('lost_by_topic') or {}).items())
+            parts.append(f'bag INCOMPLETE: {recorder.get("lost")} messages lost'
+                         + (f' ({where})' if where else '')
+                         + f', {recorder.get("missed_before_start")} before it started')
     elif complete:
         parts.append(f'bag complete ({recorder["received"]} messages)')
     if not written(report):
