@@ -25,6 +25,7 @@ sim_bridge:
       solver_tolerance: 1.0e-10
       cone: elliptic
       impratio: 10.0                 # firmer friction: no stance-foot creep (docs/estimator.md)
+      noslip_iterations: 10          # and no slip left inside the cone (docs/estimator.md)
     contact:
       friction: 1.0
       torsional_friction_m: 0.02     # resists foot yaw (paper section II)

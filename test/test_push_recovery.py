@@ -37,8 +37,8 @@ def test_an_unpushed_walk_counts_as_recovered_whenever_the_push_would_have_been(
 
 
 def test_a_drift_or_a_larger_sway_after_the_push_is_not_a_recovery(plant):
-    """The same unpushed run, its velocity edited after the push time: a 0.06 m/s drift, or
-    the sideways sway doubled, each fails the test."""
+    """The same unpushed run, its velocity edited after the push time: a 0.06 m/s drift (away
+    from the gait before the push), or the sideways sway doubled, each fails the test."""
     config = PushSweepConfig()
     _, result = simulate(plant, _push_scenario(config, 0, 6.0 + RECOVERY_WINDOW_S,
                                                {'enabled': False}))
@@ -54,7 +54,11 @@ def test_a_drift_or_a_larger_sway_after_the_push_is_not_a_recovery(plant):
         return dataclasses.replace(result, trace=trace)
 
     drift = truth['com_velocity_world'].copy()
-    drift[after, 0] += 0.06
+    t = truth['time_s']       # the drift away from the gait before the push (its windows)
+    last_second = (t >= t_push + RECOVERY_WINDOW_S - 1.0) & (t < t_push + RECOVERY_WINDOW_S)
+    away = np.sign(drift[last_second, 0].mean() - drift[(t >= t_push - 2.0) & (t < t_push), 0]
+                   .mean()) or 1.0
+    drift[after, 0] += away * 0.06
     assert push_recovered(edited(drift), t_push) is False
     sway = truth['com_velocity_world'].copy()
     mean_y = sway[after, 1].mean()

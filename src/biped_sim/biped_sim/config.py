@@ -25,6 +25,11 @@ class PhysicsConfig:
         'soft friction lets a loaded stance foot creep about 5 mm/s, which a leg-kinematics '
         'estimator reads as base velocity; 10 stiffens friction (docs/estimator.md)',
         1.0, 1000.0)
+    noslip_iterations: int = param(
+        10, 'iterations of MuJoCo\'s noslip solver, which removes the slip its soft friction '
+        'leaves inside the friction cone: with impratio 10 alone a loaded stance foot still '
+        'crept about 1 mm/s and the estimate drifted 1.4 mm/s; with it 0.9 mm/s (three '
+        'iterations give all of it; docs/estimator.md); 0 = off', 0, 1000)
 
 
 @dataclass(frozen=True)

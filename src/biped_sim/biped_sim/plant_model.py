@@ -115,6 +115,7 @@ def build_spec(urdf_path: Path, config: SimConfig, obstacles: tuple[Box, ...] = 
                                      'mjINT_' + config.physics.integrator.upper())
     spec.option.cone = getattr(mujoco.mjtCone, 'mjCONE_' + config.physics.cone.upper())
     spec.option.impratio = config.physics.impratio
+    spec.option.noslip_iterations = config.physics.noslip_iterations
     spec.option.iterations = config.physics.solver_iterations
     spec.option.tolerance = config.physics.solver_tolerance
     spec.body(robot.base_frame).add_freejoint(name=ROOT_JOINT)
