@@ -179,15 +179,39 @@ def child_pid(parent: int, module: str) -> int:
     raise AssertionError(f'no child of {parent} runs {module}')
 
 
+STALE = '''import os, sys, rclpy
+for i in range(6):
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    rclpy.create_node(f'stale_{i}', context=context)
+print('up', flush=True)
+sys.stdin.read()
+'''
+
+
+def leave_stale_ports(env: dict[str, str]) -> None:
+    """Six participants without the stack's profile (Fast DDS's default ports of 512
+    descriptors) in ``env``'s domain, killed: their port files stay (biped_cli.run.shm_ports)."""
+    plain = {k: v for k, v in env.items() if k != 'FASTRTPS_DEFAULT_PROFILES_FILE'}
+    proc = subprocess.Popen([sys.executable, '-c', STALE], env=plain, stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == 'up'
+    proc.kill()
+    proc.wait()
+
+
 @pytest.mark.parametrize('lag_s', [0.2, 0.0], ids=['paced', 'not_paced'])
 def test_a_lockstep_walk_waits_for_a_stalled_recorder_so_its_bag_loses_nothing(tmp_path, lag_s):
     """The recorder stopped (SIGSTOP) for 0.8 s of a lock-step walk, as a loaded computer
     stalls a process: the simulator waits for it (biped_ros.recorder_pace) and the bag is
-    complete. Not paced (recorder_lag_s 0), the same stall loses thousands of samples,
-    which the bag counts, the summary line says, and the exit code (3) agrees."""
+    complete, also in a domain where a killed process left its ports (the run removes them:
+    a recorder on such a port held 512 samples, not 4096, and lost some). Not paced
+    (recorder_lag_s 0), the same stall loses thousands of samples, which the bag counts, the
+    summary line says, and the exit code (3) agrees."""
     out = tmp_path / 'w'
     env = {**os.environ, 'ROS_DOMAIN_ID': str(next(_domains)),
            'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+    leave_stale_ports(env)
     walk = subprocess.Popen([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
                              '--duration', '10.0', '--out', str(out), '--no-figures',
                              '--no-progress', '--set', f'recorder_lag_s={lag_s}'], env=env,

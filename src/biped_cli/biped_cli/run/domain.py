@@ -33,6 +33,8 @@ from pathlib import Path
 
 from biped_core.errors import BipedError
 
+from .shm_ports import remove_stale_ports
+
 STACK_NODES = frozenset({'sim_bridge', 'state_estimator', 'wbos_controller',
                          'foot_placement_planner', 'recorder', 'container', 'driver_template',
                          'conformance_kit', 'ros2_control_adapter', 'player', 'robot_tf'})
@@ -201,6 +203,7 @@ def claim_domain(env: dict[str, str], what: str = '') -> Claim:
         raise BipedError(f'every ROS domain is claimed on this computer: {"; ".join(claimed)}')
     note = (f'ROS domain(s) {", ".join(claimed)} claimed by other biped runs; this run uses '
             f'ROS_DOMAIN_ID={domain}') if claimed else ''
+    remove_stale_ports(domain)      # the nodes create their ports with the stack's profile
     if security_enabled(env):               # enclaves are the user's: probe before starting
         busy = stack_nodes_in(domain)
         if busy:
