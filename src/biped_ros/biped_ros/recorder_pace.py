@@ -9,7 +9,10 @@ taken (``/recorder/progress``: the newest /clock stamp it holds, after each pass
 queues), and the simulator, before it publishes the state of tick k, waits while the
 recorder is more than ``lag_s`` of simulated time behind k, until it is within half of that.
 With ``lag_s`` of 0.2 s the queued samples stay below 200 ticks' worth (about 1600 messages,
-200 a topic): within the recorder's queues (1000 a topic) and its shared-memory port (4096).
+200 a topic): within the recorder's queues (1000 a topic) and its shared-memory port (4096
+descriptors, config/fastdds.xml; biped walk removes the stale ports a killed process left,
+which would hold Fast DDS's default 512: biped_cli.run.shm_ports. A recorder started by hand
+in a domain with such ports wants ``recorder_lag_s`` 0.05: 400 messages).
 
 No recorder, no pace: the simulator waits only once a recorder has spoken. A recorder that
 stops speaking (killed, stuck) is waited for ``timeout_s`` once, with a warning, and then no
