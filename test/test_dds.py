@@ -106,8 +106,11 @@ def test_separate_processes_walk_20_s_on_the_estimate_in_lockstep_as_the_core_ru
     alone = summarize(load_bag_run(bag).result)
     assert alone['fell'] is False and alone['steps'] == report['steps']
     assert alone['sim_time_s'] == pytest.approx(bridge['sim_time_s'])
-    assert alone['com_height_m']['band'] == pytest.approx(bridge['com_height_m']['band'],
-                                                          abs=2e-5)
+    # its band from 100 Hz samples of the truth: never wider than the driver's (every tick),
+    # and short of it by at most what sampling a step-rate oscillation 10 ms apart can miss at
+    # each extreme (1 - cos(pi 5 Hz 10 ms), about 1.2 %, twice)
+    band, sampled = bridge['com_height_m']['band'], alone['com_height_m']['band']
+    assert 0.97 * band <= sampled <= band + 1e-12, (sampled, band)
 
 
 def test_ground_truth_run_relays_sim_odom_and_equals_the_core_runners_comparison(tmp_path):
