@@ -6,7 +6,8 @@ import pytest
 
 pytest.importorskip('rosgraph_msgs.msg', reason='the ROS 2 wheels are not installed (make setup)')
 
-from biped_ros.recorder_pace import DONE_NS, RecorderPace, clock_message  # noqa: E402
+from biped_ros.msgtypes import clock_message  # noqa: E402
+from biped_ros.recorder_pace import DONE_NS, RecorderPace  # noqa: E402
 
 MS = 1_000_000
 

@@ -1,5 +1,6 @@
 """Message classes from type names ('sensor_msgs/msg/JointState'), as
-rosidl_runtime_py.utilities.get_message does (rosidl_runtime_py is not on PyPI)."""
+rosidl_runtime_py.utilities.get_message does (rosidl_runtime_py is not on PyPI); and a
+rosgraph_msgs/Clock of a stamp."""
 from __future__ import annotations
 
 import importlib
@@ -21,3 +22,11 @@ def message_class(type_name: str) -> type:
         return getattr(module, name)
     except AttributeError:
         raise BagError(f'{package}.msg has no message {name!r} ({type_name})') from None
+
+
+def clock_message(stamp_ns: int):
+    """rosgraph_msgs/Clock at ``stamp_ns``."""
+    from rosgraph_msgs.msg import Clock
+    message = Clock()
+    message.clock.sec, message.clock.nanosec = divmod(stamp_ns, 1_000_000_000)
+    return message

@@ -23,7 +23,7 @@ from biped_bag.qos import Qos
 from biped_bag.reader import Bag
 from biped_core.errors import BagError
 
-from .msgtypes import message_class
+from .msgtypes import clock_message, message_class
 
 CLOCK_TOPIC = '/clock'
 
@@ -105,9 +105,7 @@ class PlayerNode(Node):
                 if delay > 0:
                     time.sleep(delay)
                 if self._clock_pub is not None and msg.log_time_ns >= next_clock_ns:
-                    clock = Clock()
-                    clock.clock.sec, clock.clock.nanosec = divmod(msg.log_time_ns, 1_000_000_000)
-                    self._clock_pub.publish(clock)
+                    self._clock_pub.publish(clock_message(msg.log_time_ns))
                     next_clock_ns = msg.log_time_ns + clock_period_ns
                 self._pubs[msg.topic].publish(msg.data)
                 self.published[msg.topic] += 1

@@ -42,11 +42,11 @@ from biped_core.errors import BagError, DiskFullError
 
 from biped_wire import names
 from . import topics
-from .msgtypes import message_class
+from .msgtypes import clock_message, message_class
 from .node_config import FAILURE_PREFIX, RECORDING_FAILED, RealtimeConfig, RecorderConfig
 from .node_tools import run_node
 from .params import declare_config
-from .recorder_pace import DONE_NS, clock_message
+from .recorder_pace import DONE_NS
 from .waitset import SubscriptionWait
 
 _CLOCK = struct.Struct('<iI')     # rosgraph_msgs/Clock after the 4-byte CDR header

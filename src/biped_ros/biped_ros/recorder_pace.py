@@ -36,12 +36,6 @@ DONE_NS = (1 << 31) * 1_000_000_000     # "do not wait for me": the recording ha
 Spin = Callable[[float], None]
 
 
-def clock_message(stamp_ns: int) -> Clock:
-    message = Clock()
-    message.clock.sec, message.clock.nanosec = divmod(stamp_ns, 1_000_000_000)
-    return message
-
-
 class RecorderPace:
     """The simulator's side: ``wait(spin, stamp_ns)`` before it publishes tick ``stamp_ns``."""
 
