@@ -89,8 +89,13 @@ def tick_against_kernels(stack: StackConfig, duration_s: float) -> dict[str, flo
                                        'estimator_update': []}
     starts: list[float] = []
     plant, cycle = loop.sim.plant, loop.paths
-    step = timed(kernels['mujoco_step'], plant.step)
-    plant.step = lambda *a, **k: (starts.append(time.perf_counter()), step(*a, **k))[1]
+    step = plant.step
+
+    def timed_step(*args, **kwargs) -> None:      # MuJoCo's steps, as the period times them
+        starts.append(time.perf_counter())
+        step(*args, **kwargs)
+        kernels['mujoco_step'].append(plant.step_seconds)
+    plant.step = timed_step
     run_cycle = cycle.cycle
 
     def timed_cycle(*args):

@@ -354,6 +354,20 @@ def section_controller(qp: Json) -> str:
         f"{qp['solver']['iterations_median']:.0f} iterations median."])
 
 
+def section_period(period: Json | None) -> str:
+    if period is None:
+        return ''
+    med = statistics.median
+    return '\n\n'.join([
+        source('sim_period.json', period),
+        f"One physics period of the simulator (`ScenarioSim.act`: the torques, the push, "
+        f"MuJoCo's steps, the trace's row, the fall check), medians of "
+        f"{len(period['compiled_act_us'])} alternating {period['duration_s']:g} s walks: "
+        f"compiled {med(period['compiled_act_us']):.1f} us (its MuJoCo steps "
+        f"{med(period['mujoco_step_us']):.1f} us), the Python reference "
+        f"{med(period['reference_act_us']):.1f} us."])
+
+
 def section_core(core: Json) -> str:
     rtf, c = core['real_time_factor'], core['components']
     names = [k[:-len('_median_us')] for k in c if k.endswith('_median_us')]
@@ -623,6 +637,7 @@ def page() -> str:
         ('paper.json', lambda: section_paper(load('paper.json'))),
         ('estimator.json', lambda: section_estimator(load('paper.json'), load('estimator.json'))),
         ('core_rtf.json', lambda: section_core(load('core_rtf.json'))),
+        ('sim_period.json', lambda: section_period(load('sim_period.json'))),
         ('qp_vs_wbos.json', lambda: section_controller(load('qp_vs_wbos.json'))),
     ]
     for name, make in steps:

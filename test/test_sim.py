@@ -9,6 +9,7 @@ from biped_core.errors import StateError
 from biped_core.params import build
 from biped_sim.runner import CoreLoop
 from biped_sim.scenario import ScenarioConfig
+from biped_sim.scenario_sim import ScenarioSim
 from biped_core.side import Side
 from biped_sim.plant import MujocoSim
 
@@ -96,3 +97,41 @@ def test_the_compiled_state_read_is_the_reference_to_the_bit(urdf_path, stack_co
     loop.sim.act = compare_then_act
     assert not loop.run().fell
     assert len(ticks) == 1500 and sum(ticks) > 1000       # the feet on the ground, pushing
+
+
+@pytest.mark.parametrize('overrides', [
+    {'duration_s': 1.5, 'push.enabled': True, 'push.time_s': 0.5, 'push.impulse_Ns': 4.2},
+    {'duration_s': 0.2, 'fall_base_height_m': 0.995}])
+def test_the_compiled_period_is_the_reference_to_the_bit(urdf_path, stack_config, overrides):
+    """ScenarioSim.act (biped_native._sim.PlantPeriod: the torques, the push, MuJoCo's steps,
+    the trace's row, the fall check) against act_reference (MujocoSim.step_reference,
+    Trace.record_truth, has_fallen): the same walk, with a push, and a fall, to the bit."""
+    runs = []
+    for reference in (False, True):
+        loop = CoreLoop(urdf_path, stack_config.sim, stack_config.walking,
+                        build(ScenarioConfig, overrides), estimator=stack_config.estimator)
+        if reference:
+            loop.sim.act = loop.sim.act_reference
+        runs.append(loop.run())
+    compiled, reference = runs
+    assert (compiled.fell, compiled.fall_time_s, compiled.sim_time_s) == \
+        (reference.fell, reference.fall_time_s, reference.sim_time_s)
+    got, want = compiled.trace.arrays(), reference.trace.arrays()
+    assert got.keys() == want.keys()
+    for name in got:
+        assert got[name].tolist() == want[name].tolist(), name
+    if 'push.enabled' in overrides:
+        assert not compiled.fell and compiled.pushes[0].impulse_Ns == pytest.approx(4.2)
+        assert len(got['time_s']) == 1500
+    else:
+        assert compiled.fell and compiled.fall_time_s == 0.0
+
+
+def test_the_compiled_period_refuses_a_trace_row_beyond_the_trace(urdf_path, stack_config):
+    sim = ScenarioSim(urdf_path, stack_config.sim, build(ScenarioConfig, {'duration_s': 0.002}))
+    for _ in range(2):
+        sim.sense()
+        sim.act(np.zeros(6))
+    sim.sense()
+    with pytest.raises(IndexError, match='trace row 2 outside its 2 rows'):
+        sim.act(np.zeros(6))

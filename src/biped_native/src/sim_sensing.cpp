@@ -3,7 +3,8 @@
 // modules is the reference: the same operations in the same order on doubles, so the
 // results are the same to the bit (test/test_sensing.py holds them together). Reads the
 // mjModel and mjData of the `mujoco` Python module (their ``_address``) through the headers
-// that module's wheel ships; no MuJoCo function is called here.
+// that module's wheel ships; no MuJoCo function is called here (the physics period,
+// sim_period.cpp, calls them).
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/vector.h>
@@ -147,6 +148,8 @@ Array imu_sample(nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu>
 
 }  // namespace
 
+void bind_period(nb::module_ &m);   // sim_period.cpp
+
 NB_MODULE(_sim, m) {
   m.doc() = "The simulator's sensing compiled (biped_sim.plant, biped_sim.sensing)";
   m.attr("MJ_VERSION_HEADER") = mjVERSION_HEADER;
@@ -160,4 +163,5 @@ NB_MODULE(_sim, m) {
   m.def("imu_sample", &imu_sample, nb::arg("state"), nb::arg("constants"), nb::arg("draws"),
         nb::arg("at"), nb::arg("quat_xyzw"), nb::arg("gyro_true"), nb::arg("accel_true"),
         "one IMU sample (ImuModel.read's arithmetic); updates ``state`` in place");
+  bind_period(m);
 }

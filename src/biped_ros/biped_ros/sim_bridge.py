@@ -32,7 +32,7 @@ from biped_wire import names
 from . import graph, node_specs, topics
 from .bridge_timing import Headroom, Lockstep, Realtime
 from .command_graph import CommandGraph
-from .diagnostics import in_slack, timed
+from .diagnostics import in_slack
 from .driver_node import DriverNode
 from .executor import TakeExecutor
 from .node_config import HEADROOM_PREFIX, PROGRESS_PREFIX, RESULT_PREFIX, BridgeConfig
@@ -80,6 +80,7 @@ class SimHardware:
         sim = self.sim
         truth, tick = sim.truth, sim.plant.tick
         push = sim.act(torque_nm)
+        self._node.loop_stats.kernel(sim.plant.step_seconds)       # MuJoCo's steps
         if sim.fall_time_s == truth.time_s:
             self._node.get_logger().error(f'fall detected at t = {truth.time_s:.3f} s')
         self._node.truth_out.publish(tick, truth.stamp_ns, *sim.trace.last_com(), push)
@@ -113,7 +114,6 @@ class SimBridgeNode(DriverNode):
                       if mode == 'lockstep' and self._cfg.recorder_lag_s > 0.0 else None)
         self._spin = None
         self._joint_digest = hashlib.sha256()    # of every /joint_states payload, in order
-        self.sim.plant.step = timed(self.loop_stats.kernel, self.sim.plant.step)  # MuJoCo
         # each whole second (the nodes' statistics come at phases of their own: LoopStats)
         self._next_progress = PROGRESS_TICKS
 

@@ -34,6 +34,19 @@ def compiled_sim():
     return _sim
 
 
+def mujoco_library() -> str:
+    """The libmujoco the `mujoco` module loads (its wheel ships it beside the module): the
+    compiled physics period calls its functions."""
+    found = sorted(Path(mujoco.__file__).parent.glob('libmujoco.so*'))
+    if len(found) != 1:
+        raise ConfigError(f'expected one libmujoco.so* beside {mujoco.__file__}, found '
+                          f'{[f.name for f in found]}')
+    return str(found[0])
+
+
+NO_PUSH = np.zeros(0)
+
+
 def transpose_times(rotation: np.ndarray, vector: np.ndarray) -> np.ndarray:
     """R^T v, each component summed left to right in doubles (numpy's matmul may use fused
     multiply-adds that differ by CPU; this is the same on every machine, and the compiled
@@ -69,6 +82,10 @@ class MujocoSim:
         self._reader = compiled_sim().PlantReader(
             m._address, self.data._address, self._qpos_adr.tolist(), self._dof_adr.tolist(),
             self._foot_bodies.tolist())
+        self._period = compiled_sim().PlantPeriod(
+            m._address, self.data._address, mujoco_library(), self._actuator_ids.tolist(),
+            self._base_body, config.physics.substeps)
+        self.observed = np.zeros(0)     # the values of the last observe()
         self.reset()
 
     @property
@@ -117,7 +134,24 @@ class MujocoSim:
 
     def step(self, torque_nm: np.ndarray, push_force_world: np.ndarray | None = None) -> None:
         """Apply actuated torques (the robot's actuated_joints order) for one control period, and
-        optionally a world force on the torso's centre of mass during that period."""
+        optionally a world force on the torso's centre of mass during that period (compiled:
+        biped_native._sim.PlantPeriod, :meth:`step_reference`'s to the bit)."""
+        torque = np.ascontiguousarray(torque_nm, dtype=float)
+        push = NO_PUSH if push_force_world is None else \
+            np.ascontiguousarray(push_force_world, dtype=float)
+        if torque.ndim != 1 or not self._period.step(torque, push):
+            raise StateError(f'torque must be {len(self._actuator_ids)} finite values, got '
+                             f'{torque_nm}')
+        self._tick += 1
+
+    @property
+    def step_seconds(self) -> float:
+        """How long the last period's MuJoCo steps took [s] (the simulator's kernel)."""
+        return self._period.step_s
+
+    def step_reference(self, torque_nm: np.ndarray,
+                       push_force_world: np.ndarray | None = None) -> None:
+        """:meth:`step` in Python (the specification of the compiled period)."""
         torque_nm = np.asarray(torque_nm, dtype=float)
         if torque_nm.shape != (len(self._actuator_ids),) or any_non_finite(torque_nm):
             raise StateError(f'torque must be {len(self._actuator_ids)} finite values, got '
@@ -130,6 +164,22 @@ class MujocoSim:
         if push_force_world is not None:
             self.data.xfrc_applied[self._base_body] = 0.0
         self._tick += 1
+
+    def set_fall(self, base_height_m: float, tilt_rad: float) -> None:
+        """What :meth:`finish` calls a fall (the scenario's fall_base_height_m, fall_tilt_rad)."""
+        self._period.set_fall(base_height_m, tilt_rad)
+
+    def record_into(self, columns: tuple[np.ndarray, ...]) -> None:
+        """The trace's truth columns (biped_sim.trace.Trace.truth_columns) :meth:`finish`
+        writes."""
+        self._period.attach(*columns)
+
+    def finish(self, row: int, truth_time_s: float, truth_values: np.ndarray) -> bool:
+        """After :meth:`step`: the trace's row ``row`` (Trace.record_truth; none when
+        negative) from the true state observed before the step (``truth_values``, the
+        :attr:`observed` of that observe) and the CoM after it; whether that state has
+        fallen (disturbance.has_fallen)."""
+        return self._period.finish(row, truth_time_s, truth_values)
 
     def foot_forces_sole(self) -> dict[Side, np.ndarray]:
         """Contact force of the environment on each foot, in its sole frame [N].
@@ -149,7 +199,7 @@ class MujocoSim:
         """Ground-truth state (MuJoCo conventions converted in biped_core.quaternion): read
         by biped_native._sim, whose arithmetic is :meth:`observe_reference`'s to the bit."""
         mujoco.mj_rnePostConstraint(self.model, self.data)
-        v = self._reader.observe()
+        v = self.observed = self._reader.observe()
         n = len(self._qpos_adr)
         return RobotState(self._tick * self._period_ns, v[0:3], v[3:7], v[7:10], v[10:13],
                           v[13:13 + n], v[13 + n:13 + 2 * n],

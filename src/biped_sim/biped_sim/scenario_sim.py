@@ -70,7 +70,11 @@ class ScenarioSim:
         # without a trace (a soak), memory stays flat; the preallocated one grows by design
         self.trace = Trace(self.n_ticks if record_trace else 0)
         self._record = record_trace
+        self.plant.set_fall(scenario.fall_base_height_m, scenario.fall_tilt_rad)
+        if record_trace:
+            self.plant.record_into(self.trace.truth_columns())
         self._truth: RobotState | None = None
+        self._truth_values = np.zeros(0)       # its values, as the compiled period reads them
         self.fell = False
         self.fall_time_s: float | None = None
 
@@ -90,7 +94,7 @@ class ScenarioSim:
         """What the robot's sensors deliver this tick (stamped with this tick)."""
         truth = self.plant.observe()
         self.terrain.update(self.plant, truth)
-        self._truth = truth
+        self._truth, self._truth_values = truth, self.plant.observed
         frame = self.sensors.read(self.noise.measure(truth),
                                   self.plant.imu_linear_acceleration_body())
         self._frames.append(frame)
@@ -116,6 +120,24 @@ class ScenarioSim:
         self._torques.append(np.asarray(torque_nm, dtype=float))
         applied = self._torques[0]
         self.plant.step(applied, push)
+        # the trace's row and the fall check (Trace.record_truth, has_fallen), compiled
+        trace = self.trace
+        fallen = self.plant.finish(trace.ticks if self._record else -1, truth.time_s,
+                                   self._truth_values)
+        if self._record:
+            trace.ticks += 1
+        if fallen and not self.fell:
+            self.fell, self.fall_time_s = True, truth.time_s
+        return push
+
+    def act_reference(self, torque_nm: np.ndarray) -> np.ndarray | None:
+        """:meth:`act` in Python (MujocoSim.step_reference, Trace.record_truth, has_fallen):
+        the specification of the compiled period."""
+        truth = self.truth
+        push = self.pushes.force_at(self.plant.tick)
+        self._torques.append(np.asarray(torque_nm, dtype=float))
+        applied = self._torques[0]
+        self.plant.step_reference(applied, push)
         if self._record:
             self.trace.record_truth(truth, self.plant, applied)
         if not self.fell and has_fallen(truth, self.scenario):

@@ -81,6 +81,11 @@ class Trace:
         d['estimate_velocity_body'][k] = velocity_body
         self.estimate_ticks += 1
 
+    def truth_columns(self) -> tuple[np.ndarray, ...]:
+        """The arrays record_truth writes, in TRUTH's order (the compiled period writes them:
+        MujocoSim.finish)."""
+        return tuple(self._data[name] for name in self.TRUTH)
+
     def record_internals(self, stance_is_left: bool, task_error: np.ndarray,
                          saturated: bool, condition_number: float) -> None:
         k = self.internal_ticks
