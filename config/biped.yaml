@@ -105,6 +105,8 @@ foot_placement_planner:
     placement:
       lambda_scale: 1.0              # lambda = 1 / omega (paper IV.C)
       station_gain: 0.2
+      station_near_m: 0.15           # beyond it the gain is station_far_gain (docs/planner.md)
+      station_far_gain: 0.1
       station_damping_s: 0.05        # damps the return to station (docs/planner.md)
       damping_filter_s: 0.2
       lateral_offset_m: 0.07

@@ -1,7 +1,8 @@
 """The compiled planner (biped_core.planner_compiled, biped_native planner_kernel.cpp) equals
 the Python planner (biped_core.planner, the reference) to the bit, on every tick of closed-
 loop walks: velocity commands forward, sideways and back (the H-LIP step, the station point,
-the ramp), a push that makes the step-width limit and eq. (10)'s reach clip, the paper's
+the ramp), a push that makes the step-width limit and eq. (10)'s reach clip and carries the
+robot beyond the station term's near zone, the paper's
 sensor noise. Both planners are driven side by side inside the walk, with the same states,
 kinematics and commands; the Python one's plan drives the robot."""
 from __future__ import annotations
@@ -78,18 +79,24 @@ def test_every_tick_of_a_commanded_walk_is_the_same_to_the_bit():
 def test_every_tick_of_a_pushed_walk_with_noise_is_the_same_to_the_bit(monkeypatch):
     """The push (12 N s to the right, walking) makes the step-width limit and eq. (10)'s
     reach clip the target (the reach counted in the reference's projection)."""
-    reach = FootPlacementPlanner._reachable
-    projected = []
+    reach, station = FootPlacementPlanner._reachable, FootPlacementPlanner._station
+    projected, far = [], []
 
     def counted(self, rx, ry, torso):
         out = reach(self, rx, ry, torso)
         projected.append(out[2])
         return out
+
+    def counted_station(self, ax, ay):
+        far.append(ax * ax + ay * ay > self._config.placement.station_near_m ** 2)
+        return station(self, ax, ay)
     monkeypatch.setattr(FootPlacementPlanner, '_reachable', counted)
+    monkeypatch.setattr(FootPlacementPlanner, '_station', counted_station)
     twins = walk_twins(3.0, **{'push.enabled': True, 'push.time_s': 1.0,
                                'push.impulse_Ns': 12.0, 'push.direction_deg': -90.0,
                                'noise.enabled': True})
     assert twins.ticks == 3000 and twins.clipped > sum(projected) > 50
+    assert sum(far) > 100          # the push carried the robot past station_near_m
 
 
 def test_the_step_width_saturation_is_the_same_function():

@@ -128,6 +128,13 @@ class PlacementConfig:
         0.075, 'targets narrower than min_step_width_m plus this land on a smooth saturation '
         'toward min_step_width_m (planner.step_width); 0 = a hard clip at min_step_width_m',
         0.0, 0.3)
+    station_near_m: float = param(
+        0.15, 'beyond this distance from the station point the station-keeping term grows '
+        'with station_far_gain instead of station_gain (continuous: a gentle return from a '
+        'push, a firm hold against drift; docs/planner.md); 0 = station_gain everywhere [m]',
+        0.0, 5.0)
+    station_far_gain: float = param(
+        0.1, 'the station-keeping gain beyond station_near_m', 0.0, 2.0)
     station_damping_s: float = param(
         0.05, 'k_v of a term k_v (v_low-passed - v_command): the CoM velocity low-passed over '
         'damping_filter_s damps the return to station (0: none) [s]', 0.0, 2.0)

@@ -206,8 +206,9 @@ class FootPlacementPlanner:
         ux, uy = command_world
         half = 0.5 * self._config.velocity.step_time_s
         touchdown = omega * half / math.tanh(omega * half)                 # v_0 / v
-        rx = cx + lam * (vx - touchdown * ux) + half * ux + cfg.station_gain * (cx - hx)
-        ry = cy + lam * (vy - touchdown * uy) + half * uy + cfg.station_gain * (cy - hy)
+        kx, ky = self._station(cx - hx, cy - hy)
+        rx = cx + lam * (vx - touchdown * ux) + half * ux + kx
+        ry = cy + lam * (vy - touchdown * uy) + half * uy + ky
         if cfg.station_damping_s:          # the return to station, damped (docs/planner.md)
             fx, fy = self._slow_velocity.tolist()
             rx += cfg.station_damping_s * (fx - ux)
@@ -231,6 +232,19 @@ class FootPlacementPlanner:
             ry += (landed - width) * sign * ly
         rx, ry, reach_clipped = self._reachable(rx, ry, torso_world)       # eq. (10)
         return np.array([rx, ry, self._ground_z_m]), clipped or reach_clipped
+
+    def _station(self, ax: float, ay: float) -> tuple[float, float]:
+        """The station-keeping term for the CoM (ax, ay) away from the station point:
+        k_s (xi - xi_home) within ``station_near_m``, beyond it growing with
+        ``station_far_gain`` (continuous; docs/planner.md)."""
+        cfg = self._config.placement
+        near, gain = cfg.station_near_m, cfg.station_gain
+        if near > 0.0:
+            away = math.sqrt(ax * ax + ay * ay)
+            if away > near:
+                scaled = (gain * near + cfg.station_far_gain * (away - near)) / away
+                return scaled * ax, scaled * ay
+        return gain * ax, gain * ay
 
     def _reachable(self, rx: float, ry: float,
                    torso_world: np.ndarray) -> tuple[float, float, bool]:

@@ -29,7 +29,8 @@ def kernel_params(config: PlannerConfig):
     """biped_native.PlannerParams of ``config``."""
     out = native('planner backend', 'planner_backend: python').PlannerParams()
     placement, swing = config.placement, config.swing
-    for name in ('lambda_scale', 'station_gain', 'station_damping_s', 'damping_filter_s',
+    for name in ('lambda_scale', 'station_gain', 'station_near_m', 'station_far_gain',
+                 'station_damping_s', 'damping_filter_s',
                  'lateral_offset_m', 'heading_gain', 'min_step_width_m',
                  'step_width_margin_m', 'max_leg_length_m'):
         setattr(out, name, getattr(placement, name))

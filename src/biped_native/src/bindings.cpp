@@ -186,6 +186,8 @@ NB_MODULE(_wbos, m) {
       .def(nb::init<>())
       .def_rw("lambda_scale", &biped::PlannerParams::lambda_scale)
       .def_rw("station_gain", &biped::PlannerParams::station_gain)
+      .def_rw("station_near_m", &biped::PlannerParams::station_near_m)
+      .def_rw("station_far_gain", &biped::PlannerParams::station_far_gain)
       .def_rw("station_damping_s", &biped::PlannerParams::station_damping_s)
       .def_rw("damping_filter_s", &biped::PlannerParams::damping_filter_s)
       .def_rw("lateral_offset_m", &biped::PlannerParams::lateral_offset_m)

@@ -67,8 +67,20 @@ bool PlannerKernel::target(const P3 &com, const P3 &com_vel, const P3 &stance_fo
   const double hx = home_[0], hy = home_[1];
   const double half = 0.5 * p_.step_time_s;
   const double touchdown = omega * half / std::tanh(omega * half);
-  double rx = cx + lam * (vx - touchdown * ux) + half * ux + p_.station_gain * (cx - hx);
-  double ry = cy + lam * (vy - touchdown * uy) + half * uy + p_.station_gain * (cy - hy);
+  // planner._station: k_s within station_near_m, station_far_gain beyond it
+  const double ax = cx - hx, ay = cy - hy;
+  double kx = p_.station_gain * ax, ky = p_.station_gain * ay;
+  if (p_.station_near_m > 0.0) {
+    const double away = std::sqrt(ax * ax + ay * ay);
+    if (away > p_.station_near_m) {
+      const double scaled = (p_.station_gain * p_.station_near_m +
+                             p_.station_far_gain * (away - p_.station_near_m)) / away;
+      kx = scaled * ax;
+      ky = scaled * ay;
+    }
+  }
+  double rx = cx + lam * (vx - touchdown * ux) + half * ux + kx;
+  double ry = cy + lam * (vy - touchdown * uy) + half * uy + ky;
   if (p_.station_damping_s != 0.0) {
     const double fx = slow_velocity_[0], fy = slow_velocity_[1];
     rx += p_.station_damping_s * (fx - ux);

@@ -17,7 +17,8 @@ using P3 = std::array<double, 3>;
 
 struct PlannerParams {
   // placement (eqs. 9-10 and the terms of docs/planner.md)
-  double lambda_scale = 1.0, station_gain = 0.0, station_damping_s = 0.0,
+  double lambda_scale = 1.0, station_gain = 0.0, station_near_m = 0.0,
+         station_far_gain = 0.0, station_damping_s = 0.0,
          damping_filter_s = 1.0, lateral_offset_m = 0.0, heading_gain = 0.0,
          min_step_width_m = 0.0, step_width_margin_m = 0.0, max_leg_length_m = 1.0;
   double step_time_s = 0.4;          // velocity.step_time_s: the H-LIP step
