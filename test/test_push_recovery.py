@@ -87,15 +87,15 @@ def test_twice_the_paper_push_is_recovered(plant, reference, case):
 
 def test_the_friction_guard_keeps_a_forward_push_while_walking_from_ending_in_a_fault(
         urdf_path):
-    """Walking at 0.3 m/s, 8.4 N s forward at the start of a right swing: the posture and
+    """Walking at 0.3 m/s, 8.4 N s forward at two thirds of a right swing: the posture and
     swing tasks then ask the stance foot for several times mu F_z sideways. Without the
     friction guard the foot slides and the unilateral guard finds no torque that keeps it
     pushing (a fault); with it the push is recovered (docs/wbos.md, "Guards beyond the
-    paper"). The damped z_CoM task of the defaults is what made this case fail."""
+    paper"; one of the three such cases of `bench/band_levers.py`'s no_friction_guard)."""
     from biped_cli.stack import load_stack_config
     from biped_core.resources import default_config
     config = PushSweepConfig(command_vx_mps=0.3)
-    case = PushCase(0.0, 0.0, seed=0, swing='right')
+    case = PushCase(0.0, 4 / 6, seed=0, swing='right')
     outcomes = []
     for mu in (10.0, None):                      # 10: no cone binds; None: the default 0.7
         stack = load_stack_config(default_config(), {} if mu is None else
