@@ -115,10 +115,7 @@ class ScenarioSim:
     def act(self, torque_nm: np.ndarray) -> np.ndarray | None:
         """Send the torque; apply the one sent ``delay.actuation_ms`` ago for one control
         period. Returns the push force applied during it (world frame [N]) or None."""
-        truth = self.truth
-        push = self.pushes.force_at(self.plant.tick)
-        self._torques.append(np.asarray(torque_nm, dtype=float))
-        applied = self._torques[0]
+        truth, push, applied = self._period_inputs(torque_nm)
         self.plant.step(applied, push)
         # the trace's row and the fall check (Trace.record_truth, has_fallen), compiled
         trace = self.trace
@@ -130,13 +127,17 @@ class ScenarioSim:
             self.fell, self.fall_time_s = True, truth.time_s
         return push
 
+    def _period_inputs(self, torque_nm: np.ndarray
+                       ) -> tuple[RobotState, np.ndarray | None, np.ndarray]:
+        """(the true state sensed last, this tick's push, the torque sent
+        ``delay.actuation_ms`` ago) for the period; ``torque_nm`` joins the delay line."""
+        self._torques.append(np.asarray(torque_nm, dtype=float))
+        return self.truth, self.pushes.force_at(self.plant.tick), self._torques[0]
+
     def act_reference(self, torque_nm: np.ndarray) -> np.ndarray | None:
         """:meth:`act` in Python (MujocoSim.step_reference, Trace.record_truth, has_fallen):
         the specification of the compiled period."""
-        truth = self.truth
-        push = self.pushes.force_at(self.plant.tick)
-        self._torques.append(np.asarray(torque_nm, dtype=float))
-        applied = self._torques[0]
+        truth, push, applied = self._period_inputs(torque_nm)
         self.plant.step_reference(applied, push)
         if self._record:
             self.trace.record_truth(truth, self.plant, applied)
