@@ -8,6 +8,7 @@ with the report's `timing.cost`). A sampling profiler aliases with a loop that s
 these timers do not. Asserts nothing.
 
     .venv/bin/python bench/profile_dds.py [--duration 20] [--out bench/results/profile_dds.json]
+        [--walk-arg=--no-bag --walk-arg=--no-tf]   (more arguments of the walk)
 """
 from __future__ import annotations
 
@@ -30,6 +31,9 @@ PARTS = [
      'the compiled ticks and their publishes)'),
     ('biped_ros.synced', 'NativeInputs', 'on_event', 'a compiled stream\'s event in Python'),
     ('biped_ros.executor', 'TakeExecutor', '_serve', 'the services\' poll'),
+    ('biped_ros.executor', 'TakeExecutor', '_refresh', 'the executor\'s entity listing'),
+    ('biped_ros.waitset', 'ServiceWait', 'ready', 'a services\' wait set'),
+    ('biped_ros.waitset', 'EventWait', 'serve', 'the QoS events\' wait set'),
     ('biped_ros.driver_node', 'DriverNode', '_on_command', 'the bridge\'s command intake'),
     ('biped_ros.driver_node', 'DriverNode', 'sense_and_publish', 'the sensors read and '
      'published'),
@@ -78,6 +82,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--duration', type=float, default=20.0, help='simulated seconds')
     parser.add_argument('--out', type=Path, default=None, help='write the parts as JSON')
+    parser.add_argument('--walk-arg', action='append', default=[], metavar='ARG',
+                        help='one more argument of the walk (repeat; e.g. --walk-arg=--no-bag)')
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         site, times = Path(tmp) / 'site', Path(tmp) / 'parts.json'
@@ -89,7 +95,7 @@ def main() -> None:
         run = Path(tmp) / 'walk'
         walk = subprocess.run([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
                                '--timing', 'realtime', '--duration', str(args.duration),
-                               '--no-figures', '--no-progress', '--out', str(run)],
+                               '--no-figures', '--no-progress', '--out', str(run), *args.walk_arg],
                               env=env, cwd=ROOT, capture_output=True, text=True)
         summary = (walk.stdout.strip().splitlines() or [''])[-3:]
         if not times.exists():

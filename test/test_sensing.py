@@ -63,3 +63,42 @@ def test_a_disabled_imu_reports_the_truth():
     imu = ImuModel(build(ImuConfig, {'enabled': False}), 0.001, seed=0)
     q, w, a = np.array([0.0, 0.0, 0.0, 1.0]), np.ones(3), np.full(3, 9.81)
     assert all(x is y for x, y in zip(imu.read(q, w, a), (q, w, a)))
+
+
+@pytest.mark.parametrize('imu', [{'rate_hz': 250.0}, {'enabled': False}])
+def test_the_compiled_sensor_frame_is_the_reference_to_the_bit(imu):
+    """Sensors.read_values (one compiled call, biped_native._sim.sensor_frame) against
+    Sensors.read on the same measured states: an IMU sampled every fourth tick and held
+    between, and none; the encoders quantized, the contact forces as measured."""
+    from biped_core.side import Side
+    from biped_core.state import RobotState
+    from biped_sim.config import EncoderConfig
+    from biped_sim.sensing import Sensors
+    config, encoder = build(ImuConfig, imu), build(EncoderConfig, {})
+    compiled, reference = (Sensors(config, encoder, 0.001, 5, joints=4) for _ in range(2))
+    rng = np.random.default_rng(1)
+    for tick in range(40):
+        v = rng.standard_normal(13 + 8 + 6 + 3)
+        v[3:7] /= np.linalg.norm(v[3:7])
+        state = RobotState(tick * 1_000_000, v[0:3], v[3:7], v[7:10], v[10:13], v[13:17],
+                           v[17:21], {Side.LEFT: v[21:24], Side.RIGHT: v[24:27]})
+        got = compiled.read_values(state.stamp_ns, v, (Side.LEFT, Side.RIGHT))
+        want = reference.read(state, v[27:30])
+        for field in ('stamp_ns', 'imu_orientation_xyzw', 'imu_angular_velocity_body',
+                      'imu_linear_acceleration_body', 'joint_position_rad',
+                      'joint_velocity_radps'):
+            assert np.asarray(getattr(got, field)).tolist() == \
+                np.asarray(getattr(want, field)).tolist(), (tick, field)
+        assert {s: f.tolist() for s, f in got.foot_force_sole.items()} == \
+            {s: f.tolist() for s, f in want.foot_force_sole.items()}
+    if config.enabled:        # held: the same reading on the ticks between two samples
+        assert got.imu_angular_velocity_body.tolist() != v[10:13].tolist()
+
+
+def test_the_compiled_sensor_frame_refuses_a_state_of_another_size():
+    from biped_core.side import Side
+    from biped_sim.config import EncoderConfig
+    from biped_sim.sensing import Sensors
+    sensors = Sensors(build(ImuConfig, {}), build(EncoderConfig, {}), 0.001, 5, joints=4)
+    with pytest.raises(ValueError, match='30 values'):
+        sensors.read_values(0, np.zeros(29), (Side.LEFT, Side.RIGHT))

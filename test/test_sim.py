@@ -135,3 +135,39 @@ def test_the_compiled_period_refuses_a_trace_row_beyond_the_trace(urdf_path, sta
     sim.sense()
     with pytest.raises(IndexError, match='trace row 2 outside its 2 rows'):
         sim.act(np.zeros(6))
+
+
+@pytest.mark.parametrize('overrides', [
+    {'duration_s': 1.5, 'noise.enabled': True, 'terrain.enabled': True, 'terrain.time_s': 0.6,
+     'terrain.obstacle_height_m': 0.01},
+    {'duration_s': 0.5, 'delay.sensing_ms': 2.0}])
+def test_the_compiled_sensing_is_the_reference_to_the_bit(urdf_path, stack_config, overrides):
+    """ScenarioSim.sense (MujocoSim.observe_values and biped_native._sim.sensor_frame: the
+    true state, the joint noise, the IMU's error model, the encoders' quantization, the
+    contact forces) against sense_reference (observe_reference, SensorNoise.measure,
+    Sensors.read): every frame of a walk with the paper's noise and the box rising under
+    the right foot, and of one with a sensing delay, to the bit; the trace the same."""
+    runs = []
+    for reference in (False, True):
+        loop = CoreLoop(urdf_path, stack_config.sim, stack_config.walking,
+                        build(ScenarioConfig, overrides), estimator=stack_config.estimator)
+        sim, frames = loop.sim, []
+        sense = sim.sense_reference if reference else sim.sense
+
+        def recorded(sense=sense, frames=frames):
+            frame = sense()
+            frames.append([frame.stamp_ns, *(np.asarray(getattr(frame, f)).tolist() for f in (
+                'imu_orientation_xyzw', 'imu_angular_velocity_body',
+                'imu_linear_acceleration_body', 'joint_position_rad', 'joint_velocity_radps')),
+                {s: f.tolist() for s, f in frame.foot_force_sole.items()}])
+            return frame
+        sim.sense = recorded
+        runs.append((loop.run(), frames, sim.terrain.raised_at_s))
+    (compiled, got, raised), (reference, want, raised_reference) = runs
+    assert not compiled.fell and len(got) == len(want) > 400
+    assert got == want
+    assert raised == raised_reference
+    if 'noise.enabled' in overrides:
+        assert raised is not None                  # the box rose during the walk
+    for name, values in compiled.trace.arrays().items():
+        assert values.tolist() == reference.trace.arrays()[name].tolist(), name

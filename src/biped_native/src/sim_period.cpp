@@ -10,7 +10,6 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
-#include <dlfcn.h>
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
@@ -21,21 +20,15 @@
 #include <string>
 #include <vector>
 
+#include "mj_library.hpp"
+
 namespace nb = nanobind;
 
 namespace {
 
 using In = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 using Column = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
-using MjCall = void (*)(const mjModel *, mjData *);
-
-MjCall symbol(void *library, const char *name, const std::string &path) {
-  void *found = dlsym(library, name);
-  if (found == nullptr) {
-    throw std::runtime_error(std::string("no ") + name + " in " + path);
-  }
-  return reinterpret_cast<MjCall>(found);
-}
+using biped::MjCall;
 
 // The trace's truth columns (biped_sim.trace.Trace.TRUTH), rows of a fixed capacity
 struct TruthColumns {
@@ -51,13 +44,9 @@ class PlantPeriod {
       : m_(reinterpret_cast<const mjModel *>(model)), d_(reinterpret_cast<mjData *>(data)),
         actuators_(std::move(actuator_ids)), base_(base_body), substeps_(substeps),
         torque_(actuators_.size(), 0.0) {
-    void *library = dlopen(library_path.c_str(), RTLD_NOW | RTLD_NOLOAD);
-    if (library == nullptr) {
-      throw std::runtime_error("libmujoco is not loaded from " + library_path +
-                               " (import mujoco first)");
-    }
-    step_ = symbol(library, "mj_step", library_path);
-    subtree_velocity_ = symbol(library, "mj_subtreeVel", library_path);
+    void *library = biped::loaded_mujoco(library_path);
+    step_ = biped::mj_function(library, "mj_step", library_path);
+    subtree_velocity_ = biped::mj_function(library, "mj_subtreeVel", library_path);
     for (int a : actuators_) {
       if (a < 0 || a >= m_->nu) throw std::invalid_argument("an actuator id outside the model");
     }

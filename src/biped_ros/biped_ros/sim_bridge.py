@@ -77,13 +77,13 @@ class SimHardware:
 
     def _step(self, torque_nm: np.ndarray) -> None:
         """One physics period with ``torque_nm`` from the state sensed last."""
-        sim = self.sim
-        truth, tick = sim.truth, sim.plant.tick
+        sim, plant = self.sim, self.sim.plant
+        time_s, tick, stamp_ns = sim.time_s, plant.tick, plant.stamp_ns   # the state's
         push = sim.act(torque_nm)
-        self._node.loop_stats.kernel(sim.plant.step_seconds)       # MuJoCo's steps
-        if sim.fall_time_s == truth.time_s:
-            self._node.get_logger().error(f'fall detected at t = {truth.time_s:.3f} s')
-        self._node.truth_out.publish(tick, truth.stamp_ns, *sim.trace.last_com(), push)
+        self._node.loop_stats.kernel(plant.step_seconds)           # MuJoCo's steps
+        if sim.fall_time_s == time_s:
+            self._node.get_logger().error(f'fall detected at t = {time_s:.3f} s')
+        self._node.truth_out.publish(tick, stamp_ns, sim.trace.last_com, push)
 
 
 class SimBridgeNode(DriverNode):
@@ -138,7 +138,8 @@ class SimBridgeNode(DriverNode):
 
     def publish_state(self, frame: SensorFrame) -> None:
         clock = self.sim.plant.tick % self._cfg.clock_every == 0
-        self.truth_out.publish_base(self.sim.truth, self.sim.plant.tick)  # first: a relay
+        sim = self.sim
+        self.truth_out.publish_base(lambda: sim.truth, sim.plant.tick)   # first: a relay
         self._joint_digest.update(self.state_out.publish(frame, self.effort_nm, clock))
 
     def before_start(self, spin) -> None:

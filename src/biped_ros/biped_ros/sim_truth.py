@@ -10,6 +10,8 @@ from it (biped_cli.run.outcome). A ground-truth relay reads /sim/odom as its sta
 published every tick."""
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 import yaml
 from geometry_msgs.msg import WrenchStamped
@@ -46,16 +48,20 @@ class SimTruthPublisher:
         self._push = wrench_stamped_template(names.ODOM_FRAME)
         self._odom = StateEncoder(())
 
-    def publish_base(self, truth: RobotState, tick: int) -> None:
-        """The true floating base of tick ``tick`` (/sim/odom), on its ticks."""
+    def publish_base(self, truth: Callable[[], RobotState], tick: int) -> None:
+        """The true floating base of tick ``tick`` (/sim/odom), on its ticks (``truth()``
+        only then)."""
         if tick % self.base_every == 0:
-            self.odom.publish(self._odom.odometry(truth))
+            self.odom.publish(self._odom.odometry(truth()))
 
-    def publish(self, tick: int, stamp_ns: int, com_world: np.ndarray,
-                com_velocity_world: np.ndarray, push_force_world: np.ndarray | None) -> None:
-        """The true CoM of tick ``tick`` (/sim/com) on its ticks; a push on every tick it
-        acts (a push is an event: never decimated)."""
+    def publish(self, tick: int, stamp_ns: int,
+                com: Callable[[], tuple[np.ndarray, np.ndarray]],
+                push_force_world: np.ndarray | None) -> None:
+        """The true CoM of tick ``tick`` (/sim/com: ``com()``, its position and velocity,
+        world frame) on its ticks; a push on every tick it acts (a push is an event: never
+        decimated)."""
         if tick % self._every == 0:
+            com_world, com_velocity_world = com()
             self._com.set('pose', com_world.tolist() + [0.0, 0.0, 0.0, 1.0])
             self._com.set('twist', com_velocity_world.tolist() + [0.0, 0.0, 0.0])
             self.com.publish(self._com.serialize(stamp_ns))

@@ -37,6 +37,21 @@ class SensorNoise:
             [config.velocity_std_radps[NOISE_JOINT_KINDS.index(k)] if k in NOISE_JOINT_KINDS
              else 0.0 for k in kinds])
 
+    @property
+    def enabled(self) -> bool:
+        return self._config.enabled
+
+    def measure_values(self, values: np.ndarray, n: int) -> np.ndarray:
+        """:meth:`measure` on a state's values (biped_sim.plant.MujocoSim.observe_values: the
+        n joint positions from 13, the velocities after them): the same draws, in order."""
+        if not self._config.enabled:
+            return values
+        out = values.copy()
+        out[13:13 + n] = values[13:13 + n] + self._pos_std * self._rng.standard_normal(n)
+        out[13 + n:13 + 2 * n] = values[13 + n:13 + 2 * n] + \
+            self._vel_std * self._rng.standard_normal(n)
+        return out
+
     def measure(self, state: RobotState) -> RobotState:
         if not self._config.enabled:
             return state
@@ -106,9 +121,14 @@ class TerrainSchedule:
         self._config = config
         self.raised_at_s: float | None = None
 
+    def waiting(self, time_s: float) -> bool:
+        """Whether :meth:`update` may raise the box at ``time_s`` (else it does nothing)."""
+        cfg = self._config
+        return cfg.enabled and self.raised_at_s is None and time_s >= cfg.time_s
+
     def update(self, sim: MujocoSim, state: RobotState) -> None:
         cfg = self._config
-        if not cfg.enabled or self.raised_at_s is not None or state.time_s < cfg.time_s:
+        if not self.waiting(state.time_s):
             return
         if not state.foot_force_sole[Side.RIGHT].any() and \
                 sim.foot_lowest_point_m(Side.RIGHT) > cfg.obstacle_height_m + 0.01:

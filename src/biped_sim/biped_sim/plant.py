@@ -81,7 +81,8 @@ class MujocoSim:
         self._tick = 0
         self._reader = compiled_sim().PlantReader(
             m._address, self.data._address, self._qpos_adr.tolist(), self._dof_adr.tolist(),
-            self._foot_bodies.tolist())
+            self._foot_bodies.tolist(), mujoco_library(),
+            int(m.sensor_adr[self._accelerometer]))
         self._period = compiled_sim().PlantPeriod(
             m._address, self.data._address, mujoco_library(), self._actuator_ids.tolist(),
             self._base_body, config.physics.substeps)
@@ -198,10 +199,28 @@ class MujocoSim:
     def observe(self) -> RobotState:
         """Ground-truth state (MuJoCo conventions converted in biped_core.quaternion): read
         by biped_native._sim, whose arithmetic is :meth:`observe_reference`'s to the bit."""
-        mujoco.mj_rnePostConstraint(self.model, self.data)
+        return self.state_of(self.observe_values())
+
+    def observe_values(self) -> np.ndarray:
+        """:meth:`observe`'s values in one compiled call (mj_rnePostConstraint included):
+        base position 3, quaternion xyzw 4, body linear and angular velocity 3 + 3, joint
+        positions and velocities n + n, the feet's forces 3 each (sole frames, the order of
+        :attr:`feet`), the accelerometer's reading 3 (:meth:`imu_linear_acceleration_body`);
+        also :attr:`observed`."""
         v = self.observed = self._reader.observe()
+        return v
+
+    @property
+    def feet(self) -> tuple[Side, ...]:
+        """The sides in the order of the observed values' forces."""
+        return tuple(self._foot_body)
+
+    def state_of(self, v: np.ndarray, stamp_ns: int | None = None) -> RobotState:
+        """The RobotState of :meth:`observe_values`'s values ``v``, stamped ``stamp_ns`` (by
+        default this tick's)."""
         n = len(self._qpos_adr)
-        return RobotState(self._tick * self._period_ns, v[0:3], v[3:7], v[7:10], v[10:13],
+        stamp_ns = self.stamp_ns if stamp_ns is None else stamp_ns
+        return RobotState(stamp_ns, v[0:3], v[3:7], v[7:10], v[10:13],
                           v[13:13 + n], v[13 + n:13 + 2 * n],
                           dict(zip(self._foot_body, (v[13 + 2 * n:16 + 2 * n],
                                                      v[16 + 2 * n:19 + 2 * n]))))

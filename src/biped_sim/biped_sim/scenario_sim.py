@@ -57,7 +57,8 @@ class ScenarioSim:
         self.plant = MujocoSim(urdf_path, with_friction(config, scenario.friction_scale),
                                obstacles(scenario.terrain), robot)
         self.noise = SensorNoise(scenario.noise, scenario.seed, self.plant.joint_names)
-        self.sensors = Sensors(config.imu, config.encoder, period, scenario.seed)
+        self.sensors = Sensors(config.imu, config.encoder, period, scenario.seed,
+                               len(self.plant.joint_names))
         sensing = delay_ticks('delay.sensing_ms', scenario.delay.sensing_ms, period)
         actuation = delay_ticks('delay.actuation_ms', scenario.delay.actuation_ms, period)
         self._frames: deque[SensorFrame] = deque(maxlen=sensing + 1)
@@ -75,6 +76,7 @@ class ScenarioSim:
             self.plant.record_into(self.trace.truth_columns())
         self._truth: RobotState | None = None
         self._truth_values = np.zeros(0)       # its values, as the compiled period reads them
+        self._truth_stamp_ns = 0
         self.fell = False
         self.fall_time_s: float | None = None
 
@@ -87,16 +89,45 @@ class ScenarioSim:
     def truth(self) -> RobotState:
         """The ground-truth state of this tick (sensed last)."""
         if self._truth is None:
-            raise BipedError('ScenarioSim.truth before the first sense()')
+            if not self._truth_values.size:
+                raise BipedError('ScenarioSim.truth before the first sense()')
+            self._truth = self.plant.state_of(self._truth_values, self._truth_stamp_ns)
         return self._truth
 
+    @property
+    def time_s(self) -> float:
+        """The time of the state sensed last [s] (the truth's, without building it)."""
+        return self._truth_stamp_ns / 1e9
+
     def sense(self) -> SensorFrame:
-        """What the robot's sensors deliver this tick (stamped with this tick)."""
-        truth = self.plant.observe()
+        """What the robot's sensors deliver this tick (stamped with this tick): the true
+        state read, the terrain updated, the noise, IMU and encoder models applied, compiled
+        (:meth:`sense_reference`'s values to the bit)."""
+        plant = self.plant
+        values = self._truth_values = plant.observe_values()
+        self._truth, self._truth_stamp_ns = None, plant.stamp_ns
+        if self.terrain.waiting(self.time_s):
+            self.terrain.update(plant, self.truth)
+        measured = self.noise.measure_values(values, len(plant.joint_names))
+        return self._deliver(self.sensors.read_values(self._truth_stamp_ns, measured,
+                                                      plant.feet))
+
+    def sense_reference(self) -> SensorFrame:
+        """:meth:`sense` with the state, the noise and the sensors in Python (the
+        specification of the compiled sensing)."""
+        truth = self.plant.observe_reference()
         self.terrain.update(self.plant, truth)
-        self._truth, self._truth_values = truth, self.plant.observed
+        self._truth, self._truth_stamp_ns = truth, truth.stamp_ns
+        self._truth_values = np.concatenate([
+            truth.base_position_world, truth.base_quat_xyzw, truth.base_linear_velocity_body,
+            truth.base_angular_velocity_body, truth.joint_position_rad,
+            truth.joint_velocity_radps, *(truth.foot_force_sole[s] for s in self.plant.feet)])
         frame = self.sensors.read(self.noise.measure(truth),
                                   self.plant.imu_linear_acceleration_body())
+        return self._deliver(frame)
+
+    def _deliver(self, frame: SensorFrame) -> SensorFrame:
+        """The frame of ``delay.sensing_ms`` ago, stamped with this tick."""
         self._frames.append(frame)
         delivered = self._frames[0]
         if delivered is not frame:
@@ -115,29 +146,32 @@ class ScenarioSim:
     def act(self, torque_nm: np.ndarray) -> np.ndarray | None:
         """Send the torque; apply the one sent ``delay.actuation_ms`` ago for one control
         period. Returns the push force applied during it (world frame [N]) or None."""
-        truth, push, applied = self._period_inputs(torque_nm)
+        push, applied = self._period_inputs(torque_nm)
+        time_s = self.time_s
         self.plant.step(applied, push)
         # the trace's row and the fall check (Trace.record_truth, has_fallen), compiled
         trace = self.trace
-        fallen = self.plant.finish(trace.ticks if self._record else -1, truth.time_s,
+        fallen = self.plant.finish(trace.ticks if self._record else -1, time_s,
                                    self._truth_values)
         if self._record:
             trace.ticks += 1
         if fallen and not self.fell:
-            self.fell, self.fall_time_s = True, truth.time_s
+            self.fell, self.fall_time_s = True, time_s
         return push
 
-    def _period_inputs(self, torque_nm: np.ndarray
-                       ) -> tuple[RobotState, np.ndarray | None, np.ndarray]:
-        """(the true state sensed last, this tick's push, the torque sent
-        ``delay.actuation_ms`` ago) for the period; ``torque_nm`` joins the delay line."""
+    def _period_inputs(self, torque_nm: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
+        """(this tick's push, the torque sent ``delay.actuation_ms`` ago) for the period
+        after the state sensed last; ``torque_nm`` joins the delay line."""
+        if not self._truth_values.size:
+            raise BipedError('ScenarioSim.act before the first sense()')
         self._torques.append(np.asarray(torque_nm, dtype=float))
-        return self.truth, self.pushes.force_at(self.plant.tick), self._torques[0]
+        return self.pushes.force_at(self.plant.tick), self._torques[0]
 
     def act_reference(self, torque_nm: np.ndarray) -> np.ndarray | None:
         """:meth:`act` in Python (MujocoSim.step_reference, Trace.record_truth, has_fallen):
         the specification of the compiled period."""
-        truth, push, applied = self._period_inputs(torque_nm)
+        push, applied = self._period_inputs(torque_nm)
+        truth = self.truth
         self.plant.step_reference(applied, push)
         if self._record:
             self.trace.record_truth(truth, self.plant, applied)

@@ -67,6 +67,7 @@ class ImuModel:
         self._draws = np.zeros(0)
         self._next = 0
         self._held: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.held_values = np.zeros(10)    # the compiled frame's held sample (Sensors.read_values)
         self._tick = 0
 
     @property
@@ -89,6 +90,18 @@ class ImuModel:
             self._next = 0
         i, self._next = self._next, self._next + self.DRAWS
         return i
+
+    def due(self) -> int:
+        """This tick's draws for a new sample (their index in :attr:`draws`), or -1: the
+        held sample (:meth:`read`'s schedule, for the compiled frame)."""
+        tick, self._tick = self._tick, self._tick + 1
+        if tick and tick % self.hold_ticks:
+            return -1
+        return self._sample_draws()
+
+    @property
+    def enabled(self) -> bool:
+        return self._cfg.enabled
 
     def read(self, quat_xyzw: np.ndarray, angular_velocity_body: np.ndarray,
              acceleration_body: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -113,9 +126,25 @@ class Sensors:
     the scenario's noise) and the accelerometer's true reading."""
 
     def __init__(self, imu: ImuConfig, encoder: EncoderConfig, control_period_s: float,
-                 seed: int) -> None:
+                 seed: int, joints: int = 0) -> None:
         self.imu = ImuModel(imu, control_period_s, seed)
         self._resolution = encoder.resolution_rad
+        self._joints = joints                     # read_values's joint count
+        self._frame = compiled_sim().sensor_frame
+
+    def read_values(self, stamp_ns: int, measured: np.ndarray, feet: tuple) -> SensorFrame:
+        """:meth:`read` on a measured state's values (biped_sim.plant.MujocoSim.observe_values,
+        the accelerometer's reading last), in one compiled call (biped_native._sim.sensor_frame,
+        :meth:`read`'s arithmetic to the bit); ``feet``: the sides in the values' order."""
+        imu, n = self.imu, self._joints
+        at = imu.due() if imu.enabled else -1
+        v = self._frame(measured, n, len(feet), self._resolution, imu.enabled, imu._state,
+                        imu._constants, imu._draws, at, imu.held_values)
+        forces, end = {}, 10 + 2 * n
+        for side in feet:
+            forces[side], end = v[end:end + 3], end + 3
+        return SensorFrame(stamp_ns, v[0:4], v[4:7], v[7:10], v[10:10 + n], v[10 + n:10 + 2 * n],
+                           forces)
 
     def read(self, measured: RobotState, acceleration_body: np.ndarray) -> SensorFrame:
         orientation, gyro, accel = self.imu.read(
