@@ -93,7 +93,7 @@ def in_process(count: int) -> dict[str, float]:
     executor = SingleThreadedExecutor()
     for n in nodes:
         executor.add_node(n)
-    from biped_ros.waitset import ServiceWait
+    from biped_ros.waitset import ServiceWait, serve
     services = [s for n in nodes for s in n.services]
     service_wait = ServiceWait(nodes[0].context)
     cpu0 = time.process_time()
@@ -115,6 +115,10 @@ def in_process(count: int) -> dict[str, float]:
                                                    max(count // 20, 50)),
            f'service_poll_4_nodes_{len(services)}_services_us':
                per_call_us(lambda: service_wait.ready(services), max(count // 20, 50)),
+           'service_wait_set_1_service_us':
+               per_call_us(lambda: service_wait.ready(services[:1]), max(count // 20, 50)),
+           f'service_take_attempts_4_nodes_{len(services)}_services_us':
+               per_call_us(lambda: [serve(s) for s in services], max(count // 20, 50)),
            'sleep_200us_wall_us': per_call_us(lambda: time.sleep(0.0002), 200),
            'sleep_200us_cpu_us': sleep_cpu}
     rclpy.shutdown()

@@ -26,7 +26,13 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # (module, class, method, label): what is timed
 PARTS = [
-    ('biped_ros.bridge_timing', 'Realtime', 'answer', 'the driver timing (its sleep included)'),
+    ('biped_ros.bridge_timing', 'Realtime', 'due', 'the driver timing (its sleep included)'),
+    ('biped_ros.executor', 'TakeExecutor', 'spin_until', 'the executor until the deadline '
+     '(its sleep included)'),
+    ('biped_ros.sim_compiled', 'CompiledLoop', '_sync', 'a Python tick\'s sync'),
+    ('biped_sim.scenario_sim', 'ScenarioSim', 'after_compiled', 'after a compiled tick'),
+    ('biped_ros.sim_bridge', 'SimBridgeNode', 'publish_com', 'the truth\'s /sim/com'),
+    ('biped_ros.sim_bridge', 'SimBridgeNode', 'publish_truth_base', 'the truth\'s /sim/odom'),
     ('biped_ros.executor', 'TakeExecutor', 'drain', 'the executor drain (every take, '
      'the compiled ticks and their publishes)'),
     ('biped_ros.synced', 'NativeInputs', 'on_event', 'a compiled stream\'s event in Python'),

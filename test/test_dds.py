@@ -20,6 +20,7 @@ import pytest
 
 pytest.importorskip('rclpy', reason='ROS 2 Python (rclpy) is not installed')
 
+from biped_bag.reader import Bag  # noqa: E402
 from biped_core.resources import default_config  # noqa: E402
 from conftest import core_run, core_walk, spec_deviations, wait_for_progress  # noqa: E402
 
@@ -139,6 +140,29 @@ def test_composed_nodes_walk_in_lockstep_and_equal_the_core_runner(tmp_path, com
     core = core_walk(2.0)
     np.testing.assert_allclose(dds['torque_nm'], core['torque_nm'], atol=1e-9, rtol=0)
     assert report['recorder']['complete'] and report['recorder']['lost'] == 0
+
+
+def test_the_bridges_compiled_ticks_are_its_python_ticks_to_the_bit(tmp_path):
+    """The bridge's ordinary ticks compiled (biped_ros.sim_compiled) or all in Python
+    (message_path: python): the same lock-step run, every /joint_states payload the same,
+    with a push and the box rising (ticks of Python's in between), the trace the same."""
+    scenario = ('--set', 'push.enabled=true', '--set', 'push.time_s=1.2', '--set',
+                'push.impulse_Ns=3.0', '--set', 'terrain.enabled=true', '--set',
+                'terrain.time_s=0.8', '--set', 'terrain.obstacle_height_m=0.01')
+    compiled = dds_walk(tmp_path / 'compiled', 3.0, *scenario)
+    python = dds_walk(tmp_path / 'python', 3.0, *scenario, '--set', 'message_path=python')
+    assert compiled['ordinary_ticks'] == 'compiled'
+    assert python['ordinary_ticks'] == 'python (message_path: python)'
+    assert compiled['joint_states_sha256'] == python['joint_states_sha256']
+    assert compiled['pushes'] == python['pushes'] and compiled['pushes'][0]['impulse_Ns'] > 2.9
+    assert compiled['timing']['command_latency_s']['count'] == 3000
+    a, b = (np.load(tmp_path / d / 'bridge_result.npz') for d in ('compiled', 'python'))
+    for name in ('torque_nm', 'com_world', 'base_position_world', 'base_quat_xyzw'):
+        assert a[name].tolist() == b[name].tolist(), name
+    bags = [Bag(Path(r['bag'])) for r in (compiled, python)]
+    for topic in ('/sim/com', '/sim/odom', '/sim/push', '/clock'):
+        assert [m.data for m in bags[0].messages([topic])] == \
+            [m.data for m in bags[1].messages([topic])], topic
 
 
 def test_lockstep_runs_publish_identical_joint_states(tmp_path):

@@ -512,8 +512,9 @@ def test_a_bag_played_into_a_live_domain_is_refused_or_moved_and_the_walk_walks_
     environment = {**os.environ, 'ROS_DOMAIN_ID': str(domain),
                    'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
     out = tmp_path / 'w'
+    # long enough to outlast both plays' start-ups (lock-step runs several times real time)
     walk = subprocess.Popen([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
-                             '--duration', '6.0', '--out', str(out), '--no-figures',
+                             '--duration', '40.0', '--out', str(out), '--no-figures',
                              '--no-progress', '--no-bag'], env=environment,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     wait_for_progress(walk, out, 1.0)

@@ -56,7 +56,7 @@ if(NOT EXISTS "${MUJOCO_INCLUDE_DIR}/mujoco/mjdata.h")
   message(FATAL_ERROR "no MuJoCo headers at '${MUJOCO_INCLUDE_DIR}' (the mujoco Python "
                       "package ships them; pip install -r requirements.txt)")
 endif()
-nanobind_add_module(_sim NB_STATIC src/sim_sensing.cpp src/sim_period.cpp)
+nanobind_add_module(_sim NB_STATIC src/sim_sensing.cpp src/sim_period.cpp src/sim_driver.cpp)
 target_include_directories(_sim PRIVATE "${MUJOCO_INCLUDE_DIR}")
 # the physics period calls the loaded libmujoco's functions (dlopen of it, dlsym)
 target_link_libraries(_sim PRIVATE ${CMAKE_DL_LIBS})

@@ -105,6 +105,12 @@ def unsafe_torque(torque_nm: np.ndarray, effort_limit_nm: np.ndarray) -> str:
     return f'WBOS torque {torque_nm} is not finite or exceeds the limits {effort_limit_nm}'
 
 
+def command_source_name(source: str, token: str = '') -> str:
+    """What a command of ``source`` names itself (its header.frame_id): the source, with its
+    token when there is one."""
+    return f'{source}/{token}' if token else source
+
+
 class CommandAuthority:
     """Only one node commands the robot: commands are accepted from ``source`` alone (the
     commander names itself in the message, e.g. ``header.frame_id``). Every other source is
@@ -115,7 +121,7 @@ class CommandAuthority:
     def __init__(self, source: str, token: str = '') -> None:
         self.source = source
         self.token = token
-        self._expected = f'{source}/{token}' if token else source
+        self._expected = command_source_name(source, token)
         self.rejected: dict[str, int] = {}
         self.impostor = ''           # why the robot is held safe: two claim to be the source
 

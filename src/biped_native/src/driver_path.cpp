@@ -1,5 +1,6 @@
 #include "driver_path.hpp"
 
+#include <chrono>
 #include <cmath>
 
 namespace biped {
@@ -83,6 +84,77 @@ int CommandReader::read(const char *data, std::size_t size) {
     torque_[i] = value;
   }
   return 0;
+}
+
+CommandSlot::CommandSlot(std::vector<std::string> actuated_names, std::string source)
+    : reader_(actuated_names), source_(std::move(source)),
+      torque_(actuated_names.size(), 0.0) {
+  ring_stamp_.fill(-1);
+}
+
+int CommandSlot::put(const char *data, std::size_t size) {
+  const std::int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
+      std::chrono::steady_clock::now().time_since_epoch()).count();
+  const int read = reader_.read(data, size);
+  if (read != 0) return read;
+  if (reader_.frame_id() != source_) return -3;
+  torque_ = reader_.torque();
+  stamp_ns_ = reader_.stamp_ns();
+  received_ns_ = now;
+  ++count_;
+  for (std::size_t k = 0; k < RING; ++k) {      // LatencyBook.answered
+    if (ring_stamp_[k] == stamp_ns_) {
+      latencies_s_.push_back((now - ring_time_[k]) * 1e-9);
+      ring_stamp_[k] = -1;
+      break;
+    }
+  }
+  return 0;
+}
+
+bool CommandSlot::peek(CommandView *out) const {
+  if (count_ == 0) return false;
+  out->stamp_ns = stamp_ns_;
+  out->received_ns = received_ns_;
+  out->torque = torque_.data();
+  out->joints = torque_.size();
+  out->count = count_;
+  return true;
+}
+
+void CommandSlot::published(std::int64_t stamp_ns, std::int64_t now_ns) {
+  ring_stamp_[ring_next_] = stamp_ns;
+  ring_time_[ring_next_] = now_ns;
+  ring_next_ = (ring_next_ + 1) % RING;
+}
+
+std::vector<double> CommandSlot::take_latencies() {
+  std::vector<double> out;
+  out.swap(latencies_s_);
+  return out;
+}
+
+int command_put(void *slot, int, const char *data, std::size_t size) {
+  return static_cast<CommandSlot *>(slot)->put(data, size);
+}
+
+bool command_peek(void *slot, CommandView *out) {
+  return static_cast<const CommandSlot *>(slot)->peek(out);
+}
+
+void state_published(void *slot, std::int64_t stamp_ns, std::int64_t now_ns) {
+  static_cast<CommandSlot *>(slot)->published(stamp_ns, now_ns);
+}
+
+const char *sensor_encode(void *encoder, std::int64_t stamp_ns, const double *quat,
+                          const double *gyro, const double *accel, const double *position,
+                          const double *velocity, const double *effort,
+                          const double *force_left, const double *force_right,
+                          std::size_t *size) {
+  auto &e = *static_cast<SensorEncoder *>(encoder);
+  e.encode(stamp_ns, quat, gyro, accel, position, velocity, effort, force_left, force_right);
+  *size = e.joints().size();
+  return e.joints().data();
 }
 
 }  // namespace biped

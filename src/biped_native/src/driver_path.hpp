@@ -12,6 +12,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "driver_abi.hpp"
 #include "fast_tick.hpp"
 #include "messages.hpp"
 
@@ -64,5 +65,48 @@ class CommandReader {
   std::unordered_map<std::string, std::vector<int>> cache_;   // names_raw -> index, or empty
   std::vector<double> torque_;
 };
+
+// /joint_commands for the simulator bridge's compiled tick (driver_abi.hpp): the sink of the
+// command stream (_rcl's Stream puts each message of the commander's publisher here). A
+// valid command that names the commander (header.frame_id == ``source``) becomes the
+// newest; anything else is refused, and Python explains it with the reference
+// (biped_ros.driver_io.read_command: the counts, the report). It also books the latency of
+// each command against the time its state was published (biped_ros.bridge_timing
+// LatencyBook's, for the states published by the compiled tick and by Python alike).
+class CommandSlot {
+ public:
+  CommandSlot(std::vector<std::string> actuated_names, std::string source);
+  // 0 accepted; -1 malformed; -2 not one finite effort per actuated joint; -3 not the
+  // commander's
+  int put(const char *data, std::size_t size);
+  bool peek(CommandView *out) const;
+  void published(std::int64_t stamp_ns, std::int64_t now_ns);
+  std::vector<double> take_latencies();
+  std::int64_t stamp_ns() const { return stamp_ns_; }
+  std::int64_t received_ns() const { return received_ns_; }
+  std::uint64_t count() const { return count_; }
+  const std::vector<double> &torque() const { return torque_; }
+
+ private:
+  static constexpr std::size_t RING = 64;   // the states published last (their times)
+  CommandReader reader_;
+  std::string source_;
+  std::vector<double> torque_;
+  std::int64_t stamp_ns_ = 0, received_ns_ = 0;
+  std::uint64_t count_ = 0;
+  std::array<std::int64_t, RING> ring_stamp_{}, ring_time_{};
+  std::size_t ring_next_ = 0;
+  std::vector<double> latencies_s_;
+};
+
+// The C functions of driver_abi.hpp over a CommandSlot and a SensorEncoder
+int command_put(void *slot, int index, const char *data, std::size_t size);
+bool command_peek(void *slot, CommandView *out);
+void state_published(void *slot, std::int64_t stamp_ns, std::int64_t now_ns);
+const char *sensor_encode(void *encoder, std::int64_t stamp_ns, const double *quat,
+                          const double *gyro, const double *accel, const double *position,
+                          const double *velocity, const double *effort,
+                          const double *force_left, const double *force_right,
+                          std::size_t *size);
 
 }  // namespace biped

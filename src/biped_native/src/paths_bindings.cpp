@@ -335,8 +335,42 @@ NB_MODULE(_paths, m) {
                                    reinterpret_cast<std::uintptr_t>(
                                        &nb::cast<SensorEncoder &>(self)));
            }, "(function, encoder) addresses for biped_native._rcl.Outbox: /imu, "
-              "/joint_states, the contacts and, with SENSOR_CLOCK, /clock");
+              "/joint_states, the contacts and, with SENSOR_CLOCK, /clock")
+      .def_prop_ro("encode_function", [](nb::handle self) {
+             return nb::make_tuple(reinterpret_cast<std::uintptr_t>(&sensor_encode),
+                                   reinterpret_cast<std::uintptr_t>(
+                                       &nb::cast<SensorEncoder &>(self)));
+           }, "(function, encoder) addresses of the encode for the compiled driver tick "
+              "(driver_abi.hpp SensorEncode)");
   m.attr("SENSOR_CLOCK") = SENSOR_CLOCK;
+
+  nb::class_<CommandSlot>(m, "CommandSlot")
+      .def(nb::init<std::vector<std::string>, std::string>(), nb::arg("actuated_names"),
+           nb::arg("source"))
+      .def("put", [](CommandSlot &c, nb::bytes data) { return c.put(data.c_str(), data.size()); },
+           nb::arg("data"), "0 accepted; -1 malformed; -2 not one finite effort per actuated "
+           "joint; -3 not the commander's")
+      .def("published", &CommandSlot::published, nb::arg("stamp_ns"), nb::arg("now_ns"),
+           "the state of stamp_ns published at now_ns (time.monotonic_ns)")
+      .def("take_latencies", &CommandSlot::take_latencies,
+           "the latencies [s] booked since the last call")
+      .def_prop_ro("stamp_ns", &CommandSlot::stamp_ns)
+      .def_prop_ro("received_ns", &CommandSlot::received_ns)
+      .def_prop_ro("count", &CommandSlot::count)
+      .def_prop_ro("torque", [](const CommandSlot &c) {
+             return std::vector<double>(c.torque());
+           }, "the newest command's torques (a copy)")
+      .def_prop_ro("sink", [](nb::handle self) {
+             return nb::make_tuple(reinterpret_cast<std::uintptr_t>(&command_put),
+                                   reinterpret_cast<std::uintptr_t>(
+                                       &nb::cast<CommandSlot &>(self)));
+           }, "(put, slot) addresses for biped_native._rcl.Stream")
+      .def_prop_ro("functions", [](nb::handle self) {
+             return nb::make_tuple(reinterpret_cast<std::uintptr_t>(&command_peek),
+                                   reinterpret_cast<std::uintptr_t>(&state_published),
+                                   reinterpret_cast<std::uintptr_t>(
+                                       &nb::cast<CommandSlot &>(self)));
+           }, "(peek, published, slot) addresses for the compiled driver tick");
 
   nb::class_<CommandReader>(m, "CommandReader")
       .def(nb::init<std::vector<std::string>>(), nb::arg("actuated_names"))

@@ -181,7 +181,21 @@ class Outbox {
     publish_all(out_, publishers_);
   }
 
+  // driver_abi.hpp OutboxPublish: publish without throwing across the modules
+  static int publish_function(void *outbox, int flags, const char **error) {
+    auto *self = static_cast<Outbox *>(outbox);
+    try {
+      self->publish(flags);
+      return 0;
+    } catch (const std::exception &exc) {
+      self->error_ = exc.what();
+      *error = self->error_.c_str();
+      return -1;
+    }
+  }
+
  private:
+  std::string error_;
   biped::OutboxFunction function_;
   void *encoder_;
   std::vector<std::uintptr_t> publishers_;
@@ -342,7 +356,11 @@ NB_MODULE(_rcl, m) {
            "A compiled encoder's messages (its ``outbox``) and the rcl_publisher_t of each, "
            "in order (rclpy publishers' handle ``pointer``); keep the encoder alive")
       .def("publish", &Outbox::publish, nb::arg("flags"),
-           "publish the messages of the encoder's last encode (``flags``: its optional ones)");
+           "publish the messages of the encoder's last encode (``flags``: its optional ones)")
+      .def_prop_ro("publish_function", [](nb::handle self) {
+             return nb::make_tuple(reinterpret_cast<std::uintptr_t>(&Outbox::publish_function),
+                                   reinterpret_cast<std::uintptr_t>(&nb::cast<Outbox &>(self)));
+           }, "(function, outbox) addresses for the compiled driver tick (OutboxPublish)");
   nb::class_<Stream>(m, "Stream")
       .def(nb::init<std::uintptr_t, std::uintptr_t, int, int>(), nb::arg("put"),
            nb::arg("path"), nb::arg("index"), nb::arg("ready"))

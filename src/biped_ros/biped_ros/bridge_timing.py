@@ -32,6 +32,70 @@ Spin = Callable[[float], None]            # executor.spin_once(timeout_s)
 SpinUntil = Callable[[float], None]       # executor.spin_until(deadline_s): one wake-up
 
 
+class SyncCommands:
+    """The commands a driver's Python intake puts into a StampSync ('command'): the newest
+    of them (frames come in stamp order: in lock-step the one answering the state waited
+    for is the newest)."""
+
+    def __init__(self, sync: StampSync) -> None:
+        self.sync = sync
+        self._stamp_ns: int | None = None
+        self._torque: np.ndarray | None = None
+
+    def _consume(self) -> None:
+        while (frame := self.sync.next_frame()) is not None:
+            self._stamp_ns, self._torque = frame.stamp_ns, frame.items['command']
+
+    def newest_stamp_ns(self) -> int | None:
+        self._consume()
+        return self._stamp_ns
+
+    def newest(self) -> np.ndarray | None:
+        """The newest command's torques (None: none yet)."""
+        self._consume()
+        return self._torque
+
+    def discard_before(self, stamp_ns: int) -> None:
+        self.sync.discard_before(stamp_ns)
+
+
+class SlotCommands:
+    """The commands of the compiled intake (biped_native._paths.CommandSlot, which the
+    command stream fills without Python): its newest."""
+
+    def __init__(self, slot) -> None:
+        self.slot = slot
+
+    def newest_stamp_ns(self) -> int | None:
+        slot = self.slot
+        return slot.stamp_ns if slot.count else None
+
+    def newest(self) -> np.ndarray | None:
+        return np.array(self.slot.torque) if self.slot.count else None
+
+    def discard_before(self, stamp_ns: int) -> None:
+        """(the slot holds the newest alone)"""
+
+
+def commands_of(commands) -> SyncCommands | SlotCommands:
+    """A timing's commands: a StampSync (the Python intake's) or the compiled slot's."""
+    return SyncCommands(commands) if isinstance(commands, StampSync) else commands
+
+
+@dataclass(slots=True)
+class Due:
+    """Where a tick stands once the driver has waited: the periods due, the driver clock,
+    whether the newest command answers the state ``stamp_ns`` (``fresh``), and lock-step's
+    wait; ``warm``: a lock-step tick of the real-time warm-up."""
+
+    periods: int
+    now_ns: int
+    fresh: bool
+    stamp_ns: int
+    waited_s: float = 0.0
+    warm: bool = False
+
+
 @dataclass(slots=True)
 class Answer:
     """What a tick got: the command (None: missing), the driver clock, why it is missing,
@@ -180,19 +244,18 @@ class LatencyBook:
         }
 
 
-def wait_for_command(spin: Spin, commands: StampSync, stamp_ns: int,
-                     timeout_s: float) -> tuple[np.ndarray | None, float]:
-    """Spin until the command stamped ``stamp_ns`` is in; (command or None, waited [s])."""
+def wait_for_command(spin: Spin, commands: SyncCommands | SlotCommands, stamp_ns: int,
+                     timeout_s: float) -> tuple[bool, float]:
+    """Spin until the command stamped ``stamp_ns`` is the newest; (it came, waited [s])."""
     start = time.perf_counter()
     deadline = start + timeout_s
     commands.discard_before(stamp_ns)
     while True:
-        frame = commands.next_frame()
-        if frame is not None and frame.stamp_ns == stamp_ns:
-            return frame.items['command'], time.perf_counter() - start
+        if commands.newest_stamp_ns() == stamp_ns:
+            return True, time.perf_counter() - start
         now = time.perf_counter()
         if now > deadline:
-            return None, now - start
+            return False, now - start
         spin(deadline - now)
 
 
@@ -207,16 +270,20 @@ def monotonic_clock_ns(_stamp_ns: int) -> int:
 class Lockstep:
     """``clock_ns(stamp)``: the driver clock at a tick (or a command) of that stamp."""
 
-    def __init__(self, config: BridgeConfig, commands: StampSync, book: LatencyBook,
+    def __init__(self, config: BridgeConfig, commands, book: LatencyBook,
                  commander: str, clock_ns: Callable[[int], int] = simulated_clock_ns) -> None:
+        """``commands``: a StampSync (the driver's Python intake) or SlotCommands."""
         self._cfg = config
-        self._commands = commands
+        self._commands = commands_of(commands)
         self._book = book
         self._commander = commander
         self.clock_ns = clock_ns
         self._first = True
 
     def answer(self, spin: Spin, stamp_ns: int, safe: bool) -> Answer:
+        return self.answer_for(self.due(spin, stamp_ns, safe))
+
+    def due(self, spin: Spin, stamp_ns: int, safe: bool) -> Due:
         """Wait ``command_timeout_s`` (in safe mode ``safe_wait_s``; the first command
         ``peer_timeout_s``: controller and planner discover each other meanwhile, which the
         bridge cannot see and which can take seconds on a loaded machine)."""
@@ -224,22 +291,29 @@ class Lockstep:
         timeout = cfg.safe_wait_s if safe else cfg.command_timeout_s
         if self._first:
             timeout, self._first = max(timeout, cfg.peer_timeout_s), False
-        command, waited = wait_for_command(spin, self._commands, stamp_ns, timeout)
+        fresh, waited = wait_for_command(spin, self._commands, stamp_ns, timeout)
         self._book.waits_s.append(waited)
-        return Answer(command, self.clock_ns(stamp_ns),
+        return Due(1, self.clock_ns(stamp_ns), fresh, stamp_ns, waited)
+
+    def answer_for(self, due: Due) -> Answer:
+        """The command of a tick that waited (:meth:`due`): the one for its state, or
+        None."""
+        stamp_ns = due.stamp_ns
+        return Answer(self._commands.newest() if due.fresh else None, due.now_ns,
                       f'lock-step: no command for stamp {stamp_ns} ns (t = {stamp_ns / 1e9:.3f} '
-                      f's) within {waited:.3f} s; is {self._commander} running on this '
+                      f's) within {due.waited_s:.3f} s; is {self._commander} running on this '
                       'ROS_DOMAIN_ID?')
 
 
 class Realtime:
     clock_ns = staticmethod(monotonic_clock_ns)
 
-    def __init__(self, config: BridgeConfig, commands: StampSync, book: LatencyBook,
+    def __init__(self, config: BridgeConfig, commands, book: LatencyBook,
                  commander: str, period_s: float,
                  on_headroom: Callable[[Headroom], None] | None = None,
                  spin_until: SpinUntil | None = None) -> None:
-        self._commands = commands
+        """``commands``: a StampSync (the driver's Python intake) or SlotCommands."""
+        commands = self._commands = commands_of(commands)
         self.spin_until = spin_until
         self._book = book
         self.period_s = period_s
@@ -250,12 +324,15 @@ class Realtime:
         self._on_headroom = on_headroom
         self._ticks = 0
         self._deadline = 0.0
-        self._latest: np.ndarray | None = None
-        self._latest_stamp_ns: int | None = None
 
     def answer(self, spin: Spin, stamp_ns: int, safe: bool) -> Answer:
         """The command for the physics period after the state ``stamp_ns``: the newest there
         is at its deadline; ``periods`` > 1 when the loop came that many periods late."""
+        return self.answer_for(self.due(spin, stamp_ns, safe))
+
+    def due(self, spin: Spin, stamp_ns: int, safe: bool) -> Due:
+        """Wait for the deadline of the period after the state ``stamp_ns``; the periods
+        due then (each one whose deadline has passed), the missed ones booked."""
         self._ticks += 1
         if self._ticks <= self._warmup_ticks:
             return self._warm_up(spin, stamp_ns, safe)
@@ -268,14 +345,19 @@ class Realtime:
         # every period whose deadline has passed is due (one, unless the loop came late)
         periods = int((now - self._deadline) / self.period_s) + 1
         self._deadline += (periods - 1) * self.period_s
-        while (frame := self._commands.next_frame()) is not None:
-            self._latest, self._latest_stamp_ns = frame.items['command'], frame.stamp_ns
-        fresh = self._latest_stamp_ns == stamp_ns
+        fresh = self._commands.newest_stamp_ns() == stamp_ns
         if periods > 1 or not fresh:
             self._book.missed_at(periods - 1 + (0 if fresh else 1))
-        return Answer(self._latest, time.monotonic_ns(), 'no command yet', periods)
+        return Due(periods, time.monotonic_ns(), fresh, stamp_ns)
 
-    def _warm_up(self, spin: Spin, stamp_ns: int, safe: bool) -> Answer:
+    def answer_for(self, due: Due) -> Answer:
+        """The command of a tick that waited (:meth:`due`): the newest (in the warm-up, the
+        one for its state, or None)."""
+        if due.warm:
+            return self._warmup.answer_for(due)
+        return Answer(self._commands.newest(), due.now_ns, 'no command yet', due.periods)
+
+    def _warm_up(self, spin: Spin, stamp_ns: int, safe: bool) -> Due:
         """Lock-step, but never ahead of the wall clock: a composed controller answers at
         once, and the planner in its own process must not be left behind."""
         if self._ticks == 1:
@@ -283,12 +365,11 @@ class Realtime:
         if self._ticks == self._measure_from:
             self._cpu_start = time.process_time()
         self._deadline += self.period_s
-        answer = self._warmup.answer(spin, stamp_ns, safe)
-        if answer.command_nm is not None:
-            self._latest, self._latest_stamp_ns = answer.command_nm, stamp_ns
+        due = self._warmup.due(spin, stamp_ns, safe)
+        due.warm = True
         self._wait_until(spin, self._deadline)
         self._deadline = max(self._deadline, time.perf_counter() - self.period_s)
-        return answer
+        return due
 
     def _measured(self) -> None:
         ticks = self._warmup_ticks - self._measure_from + 1

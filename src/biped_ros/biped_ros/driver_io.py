@@ -61,6 +61,20 @@ class StatePublisher:
             self._outbox = rcl_module().Outbox(*self._native.outbox, [
                 p.handle.pointer for p in self._outbox_publishers])
 
+    @property
+    def native(self):
+        """The compiled encoder (biped_native._paths.SensorEncoder), or None."""
+        return self._native
+
+    @property
+    def outbox(self):
+        """Its messages' compiled publish (biped_native._rcl.Outbox), or None."""
+        return self._outbox
+
+    @property
+    def clock_flag(self) -> int:
+        return self._clock_flag
+
     def _publishers(self) -> tuple:
         return (self.imu, self.joints, self.contacts[Side.LEFT], self.contacts[Side.RIGHT],
                 self.clock)

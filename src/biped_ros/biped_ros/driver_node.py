@@ -117,8 +117,9 @@ class DriverNode(StackNode):
 
     def subscribe_commands(self) -> None:
         """/joint_commands (hook: a driver that takes its commands otherwise)."""
-        self.create_subscription(JointState, names.JOINT_COMMANDS, self._on_command,
-                                 topics.command_subscription_qos(), raw=True)
+        self.command_subscription = self.create_subscription(
+            JointState, names.JOINT_COMMANDS, self._on_command,
+            topics.command_subscription_qos(), raw=True)
 
     def realtime_timing(self, commander: str, **config: Any) -> Realtime:
         """The wall-clock timing of a robot: no lock-step warm-up (``config``: BridgeConfig
@@ -177,9 +178,13 @@ class DriverNode(StackNode):
 
     def sense_and_publish(self) -> SensorFrame:
         frame = self.hardware.read()
-        self.book.published(frame.stamp_ns)
+        self.state_published(frame.stamp_ns)
         self.publish_state(frame)
         return frame
+
+    def state_published(self, stamp_ns: int) -> None:
+        """The state of ``stamp_ns`` is being published now (its command's latency clock)."""
+        self.book.published(stamp_ns)
 
     # --- hooks ----------------------------------------------------------------------------------
     def before_start(self, spin: Spin) -> None:

@@ -6,10 +6,11 @@ delivers synchronously (`bench/message_cost.py`, `bench/middleware_cost.py`; the
 docs/benchmarks.md). So :class:`TakeExecutor` drains each subscription's queue
 of its nodes, calling the subscription's callback with the (raw) message, and waits on one
 wait set of them when nothing has come. The urgent services (a node marks them
-``biped_urgent``: the emergency stop) are polled every ``service_period_s`` through a wait
-set of their own (biped_ros.waitset.ServiceWait), the routine ones (parameters, lifecycle)
-every ``routine_period_s`` through another (a poll of the container's 44 costs about 170 us
-here), the publishers' and subscriptions' QoS event handlers every
+``biped_urgent``: the emergency stop) are polled every ``service_period_s``, the routine
+ones (parameters, lifecycle) every ``routine_period_s``, each by an attempt to take a
+request (biped_ros.waitset.serve: about 1.4 us a service here, where an rcl wait set over
+them costs about 85 us even for one: `bench/middleware_cost.py`), the publishers' and
+subscriptions' QoS event handlers every
 ``others_period_s`` through another (EventWait); an inner rclpy executor serves what is left
 (timers, guard conditions, clients, other waitables), at that period too, where a node has
 any (the stack's nodes have none): one poll of rclpy's executor builds a wait set of every
@@ -38,7 +39,7 @@ from rclpy.subscription import Subscription
 
 from rclpy.event_handler import EventHandler
 
-from .waitset import EventWait, ServiceWait, SubscriptionWait, serve
+from .waitset import EventWait, SubscriptionWait, serve
 
 SERVICE_PERIOD_S = 0.01     # the urgent services (the emergency stop)
 ROUTINE_PERIOD_S = 0.05     # the routine ones (parameters, lifecycle transitions)
@@ -72,10 +73,8 @@ class TakeExecutor:
         self._wait = SubscriptionWait(self._context)
         self._service_list: list[Service] = []       # the urgent services
         self._routine_list: list[Service] = []       # ... and the others
-        self._routine_wait = ServiceWait(self._context)
         self._routine_period_s = max(routine_period_s, service_period_s)
         self._next_routine_poll = 0.0
-        self._service_wait = ServiceWait(self._context)
         self._event_list: list[EventHandler] = []
         self._event_wait = EventWait(self._context)
         self._rclpy_needed = False      # timers, guard conditions, clients, other waitables
@@ -251,13 +250,14 @@ class TakeExecutor:
         transition subscribes and publishes) and every ``others_period_s``: listing them
         walks every entity of every node, a poll's largest part when done at each."""
         served = False
-        ready = self._service_wait.ready(self._service_list)
-        if now >= self._next_routine_poll:
-            ready += self._routine_wait.ready(self._routine_list)
-            self._next_routine_poll = now + self._routine_period_s
-        for service in ready:
+        for service in self._service_list:
             while serve(service):
                 served = True
+        if now >= self._next_routine_poll:
+            for service in self._routine_list:
+                while serve(service):
+                    served = True
+            self._next_routine_poll = now + self._routine_period_s
         if served:
             self._refresh()
         self._next_service_poll = now + self._service_period_s

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import time
 from pathlib import Path
 from typing import Any
 
@@ -29,8 +30,11 @@ from biped_sim.scenario import ScenarioConfig
 from biped_sim.scenario_sim import ScenarioSim
 from biped_wire import names
 
-from . import graph, node_specs, topics
-from .bridge_timing import Headroom, Lockstep, Realtime
+from biped_core.safety import command_source_name
+from biped_wire.paths import module as paths_module
+
+from . import graph, node_specs, sim_compiled, topics
+from .bridge_timing import Headroom, Lockstep, Realtime, SlotCommands
 from .command_graph import CommandGraph
 from .diagnostics import in_slack
 from .driver_node import DriverNode
@@ -100,15 +104,31 @@ class SimBridgeNode(DriverNode):
         self._lockstep_streams = node_cfg.lockstep_streams
         commander = self.safety_config.command_source
         period_s = sim_cfg.control_period_s
-        timing = (Lockstep(self._cfg, self.commands, self.book, commander)
+        self.operator = OperatorPublisher(self, scenario.command, period_s)
+        # the ordinary ticks compiled (biped_ros.sim_compiled), where they can be: its
+        # command slot is then where the timing finds the commands
+        self.compiled_why = sim_compiled.unavailable(self)
+        slot = None if self.compiled_why else paths_module().CommandSlot(
+            list(self.sim.plant.actuated_names),
+            command_source_name(self.safety_config.command_source,
+                                self.safety_config.command_token))
+        commands = self.commands if slot is None else SlotCommands(slot)
+        timing = (Lockstep(self._cfg, commands, self.book, commander)
                   if mode == 'lockstep' else
-                  Realtime(self._cfg, self.commands, self.book, commander, period_s,
+                  Realtime(self._cfg, commands, self.book, commander, period_s,
                            self._say_headroom))
         self.truth_out = SimTruthPublisher(self, scenario, topics.stream_qos(
             mode, node_cfg.lockstep_streams), self._cfg.truth_every)
-        self.operator = OperatorPublisher(self, scenario.command, period_s)
         self.attach(SimHardware(self, self.sim), period_s, timing,
                     topics.stream_qos(mode, self._lockstep_streams))
+        self._loop = None
+        if slot is not None:
+            sim_compiled.CommandStream(self, slot, self.command_subscription)
+            self._loop = sim_compiled.CompiledLoop(self, slot)
+        else:
+            self.get_logger().info(f'ordinary ticks in Python: {self.compiled_why}')
+        self.clock_every = self._cfg.clock_every
+        self.stop_on_fall = self._cfg.stop_on_fall
         self._command_graph = CommandGraph(self.safety.authority)
         self._pace = (RecorderPace(self, self._cfg.recorder_lag_s, self._cfg.recorder_timeout_s)
                       if mode == 'lockstep' and self._cfg.recorder_lag_s > 0.0 else None)
@@ -121,6 +141,40 @@ class SimBridgeNode(DriverNode):
         self.book.answered(stamp_ns, self.sim.plant.time_s)
         self.commands.put('command', stamp_ns, torque_nm)
 
+    # --- what the compiled loop leaves to Python (biped_ros.sim_compiled) ---------------------
+    def state_published(self, stamp_ns: int) -> None:
+        if self._loop is None:
+            super().state_published(stamp_ns)
+        else:                        # the compiled slot books the latency
+            self._loop.slot.published(stamp_ns, time.monotonic_ns())
+
+    def python_tick_at(self) -> int:
+        """The next tick that is Python's: the scenario's (a push, the box) or a progress
+        line's."""
+        return min(self.sim.python_tick_at(self.sim.plant.tick), self._next_progress)
+
+    def pace(self, spin, tick: int) -> None:
+        """Lock-step: the recorder's pace, before the state of ``tick`` is published."""
+        if self._pace is not None:
+            self._pace.wait(spin, tick * self.sim.plant.period_ns)
+
+    def log_fall(self, time_s: float) -> None:
+        self.get_logger().error(f'fall detected at t = {time_s:.3f} s')
+
+    def publish_com(self, ticks) -> None:
+        """/sim/com of ``ticks`` (their trace rows), after the compiled tick stepped them."""
+        trace, period_ns = self.sim.trace, self.sim.plant.period_ns
+        for tick in ticks:
+            self.truth_out.publish(tick, tick * period_ns, lambda k=tick: trace.com_at(k), None)
+
+    def publish_truth_base(self) -> None:
+        sim = self.sim
+        self.truth_out.publish_base(lambda: sim.truth, sim.plant.tick)
+
+    def digest(self, joint_states: bytes) -> None:
+        """/joint_states payloads published (in order) into the run's digest."""
+        self._joint_digest.update(joint_states)
+
     def _say_headroom(self, headroom: Headroom) -> None:
         """Before the robot walks on the wall clock: whether this computer has the margin."""
         text = headroom.text()
@@ -132,8 +186,7 @@ class SimBridgeNode(DriverNode):
 
     # --- the driver loop's hooks (biped_ros.driver_node) ------------------------------------
     def sense_and_publish(self) -> SensorFrame:
-        if self._pace is not None:       # before the tick's clock starts (its latency)
-            self._pace.wait(self._spin, self.sim.plant.stamp_ns)
+        self.pace(self._spin, self.sim.plant.tick)   # before the tick's clock starts
         return super().sense_and_publish()
 
     def publish_state(self, frame: SensorFrame) -> None:
@@ -186,7 +239,10 @@ class SimBridgeNode(DriverNode):
                    for i in self.get_subscriptions_info_by_topic(names.SIM_ODOM))
 
     def run(self, spin, spin_until=None) -> dict[str, Any]:
-        """The scenario, tick by tick (DriverNode's loop); the run's result."""
+        """The scenario, tick by tick (DriverNode's loop, its ordinary ticks compiled where
+        they can be: biped_ros.sim_compiled); the run's result."""
+        if self._loop is not None:
+            return self._result(self._loop.run(spin, spin_until))
         return self._result(super().run(spin, spin_until))
 
     def _check_command_publishers(self) -> None:
@@ -211,7 +267,9 @@ class SimBridgeNode(DriverNode):
                             'safe_at_end': self.safety.supervisor.safe,
                             'rejected_commands': dict(authority.rejected),
                             'foreign_publishers': sorted(self._command_graph.foreign)},
-                 'recorder_pace': None if self._pace is None else self._pace.summary()}
+                 'recorder_pace': None if self._pace is None else self._pace.summary(),
+                 'ordinary_ticks': 'compiled' if self._loop is not None else
+                 f'python ({self.compiled_why})'}
         summary = {**summarize(result), **extra}
         # the result first on stdout: whoever started the run has it even when the disk is
         # full; then the files (the trace is what a report without a bag is drawn from)

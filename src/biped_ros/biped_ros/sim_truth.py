@@ -37,7 +37,7 @@ class SimTruthPublisher:
         """``qos``: the 1 kHz streams' (topics.stream_qos); ``every``: publish /sim/com
         (and /sim/odom) on ticks whose stamp is a multiple of it; ``base_every``:
         /sim/odom's own (1 for a ground-truth relay)."""
-        self._every = every
+        self.every = every
         self.base_every = every if base_every is None else base_every
         self.odom = node.create_publisher(Odometry, names.SIM_ODOM, qos)
         self.com = node.create_publisher(Odometry, names.SIM_COM, qos)
@@ -60,7 +60,7 @@ class SimTruthPublisher:
         """The true CoM of tick ``tick`` (/sim/com: ``com()``, its position and velocity,
         world frame) on its ticks; a push on every tick it acts (a push is an event: never
         decimated)."""
-        if tick % self._every == 0:
+        if tick % self.every == 0:
             com_world, com_velocity_world = com()
             self._com.set('pose', com_world.tolist() + [0.0, 0.0, 0.0, 1.0])
             self._com.set('twist', com_velocity_world.tolist() + [0.0, 0.0, 0.0])

@@ -85,6 +85,13 @@ class PushSchedule:
                        * np.array([math.cos(math.radians(config.direction_deg)),
                                    math.sin(math.radians(config.direction_deg)), 0.0]))
 
+    @property
+    def ticks_range(self) -> tuple[int, int]:
+        """[first, end) of the ticks a push acts on (empty when disabled)."""
+        if not self._config.enabled:
+            return 0, 0
+        return self._start, self._start + self.ticks
+
     def force_at(self, tick: int) -> np.ndarray | None:
         """World force [N] to apply during control tick ``tick``, or None."""
         if self._config.enabled and self._start <= tick < self._start + self.ticks:
@@ -120,6 +127,14 @@ class TerrainSchedule:
     def __init__(self, config: TerrainConfig) -> None:
         self._config = config
         self.raised_at_s: float | None = None
+
+    def first_tick(self, period_ns: int) -> int | None:
+        """A tick at or before the first one :meth:`update` may act on (None: it never
+        will again)."""
+        cfg = self._config
+        if not cfg.enabled or self.raised_at_s is not None:
+            return None
+        return max(0, int(cfg.time_s * 1e9) // period_ns - 1)
 
     def waiting(self, time_s: float) -> bool:
         """Whether :meth:`update` may raise the box at ``time_s`` (else it does nothing)."""

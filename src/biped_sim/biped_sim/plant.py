@@ -102,6 +102,10 @@ class MujocoSim:
     def time_s(self) -> float:
         return self.stamp_ns / 1e9
 
+    @property
+    def period_ns(self) -> int:
+        return self._period_ns
+
     def reset(self) -> RobotState:
         """Standing pose of SimConfig.initial with both soles on the ground, at rest."""
         m, d = self.model, self.data
@@ -144,6 +148,16 @@ class MujocoSim:
             raise StateError(f'torque must be {len(self._actuator_ids)} finite values, got '
                              f'{torque_nm}')
         self._tick += 1
+
+    def advance(self, ticks: int) -> None:
+        """``ticks`` periods stepped by the bridge's compiled tick (biped_native._sim
+        SimDriverTick, on this plant's period)."""
+        self._tick += ticks
+
+    @property
+    def period(self):
+        """The compiled period (biped_native._sim.PlantPeriod) and reader (PlantReader)."""
+        return self._period, self._reader
 
     @property
     def step_seconds(self) -> float:

@@ -68,6 +68,7 @@ class ScenarioSim:
         self.pushes = PushSchedule(scenario.push, config.control_period_s)
         self.terrain = TerrainSchedule(scenario.terrain)
         self.n_ticks = round(scenario.duration_s / config.control_period_s)
+        self._period_ns = round(config.control_period_s * 1e9)
         # without a trace (a soak), memory stays flat; the preallocated one grows by design
         self.trace = Trace(self.n_ticks if record_trace else 0)
         self._record = record_trace
@@ -91,8 +92,14 @@ class ScenarioSim:
         if self._truth is None:
             if not self._truth_values.size:
                 raise BipedError('ScenarioSim.truth before the first sense()')
-            self._truth = self.plant.state_of(self._truth_values, self._truth_stamp_ns)
+            # a copy: the values may be a buffer the compiled tick writes again
+            self._truth = self.plant.state_of(self._truth_values.copy(), self._truth_stamp_ns)
         return self._truth
+
+    @property
+    def truth_values(self) -> np.ndarray:
+        """The true state sensed last, as values (MujocoSim.observe_values's layout)."""
+        return self._truth_values
 
     @property
     def time_s(self) -> float:
@@ -111,6 +118,47 @@ class ScenarioSim:
         measured = self.noise.measure_values(values, len(plant.joint_names))
         return self._deliver(self.sensors.read_values(self._truth_stamp_ns, measured,
                                                       plant.feet))
+
+    @property
+    def compiled_tick_ready(self) -> str:
+        """'' when the bridge's compiled tick (biped_native._sim.SimDriverTick) can run this
+        scenario's ordinary ticks, else why not (what only the Python tick does)."""
+        scenario = self.scenario
+        if scenario.noise.enabled:
+            return 'the joint noise (noise.enabled)'
+        if self._frames.maxlen != 1 or self._torques.maxlen != 1:
+            return 'a sensing or actuation delay'
+        if not self._record:
+            return 'no trace'
+        return ''
+
+    def python_tick_at(self, tick: int) -> int:
+        """From ``tick`` on, the first tick whose period or sensing is the Python tick's: a
+        push acts (PushSchedule.force_at counts it), the box may rise (TerrainSchedule), the
+        run ends."""
+        at = self.n_ticks
+        start, end = self.pushes.ticks_range
+        if tick < end:
+            at = min(at, start)
+        terrain = self.terrain.first_tick(self._period_ns)
+        if terrain is not None:
+            at = min(at, terrain)
+        return at
+
+    def after_compiled(self, ticks: int, truth_values: np.ndarray, fall_tick: int) -> bool:
+        """After the compiled tick stepped ``ticks`` periods and sensed the state now in
+        ``truth_values`` (``fall_tick`` >= 0: the tick whose state fell): the plant's tick,
+        the trace's rows, the truth and the fall, as act and sense leave them. True when the
+        fall is new."""
+        self.plant.advance(ticks)
+        if self._record:
+            self.trace.ticks += ticks
+        self._truth_values, self._truth = truth_values, None
+        self._truth_stamp_ns = self.plant.stamp_ns
+        if fall_tick >= 0 and not self.fell:
+            self.fell, self.fall_time_s = True, fall_tick * self._period_ns / 1e9
+            return True
+        return False
 
     def sense_reference(self) -> SensorFrame:
         """:meth:`sense` with the state, the noise and the sensors in Python (the

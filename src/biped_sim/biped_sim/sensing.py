@@ -64,11 +64,12 @@ class ImuModel:
         # attitude error, gyro bias, accel bias (updated in place by each sample)
         self._state = np.concatenate([attitude_std * self._rng.standard_normal(3),
                                       np.zeros(6)])
-        self._draws = np.zeros(0)
-        self._next = 0
+        # the draws, refilled in place a block at a time (the bridge's compiled tick reads
+        # them, and the counters, where they are): [its tick, the next draw's index]
+        self.draws = np.zeros(self.DRAWS * self.BLOCK)
+        self.counters = np.array([0, len(self.draws)], dtype=np.int64)
         self._held: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.held_values = np.zeros(10)    # the compiled frame's held sample (Sensors.read_values)
-        self._tick = 0
 
     @property
     def attitude_error(self) -> np.ndarray:
@@ -83,18 +84,35 @@ class ImuModel:
     def accel_bias(self) -> np.ndarray:
         return self._state[6:9].copy()
 
+    @property
+    def constants(self) -> np.ndarray:
+        """The sample's constants (biped_native._sim.imu_sample's)."""
+        return self._constants
+
+    @property
+    def state(self) -> np.ndarray:
+        """Attitude error, gyro bias, accel bias (updated in place by each sample)."""
+        return self._state
+
     def _sample_draws(self) -> int:
         """The index of this sample's 18 draws in the block (refilled when used up)."""
-        if self._next + self.DRAWS > len(self._draws):
-            self._draws = self._rng.standard_normal(self.DRAWS * self.BLOCK)
-            self._next = 0
-        i, self._next = self._next, self._next + self.DRAWS
+        counters = self.counters
+        i = int(counters[1])
+        if i + self.DRAWS > len(self.draws):
+            self.draws[:] = self._rng.standard_normal(self.DRAWS * self.BLOCK)
+            i = 0
+        counters[1] = i + self.DRAWS
         return i
+
+    def _next_tick(self) -> int:
+        tick = int(self.counters[0])
+        self.counters[0] = tick + 1
+        return tick
 
     def due(self) -> int:
         """This tick's draws for a new sample (their index in :attr:`draws`), or -1: the
         held sample (:meth:`read`'s schedule, for the compiled frame)."""
-        tick, self._tick = self._tick, self._tick + 1
+        tick = self._next_tick()
         if tick and tick % self.hold_ticks:
             return -1
         return self._sample_draws()
@@ -109,11 +127,11 @@ class ImuModel:
         them this tick."""
         if not self._cfg.enabled:
             return quat_xyzw, angular_velocity_body, acceleration_body
-        tick, self._tick = self._tick, self._tick + 1
+        tick = self._next_tick()
         if self._held is not None and tick % self.hold_ticks:
             return self._held
         i = self._sample_draws()
-        v = self._sample(self._state, self._constants, self._draws, i,
+        v = self._sample(self._state, self._constants, self.draws, i,
                          np.ascontiguousarray(quat_xyzw, dtype=float),
                          np.ascontiguousarray(angular_velocity_body, dtype=float),
                          np.ascontiguousarray(acceleration_body, dtype=float))
@@ -132,14 +150,18 @@ class Sensors:
         self._joints = joints                     # read_values's joint count
         self._frame = compiled_sim().sensor_frame
 
+    @property
+    def resolution_rad(self) -> float:
+        return self._resolution
+
     def read_values(self, stamp_ns: int, measured: np.ndarray, feet: tuple) -> SensorFrame:
         """:meth:`read` on a measured state's values (biped_sim.plant.MujocoSim.observe_values,
         the accelerometer's reading last), in one compiled call (biped_native._sim.sensor_frame,
         :meth:`read`'s arithmetic to the bit); ``feet``: the sides in the values' order."""
         imu, n = self.imu, self._joints
         at = imu.due() if imu.enabled else -1
-        v = self._frame(measured, n, len(feet), self._resolution, imu.enabled, imu._state,
-                        imu._constants, imu._draws, at, imu.held_values)
+        v = self._frame(measured, n, len(feet), self._resolution, imu.enabled, imu.state,
+                        imu.constants, imu.draws, at, imu.held_values)
         forces, end = {}, 10 + 2 * n
         for side in feet:
             forces[side], end = v[end:end + 3], end + 3

@@ -116,8 +116,11 @@ class Trace:
 
     def last_com(self) -> tuple[np.ndarray, np.ndarray]:
         """(com_world, com_velocity_world) of the last recorded tick (views; do not modify)."""
-        k = self.ticks - 1
-        return self._data['com_world'][k], self._data['com_velocity_world'][k]
+        return self.com_at(self.ticks - 1)
+
+    def com_at(self, row: int) -> tuple[np.ndarray, np.ndarray]:
+        """(com_world, com_velocity_world) of row ``row`` (views; do not modify)."""
+        return self._data['com_world'][row], self._data['com_velocity_world'][row]
 
     def arrays(self) -> dict[str, np.ndarray]:
         out = {name: self._data[name][:self.ticks] for name in self.TRUTH}
