@@ -6,14 +6,14 @@ the command and the machine that produced it.
 """
 from __future__ import annotations
 
-import json
 import os
 import platform
-import subprocess
 import sys
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
+
+from biped_cli.results import code_revision, write_result
 
 
 def machine() -> dict[str, object]:
@@ -39,20 +39,11 @@ def command_line() -> str:
 
 def revision() -> str | None:
     """The git commit of the code measured (with ``+`` if the tree had changes), if any."""
-    root = Path(__file__).resolve().parents[1]
-    try:
-        head = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], cwd=root,
-                              capture_output=True, text=True, check=True).stdout.strip()
-        dirty = subprocess.run(['git', 'status', '--porcelain', '--untracked-files=no'],
-                               cwd=root, capture_output=True, text=True, check=True).stdout
-    except (OSError, subprocess.CalledProcessError):
-        return None
-    return head + ('+' if dirty.strip() else '')
+    return code_revision(Path(__file__).resolve().parents[1])
 
 
 def save(path: Path, result: dict[str, Any]) -> None:
     """Write ``result`` with the machine, the command, the code revision and the date."""
     out = {'command': command_line(), 'machine': machine(), 'revision': revision(),
            'date': datetime.now(timezone.utc).strftime('%Y-%m-%d'), **result}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(out, indent=2) + '\n')
+    write_result(path, out)         # the result of other code kept as <name>.previous.json

@@ -17,6 +17,8 @@ import sys
 from pathlib import Path
 from typing import Any, Callable
 
+from biped_cli.results import load_previous
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / 'bench' / 'results'
 PAGE = ROOT / 'docs' / 'benchmarks.md'
@@ -49,6 +51,19 @@ PAPER = {'flat': ('no fall in 300 s; "around 717" steps; CoM height in [0.9072, 
 def load(name: str) -> Json | None:
     path = RESULTS / name
     return json.loads(path.read_text()) if path.is_file() else None
+
+
+def load_before(name: str) -> Json | None:
+    """The result ``name`` replaced (biped_cli.results: the last one of other code)."""
+    return load_previous(RESULTS / name)
+
+
+def before_note(before: Json | None) -> str:
+    """Where the 'before' figures come from."""
+    if before is None:
+        return ''
+    when = ', '.join(str(before[k]) for k in ('date', 'revision') if before.get(k))
+    return f' "before": the result it replaced ({when or "an earlier file"}).'
 
 
 def source(name: str, data: Json) -> str:
@@ -137,20 +152,28 @@ def section_paper(paper: Json) -> str:
                         paper_table(paper), extra])
 
 
+def threshold(d: Json) -> str:
+    return ('>= ' if d['censored'] else '') + f"{d['robust_threshold_Ns']:.2f}"
+
+
 def push_sweep_table(name: str, push: Json, label: str) -> list[str]:
     dirs = push['directions']
+    before = load_before(name)
+    rows = [['robust threshold [N s]', *[threshold(d) for d in dirs]]]
+    if before:
+        was = {d['direction_deg']: d for d in before['directions']}
+        rows.append(['before [N s]', *[threshold(was[d['direction_deg']])
+                                       if d['direction_deg'] in was else '-' for d in dirs]])
+    rows += [['worst swing, phase', *[f"{d.get('worst_swing', 'right')} "
+                                      f"{d['worst_phase']:.2f}" for d in dirs]],
+             ['target met', *['yes' if d['target_met'] else 'no' for d in dirs]]]
     return [source(name, push),
             f"{label}: robust threshold = the largest impulse recovered at every swing, phase "
             f"and seed (target {push['target_Ns']:.1f} N s, twice the paper's "
             f"{push['paper_push_Ns']:.1f} N s; an upper bound of the search is marked >=); "
-            f"{push['trials']} trials in {push['wall_time_s'] / 60:.1f} min.",
-            table(['direction [deg]', *[f"{d['direction_deg']:.0f}" for d in dirs]],
-                  [['robust threshold [N s]',
-                    *[('>= ' if d['censored'] else '') + f"{d['robust_threshold_Ns']:.2f}"
-                      for d in dirs]],
-                   ['worst swing, phase', *[f"{d.get('worst_swing', 'right')} "
-                                            f"{d['worst_phase']:.2f}" for d in dirs]],
-                   ['target met', *['yes' if d['target_met'] else 'no' for d in dirs]]])]
+            f"{push['trials']} trials in {push['wall_time_s'] / 60:.1f} min." +
+            before_note(before),
+            table(['direction [deg]', *[f"{d['direction_deg']:.0f}" for d in dirs]], rows)]
 
 
 def section_sweeps() -> str:
@@ -163,11 +186,15 @@ def section_sweeps() -> str:
             parts += push_sweep_table(name, push, f'{label} at {vx:.1f} m/s' if vx else label)
     terrain = load('sweeps/sweep_terrain.json')
     if terrain:
-        parts += [source('sweeps/sweep_terrain.json', terrain),
-                  table(['obstacle height bound', 'successes', 'rate', 'target met',
+        before = load_before('sweeps/sweep_terrain.json')
+        was = {r['height_bound_m']: r for r in (before or {}).get('rates', [])}
+        parts += [source('sweeps/sweep_terrain.json', terrain) + before_note(before),
+                  table(['obstacle height bound', 'successes', 'rate', 'before', 'target met',
                          'right steps on box', 'failures by cause'],
                         [[f"{r['height_bound_m'] * 100:.0f} cm",
                           f"{r['successes']} / {r['trials']}", f"{r['rate']:.0%}",
+                          f"{was[r['height_bound_m']]['rate']:.0%}"
+                          if r['height_bound_m'] in was else '-',
                           '-' if r.get('target_rate') is None else
                           f"{'yes' if r['target_met'] else 'no'} (>= {r['target_rate']:.0%})",
                           f"{r['box_step_fraction']:.0%}",
@@ -613,16 +640,20 @@ def _provenance(summary: Json) -> str:
 def section_targets(summary: Json) -> str:
     def met(value: bool | None) -> str:
         return '' if value is None else ('yes' if value else '**no**')
-    rows = [[r['figure'], r['value'], r['target'] or '-', met(r['met']), r.get('goal') or '-',
-             met(r.get('goal_met')),
+    before = load_before('all.json')
+    was = {r['figure']: r['value'] for r in (before or {}).get('rows', [])}
+    rows = [[r['figure'], r['value'],
+             was[r['figure']] if was.get(r['figure'], r['value']) != r['value'] else '',
+             r['target'] or '-', met(r['met']), r.get('goal') or '-', met(r.get('goal_met')),
              r.get('why', '') if r['met'] is False or r.get('goal_met') is False else '']
             for r in summary['rows']]
     return '\n\n'.join(['## Side by side: `make bench`', source('all.json', summary),
                         _provenance(summary) +
                         'Where a bar or a goal is not met, the last column says why, from '
-                        'the same run\'s figures.',
-                        table(['figure', 'value', 'bar', 'met', 'goal', 'met', 'why not'],
-                              rows)])
+                        'the same run\'s figures.' + before_note(before) +
+                        (' Empty where the figure did not change.' if before else ''),
+                        table(['figure', 'value', 'before', 'bar', 'met', 'goal', 'met',
+                               'why not'], rows)])
 
 
 def page() -> str:

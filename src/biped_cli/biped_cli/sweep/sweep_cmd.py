@@ -10,7 +10,6 @@ stay busy.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import time
@@ -34,6 +33,7 @@ from biped_cli.overrides import parse_overrides
 from biped_cli.robots import DEFAULT_ROBOT, load_robot, robot_stack_config
 from biped_cli.sweep.journal import sweep_journal as journal
 from biped_cli.sweep.sweep_margins import add_parser as add_margins_parser
+from biped_cli.results import code_revision, write_result
 from biped_cli.sweep.sweep_run import sweep_push, sweep_terrain
 
 MAX_HEIGHT_BOUND_M = 0.2        # TerrainConfig.obstacle_height_m's upper bound
@@ -211,8 +211,8 @@ def run_push(args: argparse.Namespace, config: PushSweepConfig, plant: Plant) ->
         'trials': sum(len(r.trials) for r in results),
         'failed_trials': sum(1 for r in results for t in r.trials
                              if t.fault and t.fault.startswith('not run')),
-        'wall_time_s': wall, 'machine': info}
-    (args.out / 'sweep_push.json').write_text(json.dumps(report, indent=2) + '\n')
+        'wall_time_s': wall, 'machine': info, 'revision': code_revision()}
+    write_result(args.out / 'sweep_push.json', report)
     push_figure(directions, results, args.out / 'push_envelope.png')
     print(push_table(directions))
     print(f'{report["trials"]} trials in {wall:.0f} s wall on {args.jobs} jobs -> '
@@ -277,8 +277,8 @@ def run_terrain(args: argparse.Namespace, config: TerrainSweepConfig, plant: Pla
         'config': asdict(config), 'targets': [list(t) for t in TERRAIN_TARGETS],
         'all_targets_met': all(r.target_met for r in rates if r.target_met is not None),
         'rates': [asdict(r) for r in rates], 'trials': [asdict(t) for t in trials],
-        'wall_time_s': wall, 'machine': info}
-    (args.out / 'sweep_terrain.json').write_text(json.dumps(report, indent=2) + '\n')
+        'wall_time_s': wall, 'machine': info, 'revision': code_revision()}
+    write_result(args.out / 'sweep_terrain.json', report)
     terrain_figure(rates, trials, config, args.out / 'terrain_success.png')
     print(terrain_table(rates))
     print(f'{len(trials)} trials in {wall:.0f} s wall on {args.jobs} jobs -> '

@@ -3,12 +3,12 @@ and a figure (docs/margins.md)."""
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from biped_cli.results import code_revision, write_result
 from biped_sim.sweeps.margins import MarginsConfig, MarginTrial, default_cases
 from biped_sim.sweeps.trials import Plant
 
@@ -45,8 +45,8 @@ def run_margins(args: argparse.Namespace, plant: Plant, executor, info: dict[str
               'trials': [asdict(t) for t in trials],
               'bars_met': all(t.case.met(t) for t in trials if not t.case.goal),
               'goals_met': all(t.case.met(t) for t in trials),
-              'wall_time_s': wall, 'machine': info}
-    (args.out / 'sweep_margins.json').write_text(json.dumps(report, indent=2) + '\n')
+              'wall_time_s': wall, 'machine': info, 'revision': code_revision()}
+    write_result(args.out / 'sweep_margins.json', report)
     margins_figure(trials, args.out / 'margins.png')
     print(margins_table(trials))
     print(f'{len(trials)} trials in {wall:.0f} s wall on {args.jobs} jobs -> '
