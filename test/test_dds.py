@@ -145,10 +145,12 @@ def test_composed_nodes_walk_in_lockstep_and_equal_the_core_runner(tmp_path, com
 def test_the_bridges_compiled_ticks_are_its_python_ticks_to_the_bit(tmp_path):
     """The bridge's ordinary ticks compiled (biped_ros.sim_compiled) or all in Python
     (message_path: python): the same lock-step run, every /joint_states payload the same,
-    with a push and the box rising (ticks of Python's in between), the trace the same."""
+    with the paper's joint noise, a push and the box rising (ticks of Python's in between),
+    the trace the same."""
     scenario = ('--set', 'push.enabled=true', '--set', 'push.time_s=1.2', '--set',
                 'push.impulse_Ns=3.0', '--set', 'terrain.enabled=true', '--set',
-                'terrain.time_s=0.8', '--set', 'terrain.obstacle_height_m=0.01')
+                'terrain.time_s=0.8', '--set', 'terrain.obstacle_height_m=0.01', '--set',
+                'noise.enabled=true')
     compiled = dds_walk(tmp_path / 'compiled', 3.0, *scenario)
     python = dds_walk(tmp_path / 'python', 3.0, *scenario, '--set', 'message_path=python')
     assert compiled['ordinary_ticks'] == 'compiled'

@@ -51,14 +51,18 @@ class SimDriverTick {
   // actuated joints' places in it; the functions (driver_abi.hpp) with their objects
   SimDriverTick(PyPlantPeriod *period, PlantReader *reader, double resolution, bool imu,
                 std::int64_t imu_hold_ticks, Buffer imu_state, In imu_constants, Buffer held,
-                Counters imu_counters, In draws, Buffer truth, Buffer effort,
+                Counters imu_counters, In draws, bool noise, In position_std,
+                In velocity_std, In noise_draws, Counters noise_counter, Buffer truth,
+                Buffer effort,
                 std::vector<int> actuated, std::vector<std::uintptr_t> functions,
                 std::vector<std::uintptr_t> objects, std::int64_t period_ns,
                 std::int64_t watchdog_ns, bool watchdog_on_receipt, int clock_every,
                 int com_every, int base_every, bool stop_on_fall, int clock_flag)
       : period_(period), reader_(reader), resolution_(resolution), imu_(imu),
         hold_(imu_hold_ticks), imu_state_(imu_state), constants_(imu_constants), held_(held),
-        counters_(imu_counters), draws_(draws), truth_(truth), effort_(effort),
+        counters_(imu_counters), draws_(draws), noise_(noise), position_std_(position_std),
+        velocity_std_(velocity_std), noise_draws_(noise_draws), noise_counter_(noise_counter),
+        truth_(truth), effort_(effort),
         actuated_(std::move(actuated)), period_ns_(period_ns), watchdog_ns_(watchdog_ns),
         on_receipt_(watchdog_on_receipt), clock_every_(clock_every), com_every_(com_every),
         base_every_(base_every), stop_on_fall_(stop_on_fall), clock_flag_(clock_flag) {
@@ -94,6 +98,13 @@ class SimDriverTick {
     encoder_ = reinterpret_cast<void *>(objects[1]);
     outbox_ = reinterpret_cast<void *>(objects[2]);
     frame_.resize(10 + 2 * reader_->joints() + 3 * reader_->feet());
+    measured_.resize(reader_->size());
+    const std::size_t n = reader_->joints();
+    if (noise_ && (position_std.shape(0) != n || velocity_std.shape(0) != n ||
+                   noise_counter.shape(0) != 1)) {
+      throw std::invalid_argument("SimDriverTick: the noise's standard deviations, one per "
+                                  "joint, and its counter");
+    }
   }
 
   // The tick after the state of tick ``tick`` (sensed last; its values in ``sensed``): the
@@ -117,6 +128,10 @@ class SimDriverTick {
       if (c[1] + 18 * periods > static_cast<std::int64_t>(draws_.shape(0))) {
         return NOT_ORDINARY;
       }
+    }
+    if (noise_ && noise_counter_.data()[0] + 2 * static_cast<std::int64_t>(reader_->joints()) *
+                      periods > static_cast<std::int64_t>(noise_draws_.shape(0))) {
+      return NOT_ORDINARY;
     }
     if (sensed.shape(0) != reader_->size()) {
       throw std::invalid_argument("SimDriverTick.run: the sensed state has " +
@@ -201,9 +216,24 @@ class SimDriverTick {
   long budget = 0;            // ticks before the statistics are due (LoopStats.attach)
 
  private:
-  // ScenarioSim.sense (no noise, no delay) into ``truth`` and the frame
+  // ScenarioSim.sense (no delay) into ``truth`` and the frame: the joints measured with
+  // SensorNoise.measure_values's draws
   void sense(double *truth) {
     reader_->observe(truth);
+    const double *measured = truth;
+    if (noise_) {
+      const std::size_t n = reader_->joints();
+      std::copy(truth, truth + reader_->size(), measured_.begin());
+      std::int64_t *next = noise_counter_.data();
+      const double *d = noise_draws_.data() + *next;
+      const double *ps = position_std_.data(), *vs = velocity_std_.data();
+      for (std::size_t i = 0; i < n; ++i) {
+        measured_[13 + i] = truth[13 + i] + ps[i] * d[i];
+        measured_[13 + n + i] = truth[13 + n + i] + vs[i] * d[n + i];
+      }
+      *next += 2 * static_cast<std::int64_t>(n);
+      measured = measured_.data();
+    }
     const double *sample = nullptr;
     if (imu_) {                              // ImuModel.due
       std::int64_t *c = counters_.data();
@@ -213,7 +243,7 @@ class SimDriverTick {
         c[1] += 18;
       }
     }
-    biped::sim::sense_frame(truth, reader_->joints(), reader_->feet(), resolution_, imu_,
+    biped::sim::sense_frame(measured, reader_->joints(), reader_->feet(), resolution_, imu_,
                             imu_state_.data(), constants_.data(), sample, held_.data(),
                             frame_.data());
   }
@@ -228,6 +258,9 @@ class SimDriverTick {
   Buffer held_;
   Counters counters_;
   In draws_;
+  bool noise_;
+  In position_std_, velocity_std_, noise_draws_;
+  Counters noise_counter_;
   Buffer truth_, effort_;
   std::vector<int> actuated_;
   std::int64_t period_ns_, watchdog_ns_;
@@ -240,7 +273,7 @@ class SimDriverTick {
   biped::SensorEncode encode_;
   biped::OutboxPublish publish_;
   void *slot_, *encoder_, *outbox_;
-  std::vector<double> frame_;
+  std::vector<double> frame_, measured_;
   std::int64_t fall_tick_ = -1, ticks_done_ = 0;
   std::vector<std::int64_t> com_ticks_;
   std::string digest_;
@@ -256,12 +289,15 @@ void bind_driver(nb::module_ &m) {
   m.attr("TICK_BASE") = static_cast<int>(TICK_BASE);
   nb::class_<SimDriverTick>(m, "SimDriverTick")
       .def(nb::init<PyPlantPeriod *, PlantReader *, double, bool, std::int64_t, Buffer, In,
-                    Buffer, Counters, In, Buffer, Buffer, std::vector<int>,
+                    Buffer, Counters, In, bool, In, In, In, Counters, Buffer, Buffer,
+                    std::vector<int>,
                     std::vector<std::uintptr_t>, std::vector<std::uintptr_t>, std::int64_t,
                     std::int64_t, bool, int, int, int, bool, int>(),
            nb::arg("period"), nb::arg("reader"), nb::arg("resolution"), nb::arg("imu"),
            nb::arg("imu_hold_ticks"), nb::arg("imu_state"), nb::arg("imu_constants"),
-           nb::arg("held"), nb::arg("imu_counters"), nb::arg("draws"), nb::arg("truth"),
+           nb::arg("held"), nb::arg("imu_counters"), nb::arg("draws"), nb::arg("noise"),
+           nb::arg("position_std"), nb::arg("velocity_std"), nb::arg("noise_draws"),
+           nb::arg("noise_counter"), nb::arg("truth"),
            nb::arg("effort"), nb::arg("actuated"), nb::arg("functions"), nb::arg("objects"),
            nb::arg("period_ns"), nb::arg("watchdog_ns"), nb::arg("watchdog_on_receipt"),
            nb::arg("clock_every"), nb::arg("com_every"), nb::arg("base_every"),

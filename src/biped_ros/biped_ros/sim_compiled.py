@@ -12,7 +12,7 @@ Python it says in bits: the truth's topics due (/sim/com, /sim/odom), a fall.
 
 Python's tick is the specification: a lock-step run is the same run, bit for bit, either way
 (test_dds.py). Where the compiled tick cannot run a scenario's ordinary ticks (the joint
-noise, a sensing or actuation delay, an operator on /cmd_vel: ScenarioSim.compiled_tick_ready),
+a sensing or actuation delay, an operator on /cmd_vel: ScenarioSim.compiled_tick_ready),
 the bridge runs Python's loop and says why.
 """
 from __future__ import annotations
@@ -103,7 +103,7 @@ class CompiledLoop:
         node, sim = self._node, self._node.sim
         m = compiled_sim()
         period, reader = sim.plant.period
-        imu = sim.sensors.imu
+        imu, noise = sim.sensors.imu, sim.noise
         state_out = node.state_out
         peek, published, slot = self.slot.functions
         encode, encoder = state_out.native.encode_function
@@ -112,7 +112,8 @@ class CompiledLoop:
         self._m = m
         self.tick = m.SimDriverTick(
             period, reader, sim.sensors.resolution_rad, imu.enabled, imu.hold_ticks,
-            imu.state, imu.constants, imu.held_values, imu.counters, imu.draws, self._truth,
+            imu.state, imu.constants, imu.held_values, imu.counters, imu.draws,
+            noise.enabled, *noise.stds, noise.draws, noise.counters, self._truth,
             node.effort_nm, node.actuated_index.tolist(), [peek, published, encode, publish],
             [slot, encoder, outbox], round(node.period_s * 1e9),
             node.safety.watchdog.timeout_ns, isinstance(node.timing, Realtime),

@@ -23,12 +23,20 @@ class SensorNoise:
     """Zero-mean white noise on measured joint positions and velocities (paper V.A).
 
     Standard deviations per joint kind (NoiseConfig); passive joints get none (the
-    controller does not read them).
+    controller does not read them). The draws come a block of ticks at a time, refilled in
+    place (the bridge's compiled tick reads them, and the next one's index, where they are):
+    the same numbers, in the same order, as n for the positions and n for the velocities a
+    tick.
     """
+
+    BLOCK = 256                 # ticks drawn at once
 
     def __init__(self, config: NoiseConfig, seed: int, joint_names: tuple[str, ...]) -> None:
         self._config = config
         self._rng = np.random.default_rng(seed)
+        self._n = len(joint_names)
+        self.draws = np.zeros(2 * self._n * self.BLOCK)
+        self.counters = np.array([len(self.draws)], dtype=np.int64)    # the next draw
         kinds = [name[2:] for name in joint_names]
         self._pos_std = config.scale * np.array(
             [config.position_std_rad[NOISE_JOINT_KINDS.index(k)] if k in NOISE_JOINT_KINDS
@@ -41,23 +49,39 @@ class SensorNoise:
     def enabled(self) -> bool:
         return self._config.enabled
 
+    @property
+    def stds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(position, velocity) standard deviations per joint."""
+        return self._pos_std, self._vel_std
+
+    def _tick_draws(self) -> np.ndarray:
+        """This tick's 2n draws: the positions' then the velocities'."""
+        n2, draws = 2 * self._n, self.draws
+        i = int(self.counters[0])
+        if i + n2 > len(draws):
+            draws[:] = self._rng.standard_normal(len(draws))
+            i = 0
+        self.counters[0] = i + n2
+        return draws[i:i + n2]
+
     def measure_values(self, values: np.ndarray, n: int) -> np.ndarray:
         """:meth:`measure` on a state's values (biped_sim.plant.MujocoSim.observe_values: the
         n joint positions from 13, the velocities after them): the same draws, in order."""
         if not self._config.enabled:
             return values
+        d = self._tick_draws()
         out = values.copy()
-        out[13:13 + n] = values[13:13 + n] + self._pos_std * self._rng.standard_normal(n)
-        out[13 + n:13 + 2 * n] = values[13 + n:13 + 2 * n] + \
-            self._vel_std * self._rng.standard_normal(n)
+        out[13:13 + n] = values[13:13 + n] + self._pos_std * d[:n]
+        out[13 + n:13 + 2 * n] = values[13 + n:13 + 2 * n] + self._vel_std * d[n:]
         return out
 
     def measure(self, state: RobotState) -> RobotState:
         if not self._config.enabled:
             return state
         n = state.joint_position_rad.shape[0]
-        pos = state.joint_position_rad + self._pos_std * self._rng.standard_normal(n)
-        vel = state.joint_velocity_radps + self._vel_std * self._rng.standard_normal(n)
+        d = self._tick_draws()
+        pos = state.joint_position_rad + self._pos_std * d[:n]
+        vel = state.joint_velocity_radps + self._vel_std * d[n:]
         return RobotState(state.stamp_ns, state.base_position_world, state.base_quat_xyzw,
                           state.base_linear_velocity_body, state.base_angular_velocity_body,
                           pos, vel, state.foot_force_sole)

@@ -123,9 +123,6 @@ class ScenarioSim:
     def compiled_tick_ready(self) -> str:
         """'' when the bridge's compiled tick (biped_native._sim.SimDriverTick) can run this
         scenario's ordinary ticks, else why not (what only the Python tick does)."""
-        scenario = self.scenario
-        if scenario.noise.enabled:
-            return 'the joint noise (noise.enabled)'
         if self._frames.maxlen != 1 or self._torques.maxlen != 1:
             return 'a sensing or actuation delay'
         if not self._record:
