@@ -124,7 +124,7 @@ def test_a_disk_another_process_fills_is_said_and_the_walk_goes_on(small_disk):
     env = {**os.environ, 'ROS_DOMAIN_ID': str(next(_domains)),
            'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
     walk = subprocess.Popen([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
-                             '--duration', '8.0', '--out', str(out), '--no-figures',
+                             '--duration', '20.0', '--out', str(out), '--no-figures',
                              '--no-progress', '--set', 'min_free_bytes=0'], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     wait_for_progress(walk, out, 2.0)
@@ -214,8 +214,10 @@ def test_a_lockstep_walk_waits_for_a_stalled_recorder_so_its_bag_loses_nothing(t
     env = {**os.environ, 'ROS_DOMAIN_ID': str(next(_domains)),
            'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
     leave_stale_ports(env)
+    # long enough that the stall falls well inside the run (lock-step runs several times
+    # faster than real time here)
     walk = subprocess.Popen([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
-                             '--duration', '10.0', '--out', str(out), '--no-figures',
+                             '--duration', '30.0', '--out', str(out), '--no-figures',
                              '--no-progress', '--set', f'recorder_lag_s={lag_s}'], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     wait_for_progress(walk, out, 2.0)

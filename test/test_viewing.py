@@ -268,8 +268,10 @@ def test_biped_view_draws_a_bag_in_a_browser_and_its_moments_differ(walk_with_tf
 def test_biped_view_draws_a_live_walk(tmp_path):
     domain = next(_domains)
     environment = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
+    # on the wall clock: it outlasts the screenshots (lock-step runs several times faster)
     walk = subprocess.Popen([sys.executable, '-m', 'biped_cli.main', 'walk', '--mode', 'dds',
-                             '--duration', '200.0', '--out', str(tmp_path / 'w'),
+                             '--timing', 'realtime', '--duration', '200.0',
+                             '--out', str(tmp_path / 'w'),
                              '--no-figures', '--no-progress', '--no-bag'], env=environment,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:

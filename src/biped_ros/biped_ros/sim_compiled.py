@@ -99,7 +99,6 @@ class CompiledLoop:
     def _build(self) -> None:
         """The compiled tick, once the bridge knows what it publishes (before_start)."""
         from biped_sim.plant import compiled_sim
-        from .sources import rcl_module
         node, sim = self._node, self._node.sim
         m = compiled_sim()
         period, reader = sim.plant.period
@@ -120,7 +119,6 @@ class CompiledLoop:
             node.clock_every, node.truth_out.every, node.truth_out.base_every,
             node.stop_on_fall, state_out.clock_flag)
         node.loop_stats.attach(self.tick)
-        rcl_module()      # (the stream's module: loaded with the command stream)
 
     def _sync(self) -> None:
         """Before a Python tick: what the compiled intake and tick did, where Python's
