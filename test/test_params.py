@@ -288,3 +288,27 @@ def test_a_common_key_that_no_node_declares_is_an_error(tmp_path):
     path.write_text(yaml.safe_dump(tree))
     with pytest.raises(ConfigError, match=r'/\*\* sets contact_force, which no node declares'):
         load_stack_config(path)
+
+
+def test_a_run_s_command_token_is_read_by_rcl_as_the_string_it_is(tmp_path):
+    """rcl's parameter file parser reads a hex string such as 1539394222620e97 as a double
+    (a string parameter then refuses it: a walk that failed to start at random); the tokens
+    biped walk makes start with a letter and stay strings."""
+    rclpy = pytest.importorskip('rclpy', reason='the rcl parser is ROS 2 Python\'s (rclpy)')
+    from rclpy.node import Node
+    from biped_cli.run.dds import command_token
+    tokens = [command_token() for _ in range(50)]
+    assert all(t[0].isalpha() and len(t) == 17 for t in tokens) and len(set(tokens)) == 50
+    params = tmp_path / 'p.yaml'
+    params.write_text('probe:\n  ros__parameters:\n    numeric: 1539394222620e97\n'
+                      f'    token: {tokens[0]}\n')
+    context = rclpy.Context()
+    rclpy.init(args=['--ros-args', '--params-file', str(params)], context=context)
+    try:
+        node = Node('probe', context=context)
+        with pytest.raises(Exception, match='DOUBLE'):
+            node.declare_parameter('numeric', 'a string')
+        assert node.declare_parameter('token', 'a string').value == tokens[0]
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)

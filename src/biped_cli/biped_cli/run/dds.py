@@ -79,6 +79,13 @@ def placement(compose: str, pin: bool) -> dict[str, str]:
             **{n: rest for n in NODES if n not in COMPOSITIONS[compose]}}
 
 
+def command_token() -> str:
+    """A fresh token of the commander (safety.command_token): a letter first, since rcl's
+    parameter file parser reads a hex string such as 1539394222620e97 as a number (a double),
+    which the string parameter then refuses."""
+    return 'k' + secrets.token_hex(8)
+
+
 def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
                 result_path: Path, bag: Path | None, cpus: dict[str, str] | None = None,
                 realtime: bool = True, token: str | None = None,
@@ -92,7 +99,7 @@ def params_tree(stack: StackConfig, scenario: ScenarioConfig, timing_mode: str,
     ``robot``: the robot (biped_cli.robots; default the paper's): its URDF for every node
     (``robot_description_path``), its names in the ``robot.`` section of each node that reads
     them (node_specs)."""
-    token = secrets.token_hex(8) if token is None else token
+    token = command_token() if token is None else token
     stats = {name: {'stats_path': str(result_path.parent / f'{name}_stats.json'),
                     'realtime.enabled': realtime, 'realtime.cpus': (cpus or {}).get(name, '')}
              for name in CONTROL_NODES}
