@@ -31,6 +31,7 @@
 #include <rmw/types.h>
 
 #include "fast_tick.hpp"
+#include "tick_times.hpp"
 
 namespace nb = nanobind;
 
@@ -143,19 +144,14 @@ class Ticker {
         return TICKED;
       }
       publish_all(out_, publishers_);
-      compute_s_.push_back(out_.compute_s);
-      kernel_s_.push_back(out_.kernel_s);
+      times_.compute_s.push_back(out_.compute_s);
+      times_.kernel_s.push_back(out_.kernel_s);
       --budget;
     }
   }
 
-  std::size_t count() const { return compute_s_.size(); }
-  nb::object take_times() {
-    nb::object times = nb::make_tuple(compute_s_, kernel_s_);
-    compute_s_.clear();
-    kernel_s_.clear();
-    return times;
-  }
+  std::size_t count() const { return times_.count(); }
+  nb::object take_times() { return times_.take(); }
 
   bool enabled = false;
   long budget = 0;
@@ -165,7 +161,7 @@ class Ticker {
   void *path_;
   std::vector<std::uintptr_t> publishers_;
   biped::FastOut out_;
-  std::vector<double> compute_s_, kernel_s_;
+  biped::TickTimes times_;
 };
 
 // A compiled encoder's messages published with rcl in one call (the driver's sensor

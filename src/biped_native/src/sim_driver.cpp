@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "driver_abi.hpp"
+#include "tick_times.hpp"
 #include "sim_period.hpp"
 #include "sim_plant.hpp"
 
@@ -150,7 +151,7 @@ class SimDriverTick {
       if (!period_->step(torque, actuated_.size(), nullptr)) {
         throw std::runtime_error("SimDriverTick: the command's torque is not valid");
       }
-      kernel_s_.push_back(period_->step_s());
+      times_.kernel_s.push_back(period_->step_s());
       const bool fallen = period_->finish(static_cast<long>(k), k * period_ns_ * 1e-9, state);
       if (k % com_every_ == 0) com_ticks_.push_back(k);
       if (fallen && fall_tick_ < 0) {
@@ -181,7 +182,7 @@ class SimDriverTick {
     }
     if (!com_ticks_.empty()) result |= TICK_COM;
     if (k % base_every_ == 0) result |= TICK_BASE;
-    compute_s_.push_back(
+    times_.compute_s.push_back(
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     --budget;
     return result;
@@ -204,13 +205,8 @@ class SimDriverTick {
     return out;
   }
   // LoopStats.attach's ticker: the ticks made here since the last take_times
-  std::size_t count() const { return compute_s_.size(); }
-  nb::object take_times() {
-    nb::object times = nb::make_tuple(compute_s_, kernel_s_);
-    compute_s_.clear();
-    kernel_s_.clear();
-    return times;
-  }
+  std::size_t count() const { return times_.count(); }
+  nb::object take_times() { return times_.take(); }
 
   bool blocked = true;        // Python's: safe mode, a command authority held, not started
   long budget = 0;            // ticks before the statistics are due (LoopStats.attach)
@@ -277,7 +273,7 @@ class SimDriverTick {
   std::int64_t fall_tick_ = -1, ticks_done_ = 0;
   std::vector<std::int64_t> com_ticks_;
   std::string digest_;
-  std::vector<double> compute_s_, kernel_s_;
+  biped::TickTimes times_;
 };
 
 }  // namespace

@@ -21,24 +21,24 @@ import time
 
 import numpy as np
 
+from biped_core.errors import ConfigError
 from biped_core.sensors import SensorFrame
 from biped_core.side import Side
 
 from .bridge_timing import Lockstep, Realtime, SlotCommands, Spin, SpinUntil
 from .driver_node import DriverNode
-
-# the simulator bridge (biped_ros.sim_bridge.SimBridgeNode, which imports this module): a
-# DriverNode with the simulator, its truth's publishers and the hooks the loop calls
-SimBridgeNode = DriverNode
+from .sources import rcl_module
 
 
-def unavailable(node: SimBridgeNode) -> str:
-    """'' when the bridge's ordinary ticks can be compiled, else why not."""
+def unavailable(node: DriverNode) -> str:
+    """'' when the bridge's ordinary ticks can be compiled, else why not. ``node``: the
+    simulator bridge (biped_ros.sim_bridge.SimBridgeNode, which imports this module)."""
     if not node.compiled:
         return 'message_path: python'
-    from .sources import _rcl
-    if _rcl is None:
-        return 'no biped_native._rcl'
+    try:
+        rcl_module()
+    except ConfigError as exc:
+        return str(exc)
     if node.operator.schedule.active:
         return 'an operator on /cmd_vel (command.*)'
     kind = type(node)
@@ -56,8 +56,7 @@ class CommandStream:
     stream's source and goes to the slot. A command the slot refuses (STREAM_REFUSED) is
     read by the intake too, which says why."""
 
-    def __init__(self, node: SimBridgeNode, slot, subscription) -> None:
-        from .sources import rcl_module
+    def __init__(self, node: DriverNode, slot, subscription) -> None:
         self._node = node
         self.slot = slot
         self._rcl = rcl = rcl_module()
@@ -89,7 +88,7 @@ class CommandStream:
 class CompiledLoop:
     """DriverNode.run for the simulator bridge with the ordinary ticks compiled."""
 
-    def __init__(self, node: SimBridgeNode, slot) -> None:
+    def __init__(self, node: DriverNode, slot) -> None:
         self._node = node
         self.slot = slot
         self.commands = SlotCommands(slot)

@@ -68,7 +68,6 @@ class ScenarioSim:
         self.pushes = PushSchedule(scenario.push, config.control_period_s)
         self.terrain = TerrainSchedule(scenario.terrain)
         self.n_ticks = round(scenario.duration_s / config.control_period_s)
-        self._period_ns = round(config.control_period_s * 1e9)
         # without a trace (a soak), memory stays flat; the preallocated one grows by design
         self.trace = Trace(self.n_ticks if record_trace else 0)
         self._record = record_trace
@@ -137,7 +136,7 @@ class ScenarioSim:
         start, end = self.pushes.ticks_range
         if tick < end:
             at = min(at, start)
-        terrain = self.terrain.first_tick(self._period_ns)
+        terrain = self.terrain.first_tick(self.plant.period_ns)
         if terrain is not None:
             at = min(at, terrain)
         return at
@@ -153,7 +152,7 @@ class ScenarioSim:
         self._truth_values, self._truth = truth_values, None
         self._truth_stamp_ns = self.plant.stamp_ns
         if fall_tick >= 0 and not self.fell:
-            self.fell, self.fall_time_s = True, fall_tick * self._period_ns / 1e9
+            self.fell, self.fall_time_s = True, fall_tick * self.plant.period_ns / 1e9
             return True
         return False
 
