@@ -334,6 +334,39 @@ def test_a_walk_refuses_a_domain_that_already_has_a_stack(tmp_path):
     assert not (tmp_path / 'w' / 'bridge_result.json').exists()      # it never walked
 
 
+def test_the_domain_probe_listens_until_it_has_seen_the_runs_own_nodes():
+    """A stack's node that appears only after the probe's minimum listening time (as on a
+    loaded machine, where discovery is slow) is still found, because the probe listens until
+    one of the run's own nodes (its enclave) is seen; a process of the run that exits stops
+    it without a verdict."""
+    import rclpy
+    from rclpy.context import Context
+    from biped_cli.run.domain import LISTEN_S, Probe
+    domain = next(_domains)
+    enclave = '/biped_probe_test'
+    probe = Probe(domain, enclave)
+    contexts = []
+
+    def node(name: str, *ros_args: str) -> None:
+        context = Context()
+        rclpy.init(args=['n', '--ros-args', *ros_args], context=context, domain_id=domain)
+        contexts.append((context, rclpy.create_node(name, context=context)))
+    try:
+        time.sleep(LISTEN_S + 1.0)
+        node('wbos_controller')                          # another stack's, late
+        time.sleep(0.5)
+        node('sim_bridge', '--enclave', enclave)          # the run's own
+        assert probe.result() == ['wbos_controller']
+    finally:
+        for context, n in contexts:
+            n.destroy_node()
+            rclpy.shutdown(context=context)
+    quitting = Probe(next(_domains), enclave)
+    started = time.monotonic()
+    assert quitting.result(given_up=lambda: time.monotonic() - started > 0.5) is None
+    assert time.monotonic() - started < LISTEN_S
+
+
 def start_walk(out: Path, domain: int | None, duration: float) -> subprocess.Popen:
     environment = env(domain if domain is not None else 0)
     if domain is None:

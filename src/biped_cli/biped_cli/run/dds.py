@@ -242,12 +242,15 @@ def run_dds(stack: StackConfig, scenario: ScenarioConfig, out: Path, timing_mode
                  *claim.ros_args(), '--params-file', str(params)],
                 env=env, stdout=subprocess.PIPE if name == driver else log,
                 stderr=subprocess.STDOUT, text=True, preexec_fn=die_with_parent)
-        claim.confirm()           # the probe listened while they started: no other stack
+
+        def exited() -> str:
+            return next((f'{n} exited with code {p.returncode}; see {out / (n + ".log")}'
+                         for n, p in procs.items() if p.poll() is not None), '')
+        # the probe listened while they started: no other stack (an exit is drive's to say)
+        claim.confirm(given_up=lambda: bool(exited()))
         bridge = procs[driver]
         try:
-            drive(domain, MANAGED, out, exited=lambda: next(
-                (f'{n} exited with code {p.returncode}; see {out / (n + ".log")}'
-                 for n, p in procs.items() if p.poll() is not None), ''))
+            drive(domain, MANAGED, out, exited=exited)
         except BipedError as exc:
             stack_dumps(procs)
             if bridge.poll() is not None and bridge.stdout is not None:

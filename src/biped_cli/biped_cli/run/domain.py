@@ -8,10 +8,14 @@ its domain before it starts anything:
    message that refuses a second run. (ROS's domain_coordinator binds a port per domain for
    the same purpose; a port cannot say who holds it.)
 2. **Stacks it cannot lock out** (on other hosts, or started with ``ros2 run``): a discovery
-   probe, LISTEN_S long. A run tags its own nodes with an enclave of its own
+   probe. A run tags its own nodes with an enclave of its own
    (``--ros-args --enclave /biped_<token>``, a name in the graph when DDS security is off),
    so the probe can listen while the run's nodes start and tell them from another stack's
-   (:class:`Probe`); with security on, enclaves are the user's, and the probe listens first.
+   (:class:`Probe`). It listens until it has seen one of the run's own nodes (started after
+   the probe, so discovery has had time to reach what was there before it) and LISTEN_S has
+   passed, at most OWN_NODES_S: a fixed time alone missed a node on a loaded 2-core machine,
+   where the run's own processes starting take the CPU discovery needs. With security on,
+   enclaves are the user's, and the probe listens LISTEN_S first.
 
 With ``ROS_DOMAIN_ID`` set, a claimed or busy domain refuses the run, naming it and the other
 run; without it, domain 0 is tried first (where ROS tools look by default), then free ones,
@@ -30,6 +34,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 from biped_core.errors import BipedError
 
@@ -39,6 +44,7 @@ STACK_NODES = frozenset({'sim_bridge', 'state_estimator', 'wbos_controller',
                          'foot_placement_planner', 'recorder', 'container', 'driver_template',
                          'conformance_kit', 'ros2_control_adapter', 'player', 'robot_tf'})
 LISTEN_S = 2.5                 # discovery on this host: 0.1-2 s (a loaded machine)
+OWN_NODES_S = 60.0             # the run's own nodes not seen by then: discovery is broken
 POLL_S = 0.1
 DOMAINS = range(1, 102)        # the domain ids whose ports do not collide (docs/ros.md)
 LOCK_DIR = Path(tempfile.gettempdir()) / 'biped-domains'
@@ -94,7 +100,8 @@ def holder_of(fd: int) -> str:
 def stack_nodes_in(domain: int, listen_s: float = LISTEN_S, ignore_enclave: str = '',
                    stop: threading.Event | None = None) -> list[str]:
     """The biped nodes running in ``domain`` (as seen from this host), but those of the
-    enclave ``ignore_enclave`` (this run's own)."""
+    enclave ``ignore_enclave`` (this run's own). With an enclave, it listens until it has
+    also seen one of that enclave's nodes (BipedError when none is seen in OWN_NODES_S)."""
     import rclpy
     from rclpy.context import Context
     context = Context()
@@ -102,13 +109,23 @@ def stack_nodes_in(domain: int, listen_s: float = LISTEN_S, ignore_enclave: str 
     try:
         node = rclpy.create_node('biped_walk_domain_probe', context=context,
                                  start_parameter_services=False)
-        deadline = time.monotonic() + listen_s
+        start = time.monotonic()
         found: set[str] = set()
-        while not found and time.monotonic() < deadline and not (stop and stop.is_set()):
+        own = not ignore_enclave
+        while not found and not (stop and stop.is_set()):
+            waited = time.monotonic() - start
+            if own and waited >= listen_s:
+                break
+            if waited >= OWN_NODES_S:
+                raise BipedError(f'none of this run\'s own nodes (enclave {ignore_enclave}) '
+                                 f'appeared in ROS domain {domain} in {OWN_NODES_S:.0f} s: '
+                                 'discovery on this host is not working (see docs/ros.md)')
             time.sleep(POLL_S)
-            found = {name for name, _, enclave in
-                     node.get_node_names_and_namespaces_with_enclaves()
-                     if name in STACK_NODES and enclave != ignore_enclave}
+            for name, _, enclave in node.get_node_names_and_namespaces_with_enclaves():
+                if enclave == ignore_enclave:
+                    own = True
+                elif name in STACK_NODES:
+                    found.add(name)
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
@@ -124,6 +141,7 @@ class Probe:
     enclave: str
     _found: list[str] = field(default_factory=list)
     _error: BaseException | None = None
+    _stop: threading.Event = field(default_factory=threading.Event)
 
     def __post_init__(self) -> None:
         self._thread = threading.Thread(target=self._listen, name='domain_probe', daemon=True)
@@ -131,13 +149,23 @@ class Probe:
 
     def _listen(self) -> None:
         try:
-            self._found = stack_nodes_in(self.domain, ignore_enclave=self.enclave)
+            self._found = stack_nodes_in(self.domain, ignore_enclave=self.enclave,
+                                         stop=self._stop)
         except BaseException as exc:                # reported by result(), in the run
             self._error = exc
 
-    def result(self) -> list[str]:
-        self._thread.join()
+    def result(self, given_up: Callable[[], bool] = lambda: False) -> list[str] | None:
+        """The other stacks' nodes; None when ``given_up()`` turned true while it listened
+        (one of the run's processes exited: the run reports that, not the probe)."""
+        while self._thread.is_alive():
+            self._thread.join(POLL_S)
+            if self._thread.is_alive() and given_up():
+                self._stop.set()
+                self._thread.join()
+                return None
         if self._error is not None:
+            if isinstance(self._error, BipedError):
+                raise self._error
             raise BipedError(f'the probe of ROS domain {self.domain} failed: {self._error}')
         return self._found
 
@@ -158,10 +186,12 @@ class Claim:
         """What each of the run's nodes gets after ``--ros-args``."""
         return ['--enclave', self.enclave] if self.enclave else []
 
-    def confirm(self) -> None:
-        """Wait for the probe: BipedError naming another stack's nodes in the domain."""
+    def confirm(self, given_up: Callable[[], bool] = lambda: False) -> None:
+        """Wait for the probe: BipedError naming another stack's nodes in the domain. It
+        stops listening when ``given_up()`` (a process of the run exited: the caller says
+        so)."""
         if self.probe is not None:
-            busy = self.probe.result()
+            busy = self.probe.result(given_up)
             self.probe = None
             if busy:
                 self.lock.release()
