@@ -124,41 +124,43 @@ def test_services_are_answered_through_their_own_wait_set(two_contexts):
     client_node.destroy_node()
 
 
-def test_an_urgent_service_is_polled_at_every_poll_and_the_routine_ones_at_their_period(
-        two_contexts):
-    """A service marked ``biped_urgent`` (the emergency stop) is answered at the next
-    service poll; the routine ones (parameters, lifecycle) wait for their own period."""
+def test_only_a_service_with_a_request_is_taken_from_and_it_is_answered_at_the_next_poll(
+        two_contexts, monkeypatch):
+    """The middleware counts each service's requests (biped_native._rcl.RequestWatch): a
+    poll takes only from the service that has one, answers it, and takes from none when no
+    request came."""
     from rclpy.executors import SingleThreadedExecutor
     from std_srvs.srv import Trigger
+    import biped_ros.executor as executor_module
     server_ctx, client_ctx = two_contexts
     server = rclpy.create_node('server', context=server_ctx, enable_rosout=False)
 
     def answer(_request, response):
         response.success = True
         return response
-    server.create_service(Trigger, '/urgent', answer).biped_urgent = True
-    server.create_service(Trigger, '/routine', answer)
-    executor = TakeExecutor(server_ctx, service_period_s=0.0, others_period_s=1e9,
-                            routine_period_s=1e9)
+    for name in ('/asked', '/idle'):
+        server.create_service(Trigger, name, answer)
+    taken: list[str] = []
+    serve = executor_module.serve
+    monkeypatch.setattr(executor_module, 'serve',
+                        lambda service: taken.append(service.srv_name) or serve(service))
+    executor = TakeExecutor(server_ctx, service_period_s=0.0, others_period_s=1e9)
     executor.add_node(server)
-    executor.spin_once(0.0)                 # the first poll (the routine ones too)
+    for _ in range(5):
+        executor.spin_once(0.0)
+    assert taken == []                       # nothing asked: no take attempt at all
     client_node = rclpy.create_node('client', context=client_ctx, enable_rosout=False)
-    clients = {n: client_node.create_client(Trigger, n) for n in ('/urgent', '/routine')}
+    client = client_node.create_client(Trigger, '/asked')
     client_side = SingleThreadedExecutor(context=client_ctx)
     client_side.add_node(client_node)
-    assert all(c.wait_for_service(timeout_sec=10.0) for c in clients.values())
-    futures = {n: c.call_async(Trigger.Request()) for n, c in clients.items()}
-
-    def spin(seconds: float) -> None:
-        end = time.monotonic() + seconds
-        while time.monotonic() < end and not all(f.done() for f in futures.values()):
-            executor.spin_once(0.005)
-            client_side.spin_once(timeout_sec=0.005)
-    spin(2.0)
-    assert futures['/urgent'].done() and not futures['/routine'].done()
-    executor._next_routine_poll = 0.0       # the routine period is over
-    spin(10.0)
-    assert futures['/routine'].done() and futures['/routine'].result().success
+    assert client.wait_for_service(timeout_sec=10.0)
+    future = client.call_async(Trigger.Request())
+    end = time.monotonic() + 10.0
+    while time.monotonic() < end and not future.done():
+        executor.spin_once(0.005)
+        client_side.spin_once(timeout_sec=0.005)
+    assert future.done() and future.result().success
+    assert set(taken) == {'/asked'} and '/idle' not in taken
     server.destroy_node()
     client_node.destroy_node()
 

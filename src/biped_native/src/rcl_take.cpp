@@ -324,6 +324,8 @@ class StreamSet {
 
 }  // namespace
 
+void bind_requests(nb::module_ &m);   // rcl_requests.cpp
+
 NB_MODULE(_rcl, m) {
   m.doc() = "A take that names the message's publisher (biped_ros.sources)";
   m.attr("GID_SIZE") = static_cast<int>(RMW_GID_STORAGE_SIZE);
@@ -382,4 +384,5 @@ NB_MODULE(_rcl, m) {
       .def_prop_ro("took", &StreamSet::took,
                    "after STREAM_EMPTY: a bit for each group whose streams took a message")
       .def("__len__", &StreamSet::size);
+  bind_requests(m);
 }

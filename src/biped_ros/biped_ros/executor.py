@@ -5,13 +5,14 @@ delivered through rclpy's EventsExecutor, and between two nodes of one process F
 delivers synchronously (`bench/message_cost.py`, `bench/middleware_cost.py`; the figures in
 docs/benchmarks.md). So :class:`TakeExecutor` drains each subscription's queue
 of its nodes, calling the subscription's callback with the (raw) message, and waits on one
-wait set of them when nothing has come. The urgent services (a node marks them
-``biped_urgent``: the emergency stop) are polled every ``service_period_s``, the routine
-ones (parameters, lifecycle) every ``routine_period_s``, each by an attempt to take a
-request (biped_ros.waitset.serve: about 1.4 us a service here, where an rcl wait set over
-them costs about 85 us even for one: `bench/middleware_cost.py`), the publishers' and
-subscriptions' QoS event handlers every
-``others_period_s`` through another (EventWait); an inner rclpy executor serves what is left
+wait set of them when nothing has come. The services are served every ``service_period_s``:
+the middleware counts each service's requests as they come (biped_native._rcl.RequestWatch,
+its new-request callback), and only a service with one is taken from
+(biped_ros.waitset.serve). An rcl wait set over them costs about 85 us even for one
+(`bench/middleware_cost.py`), and a take attempt on each of the container's 49 services
+every poll cost about 27 us a tick on the slower VM. The publishers' and subscriptions' QoS
+event handlers are served every ``others_period_s`` through another wait set (EventWait); an
+inner rclpy executor serves what is left
 (timers, guard conditions, clients, other waitables), at that period too, where a node has
 any (the stack's nodes have none): one poll of rclpy's executor builds a wait set of every
 entity of every node and costs 0.5-0.9 ms of CPU for the container's four nodes here (AMD
@@ -39,10 +40,10 @@ from rclpy.subscription import Subscription
 
 from rclpy.event_handler import EventHandler
 
+from .sources import rcl_module
 from .waitset import EventWait, SubscriptionWait, serve
 
-SERVICE_PERIOD_S = 0.01     # the urgent services (the emergency stop)
-ROUTINE_PERIOD_S = 0.05     # the routine ones (parameters, lifecycle transitions)
+SERVICE_PERIOD_S = 0.01     # the services' requests (the emergency stop's among them)
 OTHERS_PERIOD_S = 1.0       # QoS events (incompatible QoS, type); timers, guard conditions
 SERVICE_POLL_S = 0.0006     # spin_until polls the services when this much time is left ...
 SERVICE_OVERDUE_S = 0.1     # ... or, whatever is left, once they wait this long
@@ -63,18 +64,15 @@ class _Others(SingleThreadedExecutor):
 class TakeExecutor:
     def __init__(self, context: Context | None = None,
                  service_period_s: float = SERVICE_PERIOD_S,
-                 others_period_s: float = OTHERS_PERIOD_S,
-                 routine_period_s: float = ROUTINE_PERIOD_S) -> None:
+                 others_period_s: float = OTHERS_PERIOD_S) -> None:
         from rclpy.utilities import get_default_context
         self._context = context or get_default_context()
         self._nodes: list[Node] = []
         self._subs: list = []
         self._plan: list = []           # (subscription, state stream) of the others
         self._wait = SubscriptionWait(self._context)
-        self._service_list: list[Service] = []       # the urgent services
-        self._routine_list: list[Service] = []       # ... and the others
-        self._routine_period_s = max(routine_period_s, service_period_s)
-        self._next_routine_poll = 0.0
+        self._service_list: list[Service] = []       # in the order the watch has them
+        self._requests = rcl_module().RequestWatch()  # which services have a request
         self._event_list: list[EventHandler] = []
         self._event_wait = EventWait(self._context)
         self._rclpy_needed = False      # timers, guard conditions, clients, other waitables
@@ -108,9 +106,8 @@ class TakeExecutor:
     def _refresh(self) -> None:
         """Every subscription and service of the nodes (the recorder and others add them as
         they go)."""
-        services = [s for node in self._nodes for s in node.services]
-        self._service_list = [s for s in services if getattr(s, 'biped_urgent', False)]
-        self._routine_list = [s for s in services if not getattr(s, 'biped_urgent', False)]
+        self._service_list = [s for node in self._nodes for s in node.services]
+        self._requests.watch([s.handle.pointer for s in self._service_list])
         waitables = [w for node in self._nodes for w in node.waitables]
         self._event_list = [w for w in waitables if isinstance(w, EventHandler)]
         self._rclpy_needed = len(self._event_list) < len(waitables) or any(
@@ -250,14 +247,10 @@ class TakeExecutor:
         transition subscribes and publishes) and every ``others_period_s``: listing them
         walks every entity of every node, a poll's largest part when done at each."""
         served = False
-        for service in self._service_list:
-            while serve(service):
+        services = self._service_list
+        for index in self._requests.pending():
+            while serve(services[index]):
                 served = True
-        if now >= self._next_routine_poll:
-            for service in self._routine_list:
-                while serve(service):
-                    served = True
-            self._next_routine_poll = now + self._routine_period_s
         if served:
             self._refresh()
         self._next_service_poll = now + self._service_period_s

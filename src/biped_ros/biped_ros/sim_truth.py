@@ -22,7 +22,6 @@ from rclpy.qos import QoSProfile
 from std_msgs.msg import String
 
 from biped_core.params import flatten
-from biped_core.state import RobotState
 from biped_sim.scenario import ScenarioConfig
 from biped_wire import names
 from biped_wire.cdr import odometry_template, wrench_stamped_template
@@ -48,11 +47,11 @@ class SimTruthPublisher:
         self._push = wrench_stamped_template(names.ODOM_FRAME)
         self._odom = StateEncoder(())
 
-    def publish_base(self, truth: Callable[[], RobotState], tick: int) -> None:
-        """The true floating base of tick ``tick`` (/sim/odom), on its ticks (``truth()``
-        only then)."""
+    def publish_base(self, base: Callable[[], tuple[np.ndarray, int]], tick: int) -> None:
+        """The true floating base of tick ``tick`` (/sim/odom), on its ticks (``base()``
+        only then: its 13 values and stamp, ScenarioSim.truth_base)."""
         if tick % self.base_every == 0:
-            self.odom.publish(self._odom.odometry(truth()))
+            self.odom.publish(self._odom.odometry_values(*base()))
 
     def publish(self, tick: int, stamp_ns: int,
                 com: Callable[[], tuple[np.ndarray, np.ndarray]],

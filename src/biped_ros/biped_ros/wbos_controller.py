@@ -116,8 +116,8 @@ class WbosControllerNode(ManagedStackNode):
         self._internals = InternalsEncoder()
         self._last_velocity = None                  # of the last state (the safe command)
         self._last_stamp_ns = 0
-        self.create_service(Trigger, '~/emergency_stop', self._emergency_stop
-                            ).biped_urgent = True        # polled every 10 ms (executor)
+        # served within 10 ms of its request, in the tick's slack (biped_ros.executor)
+        self.create_service(Trigger, '~/emergency_stop', self._emergency_stop)
 
     def _reconfigure(self, config: ControllerConfig) -> None:
         self._guard.controller.reconfigure(config)

@@ -100,6 +100,14 @@ class ScenarioSim:
         """The true state sensed last, as values (MujocoSim.observe_values's layout)."""
         return self._truth_values
 
+    def truth_base(self) -> tuple[np.ndarray, int]:
+        """The true floating base sensed last, without building the state: position (world),
+        orientation (x, y, z, w), linear and angular velocity (body), 13 values (a view), and
+        its stamp [ns]."""
+        if not self._truth_values.size:
+            raise BipedError('ScenarioSim.truth_base before the first sense()')
+        return self._truth_values[:13], self._truth_stamp_ns
+
     @property
     def time_s(self) -> float:
         """The time of the state sensed last [s] (the truth's, without building it)."""

@@ -67,6 +67,14 @@ class StateEncoder:
               + state.base_angular_velocity_body.tolist())
         return t.serialize(state.stamp_ns)
 
+    def odometry_values(self, base: np.ndarray, stamp_ns: int) -> bytes:
+        """:meth:`odometry` of a base as 13 values: position (world), orientation (x, y, z,
+        w), linear and angular velocity (body)."""
+        t = self._odom
+        t.set('pose', base[0:7].tolist())
+        t.set('twist', base[7:13].tolist())
+        return t.serialize(stamp_ns)
+
     def contact(self, state: RobotState | SensorFrame, side: Side) -> bytes:
         """Point foot: the force only; the torque about the sole origin is zero."""
         t = self._contacts[side]
