@@ -354,8 +354,12 @@ def test_the_domain_probe_listens_until_it_has_seen_the_runs_own_nodes():
     try:
         time.sleep(LISTEN_S + 1.0)
         node('wbos_controller')                          # another stack's, late
-        time.sleep(0.5)
-        node('sim_bridge', '--enclave', enclave)          # the run's own
+        observer = contexts[0][1]
+        end = time.monotonic() + 30.0                    # announced: others can see it
+        while time.monotonic() < end and 'biped_walk_domain_probe' not in \
+                observer.get_node_names():
+            time.sleep(0.05)
+        node('sim_bridge', '--enclave', enclave)          # the run's own, after it
         assert probe.result() == ['wbos_controller']
     finally:
         for context, n in contexts:

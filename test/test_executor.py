@@ -165,6 +165,43 @@ def test_only_a_service_with_a_request_is_taken_from_and_it_is_answered_at_the_n
     client_node.destroy_node()
 
 
+def test_a_request_that_came_before_the_executor_watched_its_service_is_answered(
+        two_contexts):
+    """A request already waiting when the executor starts watching its service (the
+    middleware counts the unread ones when the callback is set), and a service watched again
+    after the nodes' entities are listed again, are both answered."""
+    from rclpy.executors import SingleThreadedExecutor
+    from std_srvs.srv import Trigger
+    server_ctx, client_ctx = two_contexts
+    server = rclpy.create_node('server', context=server_ctx, enable_rosout=False)
+
+    def answer(_request, response):
+        response.success = True
+        return response
+    server.create_service(Trigger, '/early', answer)
+    client_node = rclpy.create_node('client', context=client_ctx, enable_rosout=False)
+    client = client_node.create_client(Trigger, '/early')
+    client_side = SingleThreadedExecutor(context=client_ctx)
+    client_side.add_node(client_node)
+    assert client.wait_for_service(timeout_sec=10.0)
+    first = client.call_async(Trigger.Request())
+    time.sleep(0.5)                                  # in the server's queue by now
+    executor = TakeExecutor(server_ctx, service_period_s=0.0, others_period_s=1e9)
+    executor.add_node(server)
+
+    def until_done(future) -> bool:
+        end = time.monotonic() + 10.0
+        while time.monotonic() < end and not future.done():
+            executor.spin_once(0.005)
+            client_side.spin_once(timeout_sec=0.005)
+        return future.done() and future.result().success
+    assert until_done(first)
+    executor._refresh()                              # watched again
+    assert until_done(client.call_async(Trigger.Request()))
+    server.destroy_node()
+    client_node.destroy_node()
+
+
 def test_a_qos_event_reaches_its_callback_without_rclpy_s_executor():
     """An incompatible QoS pair (a reliable reader, a best-effort writer): the subscription's
     event callback runs from the take executor's own wait set of events."""

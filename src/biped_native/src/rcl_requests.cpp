@@ -34,26 +34,25 @@ void count_requests(const void *counter, std::size_t requests) {
 class RequestWatch {
  public:
   // Watch exactly these services (rcl_service_t pointers, rclpy's handle ``pointer``), in
-  // this order: ``pending`` names them by their index here. Watching a service again keeps
-  // its counter (the requests it had stay pending).
+  // this order: ``pending`` names them by their index here. The callback is set again on
+  // every call, each service keeping its counter: a service at the address of a destroyed
+  // one, or one another executor took the callback of, is watched all the same, and the
+  // middleware counts the requests already waiting when a callback is set.
   void watch(const std::vector<std::uintptr_t> &services) {
     std::vector<std::atomic<std::size_t> *> counters;
     counters.reserve(services.size());
     for (const std::uintptr_t service : services) {
       auto found = counters_.find(service);
-      std::atomic<std::size_t> *counter;
-      if (found == counters_.end()) {
-        counter = new std::atomic<std::size_t>(0);      // never freed: see the top
-        counters_.emplace(service, counter);
-        if (rcl_service_set_on_new_request_callback(
-                reinterpret_cast<const rcl_service_t *>(service), count_requests, counter) !=
-            RCL_RET_OK) {
-          const std::string why = rcl_get_error_string().str;
-          rcl_reset_error();
-          throw std::runtime_error("rcl_service_set_on_new_request_callback failed: " + why);
-        }
-      } else {
-        counter = found->second;
+      std::atomic<std::size_t> *counter = found == counters_.end()
+          ? new std::atomic<std::size_t>(0)      // never freed: see the top
+          : found->second;
+      if (found == counters_.end()) counters_.emplace(service, counter);
+      if (rcl_service_set_on_new_request_callback(
+              reinterpret_cast<const rcl_service_t *>(service), count_requests, counter) !=
+          RCL_RET_OK) {
+        const std::string why = rcl_get_error_string().str;
+        rcl_reset_error();
+        throw std::runtime_error("rcl_service_set_on_new_request_callback failed: " + why);
       }
       counters.push_back(counter);
     }

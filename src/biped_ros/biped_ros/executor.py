@@ -50,6 +50,16 @@ SERVICE_OVERDUE_S = 0.1     # ... or, whatever is left, once they wait this long
 LATER_S = 0.0006            # a deferred call (TakeExecutor.later) runs when this much is left
 
 
+def request_watch():
+    """biped_native._rcl.RequestWatch, or ConfigError saying how to build it."""
+    from biped_core.errors import ConfigError
+    watch = getattr(rcl_module(), 'RequestWatch', None)
+    if watch is None:
+        raise ConfigError('the installed biped_native._rcl has no RequestWatch (built from '
+                          'older sources); run `make setup` to rebuild it')
+    return watch()
+
+
 class _Others(SingleThreadedExecutor):
     """rclpy's executor for what is neither a subscription, a service nor a QoS event
     (timers, guard conditions, clients, other waitables): the subscriptions are
@@ -72,7 +82,7 @@ class TakeExecutor:
         self._plan: list = []           # (subscription, state stream) of the others
         self._wait = SubscriptionWait(self._context)
         self._service_list: list[Service] = []       # in the order the watch has them
-        self._requests = rcl_module().RequestWatch()  # which services have a request
+        self._requests = request_watch()              # which services have a request
         self._event_list: list[EventHandler] = []
         self._event_wait = EventWait(self._context)
         self._rclpy_needed = False      # timers, guard conditions, clients, other waitables

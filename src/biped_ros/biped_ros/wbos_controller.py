@@ -116,7 +116,8 @@ class WbosControllerNode(ManagedStackNode):
         self._internals = InternalsEncoder()
         self._last_velocity = None                  # of the last state (the safe command)
         self._last_stamp_ns = 0
-        # served within 10 ms of its request, in the tick's slack (biped_ros.executor)
+        # served in the tick's slack within 10 ms of its request, at most 0.1 s when the
+        # ticks leave no room (biped_ros.executor)
         self.create_service(Trigger, '~/emergency_stop', self._emergency_stop)
 
     def _reconfigure(self, config: ControllerConfig) -> None:

@@ -11,11 +11,12 @@ its domain before it starts anything:
    probe. A run tags its own nodes with an enclave of its own
    (``--ros-args --enclave /biped_<token>``, a name in the graph when DDS security is off),
    so the probe can listen while the run's nodes start and tell them from another stack's
-   (:class:`Probe`). It listens until it has seen one of the run's own nodes (started after
-   the probe, so discovery has had time to reach what was there before it) and LISTEN_S has
-   passed, at most OWN_NODES_S: a fixed time alone missed a node on a loaded 2-core machine,
-   where the run's own processes starting take the CPU discovery needs. With security on,
-   enclaves are the user's, and the probe listens LISTEN_S first.
+   (:class:`Probe`). It listens at least LISTEN_S, and until it has seen one of the run's
+   own nodes and OWN_GRACE_S more (at most OWN_NODES_S): a fixed time alone missed a node on
+   a loaded 2-core machine, where the run's starting processes take the CPU discovery needs.
+   Seeing its own nodes shows discovery at work on this host; it does not prove that every
+   other node was seen (another host's come over the network), so the grace. With security
+   on, enclaves are the user's, and the probe listens LISTEN_S first.
 
 With ``ROS_DOMAIN_ID`` set, a claimed or busy domain refuses the run, naming it and the other
 run; without it, domain 0 is tried first (where ROS tools look by default), then free ones,
@@ -45,6 +46,7 @@ STACK_NODES = frozenset({'sim_bridge', 'state_estimator', 'wbos_controller',
                          'conformance_kit', 'ros2_control_adapter', 'player', 'robot_tf'})
 LISTEN_S = 2.5                 # discovery on this host: 0.1-2 s (a loaded machine)
 OWN_NODES_S = 60.0             # the run's own nodes not seen by then: discovery is broken
+OWN_GRACE_S = 1.0              # listened after the first of them (their data came first)
 POLL_S = 0.1
 DOMAINS = range(1, 102)        # the domain ids whose ports do not collide (docs/ros.md)
 LOCK_DIR = Path(tempfile.gettempdir()) / 'biped-domains'
@@ -101,7 +103,8 @@ def stack_nodes_in(domain: int, listen_s: float = LISTEN_S, ignore_enclave: str 
                    stop: threading.Event | None = None) -> list[str]:
     """The biped nodes running in ``domain`` (as seen from this host), but those of the
     enclave ``ignore_enclave`` (this run's own). With an enclave, it listens until it has
-    also seen one of that enclave's nodes (BipedError when none is seen in OWN_NODES_S)."""
+    also seen one of that enclave's nodes and OWN_GRACE_S after that (BipedError when none
+    is seen in OWN_NODES_S)."""
     import rclpy
     from rclpy.context import Context
     context = Context()
@@ -111,19 +114,21 @@ def stack_nodes_in(domain: int, listen_s: float = LISTEN_S, ignore_enclave: str 
                                  start_parameter_services=False)
         start = time.monotonic()
         found: set[str] = set()
-        own = not ignore_enclave
+        own_at = None if ignore_enclave else start      # when an own node was first seen
         while not found and not (stop and stop.is_set()):
-            waited = time.monotonic() - start
-            if own and waited >= listen_s:
+            now = time.monotonic()
+            if own_at is not None and now - start >= listen_s and now - own_at >= OWN_GRACE_S:
                 break
-            if waited >= OWN_NODES_S:
+            if own_at is None and now - start >= OWN_NODES_S:
                 raise BipedError(f'none of this run\'s own nodes (enclave {ignore_enclave}) '
                                  f'appeared in ROS domain {domain} in {OWN_NODES_S:.0f} s: '
-                                 'discovery on this host is not working (see docs/ros.md)')
+                                 'discovery on this host is not working (docs/ros.md, '
+                                 '"Discovery")')
             time.sleep(POLL_S)
             for name, _, enclave in node.get_node_names_and_namespaces_with_enclaves():
-                if enclave == ignore_enclave:
-                    own = True
+                if ignore_enclave and enclave == ignore_enclave:
+                    if own_at is None:
+                        own_at = time.monotonic()
                 elif name in STACK_NODES:
                     found.add(name)
         node.destroy_node()
@@ -162,7 +167,7 @@ class Probe:
             if self._thread.is_alive() and given_up():
                 self._stop.set()
                 self._thread.join()
-                return None
+                return self._found or None          # a stack found meanwhile still says so
         if self._error is not None:
             if isinstance(self._error, BipedError):
                 raise self._error
