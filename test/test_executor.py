@@ -91,33 +91,61 @@ def two_contexts():
     rclpy.shutdown(context=client_ctx)
 
 
+def trigger_server(context: Context, names: tuple[str, ...], answer=None):
+    """A node in ``context`` with a std_srvs/Trigger service of each name (``answer``, or
+    one that succeeds)."""
+    from std_srvs.srv import Trigger
+
+    def succeed(_request, response):
+        response.success = True
+        return response
+    server = rclpy.create_node('server', context=context, enable_rosout=False)
+    for name in names:
+        server.create_service(Trigger, name, answer or succeed)
+    return server
+
+
+def trigger_client(context: Context, name: str):
+    """A client of ``name`` in ``context``, its service found: (node, client, its
+    executor)."""
+    from rclpy.executors import SingleThreadedExecutor
+    from std_srvs.srv import Trigger
+    node = rclpy.create_node('client', context=context, enable_rosout=False)
+    client = node.create_client(Trigger, name)
+    client_side = SingleThreadedExecutor(context=context)
+    client_side.add_node(node)
+    assert client.wait_for_service(timeout_sec=10.0)
+    return node, client, client_side
+
+
+def spin_until_answered(executor: TakeExecutor, client_side, futures: list,
+                        timeout_s: float = 10.0) -> bool:
+    """Spin the server's and the client's executors until every future is done."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end and not all(f.done() for f in futures):
+        executor.spin_once(0.005)
+        client_side.spin_once(timeout_sec=0.005)
+    return all(f.done() for f in futures)
+
+
 def test_services_are_answered_through_their_own_wait_set(two_contexts):
     """The services are served at every service poll, apart from rclpy's executor (set
     here never to poll): every pending request is answered, by the callback, in one poll."""
-    from rclpy.executors import SingleThreadedExecutor
     from std_srvs.srv import Trigger
     server_ctx, client_ctx = two_contexts
-    server = rclpy.create_node('server', context=server_ctx, enable_rosout=False)
     calls: list[int] = []
 
     def answer(_request, response):
         calls.append(len(calls))
         response.success, response.message = True, f'call {len(calls)}'
         return response
-    server.create_service(Trigger, '/poke', answer)
+    server = trigger_server(server_ctx, ('/poke',), answer)
     executor = TakeExecutor(server_ctx, service_period_s=0.0, others_period_s=1e9)
     executor.add_node(server)
     executor._next_others_poll = float('inf')      # rclpy's executor never polls
-    client_node = rclpy.create_node('client', context=client_ctx, enable_rosout=False)
-    client = client_node.create_client(Trigger, '/poke')
-    client_side = SingleThreadedExecutor(context=client_ctx)
-    client_side.add_node(client_node)
-    assert client.wait_for_service(timeout_sec=10.0)
+    client_node, client, client_side = trigger_client(client_ctx, '/poke')
     futures = [client.call_async(Trigger.Request()) for _ in range(3)]
-    deadline = time.monotonic() + 10.0
-    while not all(f.done() for f in futures) and time.monotonic() < deadline:
-        executor.spin_once(0.005)
-        client_side.spin_once(timeout_sec=0.005)
+    spin_until_answered(executor, client_side, futures)
     assert sorted(f.result().message for f in futures) == ['call 1', 'call 2', 'call 3']
     assert calls == [0, 1, 2]
     server.destroy_node()
@@ -129,17 +157,10 @@ def test_only_a_service_with_a_request_is_taken_from_and_it_is_answered_at_the_n
     """The middleware counts each service's requests (biped_native._rcl.RequestWatch): a
     poll takes only from the service that has one, answers it, and takes from none when no
     request came."""
-    from rclpy.executors import SingleThreadedExecutor
     from std_srvs.srv import Trigger
     import biped_ros.executor as executor_module
     server_ctx, client_ctx = two_contexts
-    server = rclpy.create_node('server', context=server_ctx, enable_rosout=False)
-
-    def answer(_request, response):
-        response.success = True
-        return response
-    for name in ('/asked', '/idle'):
-        server.create_service(Trigger, name, answer)
+    server = trigger_server(server_ctx, ('/asked', '/idle'))
     taken: list[str] = []
     serve = executor_module.serve
     monkeypatch.setattr(executor_module, 'serve',
@@ -149,16 +170,9 @@ def test_only_a_service_with_a_request_is_taken_from_and_it_is_answered_at_the_n
     for _ in range(5):
         executor.spin_once(0.0)
     assert taken == []                       # nothing asked: no take attempt at all
-    client_node = rclpy.create_node('client', context=client_ctx, enable_rosout=False)
-    client = client_node.create_client(Trigger, '/asked')
-    client_side = SingleThreadedExecutor(context=client_ctx)
-    client_side.add_node(client_node)
-    assert client.wait_for_service(timeout_sec=10.0)
+    client_node, client, client_side = trigger_client(client_ctx, '/asked')
     future = client.call_async(Trigger.Request())
-    end = time.monotonic() + 10.0
-    while time.monotonic() < end and not future.done():
-        executor.spin_once(0.005)
-        client_side.spin_once(timeout_sec=0.005)
+    spin_until_answered(executor, client_side, [future])
     assert future.done() and future.result().success
     assert set(taken) == {'/asked'} and '/idle' not in taken
     server.destroy_node()
@@ -170,31 +184,17 @@ def test_a_request_that_came_before_the_executor_watched_its_service_is_answered
     """A request already waiting when the executor starts watching its service (the
     middleware counts the unread ones when the callback is set), and a service watched again
     after the nodes' entities are listed again, are both answered."""
-    from rclpy.executors import SingleThreadedExecutor
     from std_srvs.srv import Trigger
     server_ctx, client_ctx = two_contexts
-    server = rclpy.create_node('server', context=server_ctx, enable_rosout=False)
-
-    def answer(_request, response):
-        response.success = True
-        return response
-    server.create_service(Trigger, '/early', answer)
-    client_node = rclpy.create_node('client', context=client_ctx, enable_rosout=False)
-    client = client_node.create_client(Trigger, '/early')
-    client_side = SingleThreadedExecutor(context=client_ctx)
-    client_side.add_node(client_node)
-    assert client.wait_for_service(timeout_sec=10.0)
+    server = trigger_server(server_ctx, ('/early',))
+    client_node, client, client_side = trigger_client(client_ctx, '/early')
     first = client.call_async(Trigger.Request())
     time.sleep(0.5)                                  # in the server's queue by now
     executor = TakeExecutor(server_ctx, service_period_s=0.0, others_period_s=1e9)
     executor.add_node(server)
 
     def until_done(future) -> bool:
-        end = time.monotonic() + 10.0
-        while time.monotonic() < end and not future.done():
-            executor.spin_once(0.005)
-            client_side.spin_once(timeout_sec=0.005)
-        return future.done() and future.result().success
+        return spin_until_answered(executor, client_side, [future]) and future.result().success
     assert until_done(first)
     executor._refresh()                              # watched again
     assert until_done(client.call_async(Trigger.Request()))

@@ -174,15 +174,15 @@ def test_the_compiled_sensing_is_the_reference_to_the_bit(urdf_path, stack_confi
 
 
 def test_the_truths_base_values_encode_the_odometry_of_its_state(urdf_path, stack_config):
-    """/sim/odom from ScenarioSim.truth_base (13 values, no state built) is the message of
-    the truth's state, byte for byte, along a walk."""
+    """/sim/odom from ScenarioSim.truth_base_values (13 values, no state built) is the
+    message of the truth's state, byte for byte, along a walk."""
     from biped_wire.convert import StateEncoder
     loop = CoreLoop(urdf_path, stack_config.sim, stack_config.walking,
                     build(ScenarioConfig, {'duration_s': 0.5}), estimator=stack_config.estimator)
     sim, act, encoder, compared = loop.sim, loop.sim.act, StateEncoder(()), []
 
     def compare_then_act(torque):
-        base, stamp_ns = sim.truth_base()
+        base, stamp_ns = sim.truth_base_values()
         assert encoder.odometry_values(base, stamp_ns) == encoder.odometry(sim.truth)
         compared.append(stamp_ns)
         return act(torque)

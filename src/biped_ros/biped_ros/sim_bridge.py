@@ -169,7 +169,7 @@ class SimBridgeNode(DriverNode):
 
     def publish_truth_base(self) -> None:
         sim = self.sim
-        self.truth_out.publish_base(sim.truth_base, sim.plant.tick)
+        self.truth_out.publish_base(sim.truth_base_values, sim.plant.tick)
 
     def digest(self, joint_states: bytes) -> None:
         """/joint_states payloads published (in order) into the run's digest."""
@@ -192,7 +192,7 @@ class SimBridgeNode(DriverNode):
     def publish_state(self, frame: SensorFrame) -> None:
         clock = self.sim.plant.tick % self._cfg.clock_every == 0
         sim = self.sim
-        self.truth_out.publish_base(sim.truth_base, sim.plant.tick)   # first: a relay
+        self.truth_out.publish_base(sim.truth_base_values, sim.plant.tick)   # first: a relay
         self._joint_digest.update(self.state_out.publish(frame, self.effort_nm, clock))
 
     def before_start(self, spin) -> None:

@@ -49,7 +49,7 @@ class SimTruthPublisher:
 
     def publish_base(self, base: Callable[[], tuple[np.ndarray, int]], tick: int) -> None:
         """The true floating base of tick ``tick`` (/sim/odom), on its ticks (``base()``
-        only then: its 13 values and stamp, ScenarioSim.truth_base)."""
+        only then: its 13 values and stamp, ScenarioSim.truth_base_values)."""
         if tick % self.base_every == 0:
             self.odom.publish(self._odom.odometry_values(*base()))
 

@@ -45,6 +45,7 @@ def mujoco_library() -> str:
 
 
 NO_PUSH = np.zeros(0)
+BASE_VALUES = 13       # observe_values's floating base: position, xyzw, linear, angular
 
 
 def transpose_times(rotation: np.ndarray, vector: np.ndarray) -> np.ndarray:
@@ -234,10 +235,11 @@ class MujocoSim:
         default this tick's)."""
         n = len(self._qpos_adr)
         stamp_ns = self.stamp_ns if stamp_ns is None else stamp_ns
-        return RobotState(stamp_ns, v[0:3], v[3:7], v[7:10], v[10:13],
-                          v[13:13 + n], v[13 + n:13 + 2 * n],
-                          dict(zip(self._foot_body, (v[13 + 2 * n:16 + 2 * n],
-                                                     v[16 + 2 * n:19 + 2 * n]))))
+        b = BASE_VALUES
+        return RobotState(stamp_ns, v[0:3], v[3:7], v[7:10], v[10:b],
+                          v[b:b + n], v[b + n:b + 2 * n],
+                          dict(zip(self._foot_body, (v[b + 2 * n:b + 3 + 2 * n],
+                                                     v[b + 3 + 2 * n:b + 6 + 2 * n]))))
 
     def observe_reference(self) -> RobotState:
         """:meth:`observe` in numpy and Python (the specification of the compiled read)."""

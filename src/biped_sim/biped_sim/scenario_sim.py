@@ -27,7 +27,7 @@ from biped_core.state import RobotState
 
 from .config import SimConfig
 from .disturbance import PushSchedule, SensorNoise, TerrainSchedule, has_fallen, obstacles
-from .plant import MujocoSim
+from .plant import BASE_VALUES, MujocoSim
 from .scenario import ScenarioConfig
 from .sensing import Sensors
 from .trace import RunResult, Touchdown, Trace
@@ -100,13 +100,13 @@ class ScenarioSim:
         """The true state sensed last, as values (MujocoSim.observe_values's layout)."""
         return self._truth_values
 
-    def truth_base(self) -> tuple[np.ndarray, int]:
+    def truth_base_values(self) -> tuple[np.ndarray, int]:
         """The true floating base sensed last, without building the state: position (world),
         orientation (x, y, z, w), linear and angular velocity (body), 13 values (a view), and
         its stamp [ns]."""
         if not self._truth_values.size:
-            raise BipedError('ScenarioSim.truth_base before the first sense()')
-        return self._truth_values[:13], self._truth_stamp_ns
+            raise BipedError('ScenarioSim.truth_base_values before the first sense()')
+        return self._truth_values[:BASE_VALUES], self._truth_stamp_ns
 
     @property
     def time_s(self) -> float:

@@ -61,11 +61,9 @@ class StateEncoder:
         return t.serialize(state.stamp_ns)
 
     def odometry(self, state: RobotState) -> bytes:
-        t = self._odom
-        t.set('pose', state.base_position_world.tolist() + state.base_quat_xyzw.tolist())
-        t.set('twist', state.base_linear_velocity_body.tolist()
-              + state.base_angular_velocity_body.tolist())
-        return t.serialize(state.stamp_ns)
+        return self.odometry_values(np.concatenate((
+            state.base_position_world, state.base_quat_xyzw, state.base_linear_velocity_body,
+            state.base_angular_velocity_body)), state.stamp_ns)
 
     def odometry_values(self, base: np.ndarray, stamp_ns: int) -> bytes:
         """:meth:`odometry` of a base as 13 values: position (world), orientation (x, y, z,

@@ -161,7 +161,8 @@ class Probe:
 
     def result(self, given_up: Callable[[], bool] = lambda: False) -> list[str] | None:
         """The other stacks' nodes; None when ``given_up()`` turned true while it listened
-        (one of the run's processes exited: the run reports that, not the probe)."""
+        and it had found none (one of the run's processes exited: the run reports that, not
+        the probe)."""
         while self._thread.is_alive():
             self._thread.join(POLL_S)
             if self._thread.is_alive() and given_up():
